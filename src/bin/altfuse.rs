@@ -1,0 +1,265 @@
+//! `altfuse` — the command-line tool over the altfuse core.
+//!
+//! ```text
+//! altfuse params [--preset paper]
+//! altfuse simulate [--params FILE] [--seed N] [--out FILE] [--summary FILE]
+//! altfuse calibrate TABLE.csv
+//! altfuse isa --altitude H
+//! altfuse isa --pressure P [--ref-pressure Pb --ref-temperature Tb --ref-altitude Hb]
+//! ```
+//!
+//! Errors print one line on stderr and exit with status 1 (2 for bad command-line usage).
+
+use altfuse::atmosphere::{self, ReferencePlane};
+use altfuse::compensation::{self, CalibrationRow};
+use altfuse::error::{Error, Result};
+use altfuse::params::Params;
+use altfuse::{export, simulation};
+use clap::{Parser, Subcommand, ValueEnum};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "altfuse",
+    version,
+    about = "UAV altitude fusion: dual GPS + barometer + IMU Kalman filter"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Preset {
+    /// The paper's experiment (SPEC.md §6).
+    Paper,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print the full parameter JSON.
+    Params {
+        /// Which preset.
+        #[arg(long, value_enum, default_value = "paper")]
+        preset: Preset,
+    },
+    /// Run the simulated experiment and write CSV (stdout by default); metrics go to stderr.
+    Simulate {
+        /// Parameter JSON (missing fields take the paper's values).
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Random seed (overrides the file's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Where to write the CSV.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Where to write the metrics JSON (default: stderr).
+        #[arg(long)]
+        summary: Option<PathBuf>,
+    },
+    /// Fit the temperature-compensation matrix C_t from a table `u_s,u_t,u_ref`.
+    Calibrate {
+        /// The calibration table (CSV with header u_s,u_t,u_ref).
+        table: PathBuf,
+    },
+    /// Standard atmosphere: state at an altitude, or pressure altitude of a pressure.
+    Isa {
+        /// Geopotential altitude (m): print temperature, pressure and density.
+        #[arg(
+            long,
+            conflicts_with = "pressure",
+            required_unless_present = "pressure"
+        )]
+        altitude: Option<f64>,
+        /// Measured pressure (Pa): print the pressure altitude.
+        #[arg(long)]
+        pressure: Option<f64>,
+        /// Reference-plane pressure P_b (Pa).
+        #[arg(long, requires = "pressure")]
+        ref_pressure: Option<f64>,
+        /// Reference-plane temperature T_b (K).
+        #[arg(long, requires = "pressure")]
+        ref_temperature: Option<f64>,
+        /// Reference-plane altitude H_b (m).
+        #[arg(long, requires = "pressure")]
+        ref_altitude: Option<f64>,
+    },
+}
+
+fn read_file(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| {
+        Error::input(
+            path.display().to_string(),
+            None,
+            None,
+            format!("cannot read: {e}"),
+        )
+    })
+}
+
+fn write_out(path: Option<&Path>, bytes: &[u8]) -> Result<()> {
+    let res = match path {
+        Some(p) => std::fs::write(p, bytes),
+        None => std::io::stdout().lock().write_all(bytes),
+    };
+    res.map_err(|e| {
+        let name = path.map_or("<stdout>".to_string(), |p| p.display().to_string());
+        Error::input(name, None, None, format!("cannot write: {e}"))
+    })
+}
+
+fn json<T: serde::Serialize>(v: &T) -> String {
+    serde_json::to_string_pretty(v).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}")) + "\n"
+}
+
+fn load_params(path: Option<&Path>) -> Result<Params> {
+    match path {
+        None => Ok(Params::default()),
+        Some(p) => {
+            let bytes = read_file(p)?;
+            let text = std::str::from_utf8(&bytes).map_err(|_| {
+                Error::input(p.display().to_string(), None, None, "is not UTF-8 text")
+            })?;
+            Params::from_json(text)
+                .map_err(|e| Error::input(p.display().to_string(), None, None, e.to_string()))
+        }
+    }
+}
+
+fn read_calibration(path: &Path) -> Result<Vec<CalibrationRow>> {
+    let name = path.display().to_string();
+    let bytes = read_file(path)?;
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(bytes.as_slice());
+    let headers = rdr
+        .headers()
+        .map_err(|e| Error::input(&name, Some(1), None, format!("cannot read the header: {e}")))?
+        .clone();
+    let col = |want: &str| {
+        headers
+            .iter()
+            .position(|h| h.eq_ignore_ascii_case(want))
+            .ok_or_else(|| {
+                Error::input(
+                    &name,
+                    Some(1),
+                    Some(want),
+                    "missing column (the header must have u_s,u_t,u_ref)",
+                )
+            })
+    };
+    let (cs, ct, cr) = (col("u_s")?, col("u_t")?, col("u_ref")?);
+    let mut rows = Vec::new();
+    for rec in rdr.records() {
+        let rec = rec.map_err(|e| {
+            let line = e.position().map(|p| p.line());
+            Error::input(&name, line, None, e.to_string())
+        })?;
+        let line = rec.position().map(|p| p.line());
+        let num = |i: usize, col: &str| -> Result<f64> {
+            let cell = rec.get(i).unwrap_or("");
+            cell.parse::<f64>()
+                .ok()
+                .filter(|v| v.is_finite())
+                .ok_or_else(|| {
+                    Error::input(
+                        &name,
+                        line,
+                        Some(col),
+                        format!("`{cell}` is not a finite number"),
+                    )
+                })
+        };
+        rows.push(CalibrationRow {
+            us: num(cs, "u_s")?,
+            ut: num(ct, "u_t")?,
+            reference: num(cr, "u_ref")?,
+        });
+    }
+    Ok(rows)
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Params {
+            preset: Preset::Paper,
+        } => write_out(None, Params::default().to_json().as_bytes()),
+        Command::Simulate {
+            params,
+            seed,
+            out,
+            summary,
+        } => {
+            let mut p = load_params(params.as_deref())?;
+            if let Some(s) = seed {
+                p.scenario.seed = s;
+            }
+            let run = simulation::simulate(&p)?;
+            write_out(out.as_deref(), export::simulation_csv(&run)?.as_bytes())?;
+            let m = json(&run.metrics);
+            match summary {
+                Some(path) => write_out(Some(&path), m.as_bytes()),
+                None => {
+                    eprint!("{m}");
+                    Ok(())
+                }
+            }
+        }
+        Command::Calibrate { table } => {
+            let rows = read_calibration(&table)?;
+            let fit = compensation::fit(&rows).map_err(|e| {
+                Error::input(table.display().to_string(), None, None, e.to_string())
+            })?;
+            write_out(None, json(&fit).as_bytes())
+        }
+        Command::Isa {
+            altitude,
+            pressure,
+            ref_pressure,
+            ref_temperature,
+            ref_altitude,
+        } => {
+            if let Some(h) = altitude {
+                return write_out(None, json(&atmosphere::isa(h)?).as_bytes());
+            }
+            let p = pressure.unwrap_or(f64::NAN);
+            let custom =
+                ref_pressure.is_some() || ref_temperature.is_some() || ref_altitude.is_some();
+            let (alt, plane) = if custom {
+                let plane = ReferencePlane {
+                    temperature: ref_temperature.unwrap_or(atmosphere::T0),
+                    pressure: ref_pressure.unwrap_or(atmosphere::P0),
+                    altitude: ref_altitude.unwrap_or(0.0),
+                };
+                (plane.altitude(p)?, plane)
+            } else {
+                (
+                    atmosphere::altitude_from_pressure(p)?,
+                    ReferencePlane::STANDARD,
+                )
+            };
+            let v = serde_json::json!({
+                "altitude": alt,
+                "pressure": p,
+                "reference": plane,
+                "model": if custom { "eq. 10, lapse rate -0.0065 K/m from the reference plane" } else { "ISA 0-32 km (eqs. 3, 5, 7 inverted)" },
+            });
+            write_out(None, json(&v).as_bytes())
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("altfuse: error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}

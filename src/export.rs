@@ -1,0 +1,130 @@
+//! CSV export of runs: the one writer behind `altfuse simulate` and the dashboard's download,
+//! so both give the same bytes for the same parameters.
+//!
+//! Numbers are written in Rust's shortest round-trip form, so reading them back gives the exact
+//! f64 values.
+
+use crate::error::{Error, Result};
+use crate::simulation::Run;
+use std::io::Write;
+
+/// The columns of a simulation CSV, in order: first the fixed contract columns of the CLI, then
+/// the extra ones (`baro_pressure` in Pa, the smoothed state and its P_hh, each sensor's NIS).
+pub const SIMULATION_COLUMNS: [&str; 27] = [
+    "t",
+    "h_true",
+    "v_true",
+    "a_true",
+    "b_true",
+    "gps1",
+    "gps2",
+    "baro",
+    "accel",
+    "h",
+    "v",
+    "a",
+    "b",
+    "p_hh",
+    "p_vv",
+    "p_aa",
+    "p_bb",
+    "baro_pressure",
+    "h_smooth",
+    "v_smooth",
+    "a_smooth",
+    "b_smooth",
+    "p_hh_smooth",
+    "nis_gps1",
+    "nis_gps2",
+    "nis_baro",
+    "nis_accel",
+];
+
+fn io_err(e: impl std::fmt::Display) -> Error {
+    Error::input("output", None, None, format!("could not write: {e}"))
+}
+
+/// Writes `run` as CSV with [`SIMULATION_COLUMNS`], one row per sample.
+pub fn write_simulation_csv<W: Write>(run: &Run, out: W) -> Result<()> {
+    let mut w = csv::Writer::from_writer(out);
+    w.write_record(SIMULATION_COLUMNS).map_err(io_err)?;
+    let mut row: Vec<String> = Vec::with_capacity(SIMULATION_COLUMNS.len());
+    for (i, s) in run.samples.iter().enumerate() {
+        let f = &run.output.filtered[i];
+        let sm = &run.output.smoothed[i];
+        let inn = &run.output.innovations[i];
+        let values: [f64; SIMULATION_COLUMNS.len()] = [
+            s.t,
+            s.truth[0],
+            s.truth[1],
+            s.truth[2],
+            s.truth[3],
+            s.gps[0],
+            s.gps[1],
+            s.baro,
+            s.accel,
+            f.x[0],
+            f.x[1],
+            f.x[2],
+            f.x[3],
+            f.var[0],
+            f.var[1],
+            f.var[2],
+            f.var[3],
+            s.baro_pressure,
+            sm.x[0],
+            sm.x[1],
+            sm.x[2],
+            sm.x[3],
+            sm.var[0],
+            inn[0].nis,
+            inn[1].nis,
+            inn[2].nis,
+            inn[3].nis,
+        ];
+        row.clear();
+        row.extend(values.iter().map(f64::to_string));
+        w.write_record(&row).map_err(io_err)?;
+    }
+    w.flush().map_err(io_err)?;
+    Ok(())
+}
+
+/// The CSV of `run` as a string.
+pub fn simulation_csv(run: &Run) -> Result<String> {
+    let mut buf = Vec::new();
+    write_simulation_csv(run, &mut buf)?;
+    String::from_utf8(buf).map_err(io_err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::Params;
+
+    #[test]
+    fn csv_has_the_contract_columns_and_one_row_per_sample() {
+        let mut p = Params::default();
+        p.scenario.duration = 1.0;
+        let run = crate::simulation::simulate(&p).unwrap();
+        let text = simulation_csv(&run).unwrap();
+        let mut lines = text.lines();
+        assert_eq!(
+            lines
+                .next()
+                .unwrap()
+                .split(',')
+                .take(17)
+                .collect::<Vec<_>>()
+                .join(","),
+            "t,h_true,v_true,a_true,b_true,gps1,gps2,baro,accel,h,v,a,b,p_hh,p_vv,p_aa,p_bb"
+        );
+        let rows: Vec<&str> = lines.collect();
+        assert_eq!(rows.len(), 11);
+        for r in rows {
+            let cells: Vec<f64> = r.split(',').map(|c| c.parse().unwrap()).collect();
+            assert_eq!(cells.len(), SIMULATION_COLUMNS.len());
+            assert!(cells.iter().all(|c| c.is_finite()));
+        }
+    }
+}

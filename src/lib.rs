@@ -1,0 +1,40 @@
+//! # altfuse — UAV altitude fusion
+//!
+//! Fuses two GPS receivers, a barometer and a vertical accelerometer with a linear Kalman filter,
+//! after Li & Chen, "Research on automatic measurement of the photography altitude of low-altitude
+//! UAVs" (Computer Measurement & Control, 2017), as restated in `SPEC.md`.
+//!
+//! The core is pure Rust with no browser dependency:
+//!
+//! | module | what | paper |
+//! |---|---|---|
+//! | [`atmosphere`] | ISA 0–32 km, barometric altitude, gravity | eqs. 1–15 |
+//! | [`sensors`] | GPS, barometer, accelerometer models, seeded noise | eqs. 16–17 |
+//! | [`compensation`] | second-order temperature compensation and its fit | eqs. 18–22 |
+//! | [`airdata`] | climb rate from air data | eq. 23 |
+//! | [`kalman`] | linear Kalman filter (Joseph form), RTS smoother | eqs. 24–26 |
+//! | [`model`] | the four-state altitude model [h, v, a, b] | eqs. 24–26 |
+//! | [`params`] | every parameter in one serde struct | §3 |
+//! | [`simulation`] | the paper's 200 s experiment and its metrics | §3 |
+//! | [`export`] | CSV of a run | |
+//!
+//! ```
+//! let run = altfuse::simulation::simulate(&altfuse::params::Params::default()).unwrap();
+//! // After 50 s the fused altitude beats every sensor alone.
+//! let r = run.metrics.rmse;
+//! assert!(r.estimate.after_settle < r.gps_mean.after_settle);
+//! assert!(r.estimate.after_settle < r.baro.after_settle);
+//! ```
+
+pub mod airdata;
+pub mod atmosphere;
+pub mod compensation;
+pub mod error;
+pub mod export;
+pub mod kalman;
+pub mod model;
+pub mod params;
+pub mod sensors;
+pub mod simulation;
+
+pub use error::{Error, Result};

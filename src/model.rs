@@ -1,0 +1,329 @@
+//! The paper's altitude estimator (eqs. 24–26, `SPEC.md` §5): a four-state linear Kalman filter.
+//!
+//! State `x = [h, v, a, b]ᵀ`: altitude h (m), vertical velocity v (m/s, up positive), vertical
+//! acceleration a (m/s²) and barometer bias b (m). With step T (s):
+//!
+//! ```text
+//! h ← h + T·v + T²/2·a      v ← v + T·a      a ← a + w_a      b ← φ_b·b + w_b
+//! ```
+//!
+//! * `w_a` comes from continuous white jerk of spectral density q (m²/s⁵), so the [h, v, a] block
+//!   of Q is `q·[[T⁵/20, T⁴/8, T³/6], [T⁴/8, T³/3, T²/2], [T³/6, T²/2, T]]`.
+//! * The bias is a first-order Gauss–Markov process with steady-state variance σ_b² (m²) and
+//!   correlation time τ_b (s): `φ_b = exp(−T/τ_b)`, process variance `σ_b²·(1 − φ_b²)`; or a
+//!   random walk (`τ_b = ∞`) with variance growth q_b (m²/s): `φ_b = 1`, process variance `q_b·T`.
+//!
+//! Observation rows (eqs. 16–17 and 23): GPS `[1, 0, 0, 0]`, barometer `[1 + λ̂, 0, 0, 1]` with
+//! the assumed scale-factor error λ̂, accelerometer `[0, 0, 1, 0]`, air-data climb rate
+//! `[0, 1, 0, 0]`. Each measurement is fused as a scalar update at its own time.
+
+use crate::error::{check_finite, check_positive, Error, Result};
+use crate::kalman::{Estimate, Innovation, Mat, Vector};
+use serde::{Deserialize, Serialize};
+
+/// Number of states.
+pub const NX: usize = 4;
+/// 4×4 matrix.
+pub type Mat4 = Mat<NX>;
+/// State vector [h, v, a, b].
+pub type State = Vector<NX>;
+
+/// The barometer bias process.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum BiasProcess {
+    /// First-order Gauss–Markov: steady-state variance (m²) and correlation time (s).
+    GaussMarkov {
+        /// Steady-state variance σ_b² (m²).
+        variance: f64,
+        /// Correlation time τ_b (s).
+        tau: f64,
+    },
+    /// Random walk with variance growth `psd` (m²/s).
+    RandomWalk {
+        /// Variance growth q_b (m²/s).
+        psd: f64,
+    },
+}
+
+impl BiasProcess {
+    /// Builds the process from the JSON fields `biasVar`, `biasTau` (None = random walk) and
+    /// `biasWalkPsd`; `prefix` names the section in errors.
+    pub fn from_fields(
+        prefix: &str,
+        variance: f64,
+        tau: Option<f64>,
+        walk_psd: f64,
+    ) -> Result<Self> {
+        match tau {
+            Some(tau) => Ok(BiasProcess::GaussMarkov {
+                variance: check_positive(&format!("{prefix}.biasVar"), variance)?,
+                tau: check_positive(&format!("{prefix}.biasTau"), tau)?,
+            }),
+            None => Ok(BiasProcess::RandomWalk {
+                psd: check_positive(&format!("{prefix}.biasWalkPsd"), walk_psd)?,
+            }),
+        }
+    }
+
+    /// Transition factor φ_b and process-noise variance over a step of `dt` seconds.
+    pub fn discrete(&self, dt: f64) -> (f64, f64) {
+        match *self {
+            BiasProcess::GaussMarkov { variance, tau } => {
+                let phi = (-dt / tau).exp();
+                // 1 − φ² computed without cancellation for small dt/τ.
+                (phi, variance * -(-2.0 * dt / tau).exp_m1())
+            }
+            BiasProcess::RandomWalk { psd } => (1.0, psd * dt),
+        }
+    }
+}
+
+/// The process model: white-jerk kinematics plus the bias process.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProcessModel {
+    /// Jerk spectral density q_a (m²/s⁵).
+    pub jerk_psd: f64,
+    /// Barometer bias process.
+    pub bias: BiasProcess,
+}
+
+impl ProcessModel {
+    /// Transition matrix F for a step of `dt` seconds.
+    pub fn f(&self, dt: f64) -> Mat4 {
+        let (phi, _) = self.bias.discrete(dt);
+        #[rustfmt::skip]
+        let f = Mat4::new(
+            1.0, dt,  0.5 * dt * dt, 0.0,
+            0.0, 1.0, dt,            0.0,
+            0.0, 0.0, 1.0,           0.0,
+            0.0, 0.0, 0.0,           phi,
+        );
+        f
+    }
+
+    /// Process-noise covariance Q for a step of `dt` seconds.
+    pub fn q(&self, dt: f64) -> Mat4 {
+        let q = self.jerk_psd;
+        let (t2, t3) = (dt * dt, dt * dt * dt);
+        let (t4, t5) = (t3 * dt, t3 * t2);
+        let (_, qb) = self.bias.discrete(dt);
+        #[rustfmt::skip]
+        let m = Mat4::new(
+            q * t5 / 20.0, q * t4 / 8.0, q * t3 / 6.0, 0.0,
+            q * t4 / 8.0,  q * t3 / 3.0, q * t2 / 2.0, 0.0,
+            q * t3 / 6.0,  q * t2 / 2.0, q * dt,       0.0,
+            0.0,           0.0,          0.0,          qb,
+        );
+        m
+    }
+}
+
+/// The kinds of measurement the filter fuses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum SensorKind {
+    /// A GPS altitude, `h + ω` (eq. 16).
+    Gps,
+    /// A barometric altitude, `(1 + λ)h + b + ω₂` (eq. 17).
+    Baro,
+    /// A vertical acceleration, `a + ω₃`.
+    Accel,
+    /// An air-data climb rate (eq. 23), `v + ω`.
+    Climb,
+}
+
+/// One scalar measurement: what it is, its value and its noise variance.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement {
+    /// Which kind of sensor produced it (sets the observation row).
+    pub kind: SensorKind,
+    /// The measured value (m, m/s² or m/s).
+    pub z: f64,
+    /// Its noise variance (unit²).
+    pub r: f64,
+}
+
+/// Observation row h for a sensor kind; `baro_scale` is the assumed λ̂.
+pub fn observation_row(kind: SensorKind, baro_scale: f64) -> State {
+    match kind {
+        SensorKind::Gps => State::new(1.0, 0.0, 0.0, 0.0),
+        SensorKind::Baro => State::new(1.0 + baro_scale, 0.0, 0.0, 1.0),
+        SensorKind::Accel => State::new(0.0, 0.0, 1.0, 0.0),
+        SensorKind::Climb => State::new(0.0, 1.0, 0.0, 0.0),
+    }
+}
+
+/// The running altitude filter: predicts to each measurement time, fuses scalar updates.
+#[derive(Debug, Clone)]
+pub struct AltitudeFilter {
+    model: ProcessModel,
+    baro_scale: f64,
+    gate: Option<f64>,
+    est: Estimate<NX>,
+    t: Option<f64>,
+    cache: Option<(f64, Mat4, Mat4)>,
+}
+
+impl AltitudeFilter {
+    /// A filter starting from `x0`, `p0` (P(0), symmetric positive definite), with the assumed
+    /// baro scale error `baro_scale` (λ̂) and an optional innovation gate in standard deviations.
+    pub fn new(
+        model: ProcessModel,
+        x0: State,
+        p0: Mat4,
+        baro_scale: f64,
+        gate: Option<f64>,
+    ) -> Result<Self> {
+        check_positive("filter.jerkPsd", model.jerk_psd)?;
+        check_finite("filter.baroScale", baro_scale)?;
+        if baro_scale <= -1.0 {
+            return Err(Error::param(
+                "filter.baroScale",
+                baro_scale,
+                "must be greater than −1",
+            ));
+        }
+        if let Some(g) = gate {
+            check_positive("filter.gateSigma", g)?;
+        }
+        Ok(AltitudeFilter {
+            model,
+            baro_scale,
+            gate,
+            est: Estimate::new(x0, p0)?,
+            t: None,
+            cache: None,
+        })
+    }
+
+    /// The process model.
+    pub fn model(&self) -> &ProcessModel {
+        &self.model
+    }
+
+    /// The current estimate.
+    pub fn estimate(&self) -> &Estimate<NX> {
+        &self.est
+    }
+
+    /// The time of the current estimate, None before the first epoch.
+    pub fn time(&self) -> Option<f64> {
+        self.t
+    }
+
+    /// Replaces the current estimate (used to reset the filter after a sustained rejection).
+    pub fn reset(&mut self, est: Estimate<NX>) {
+        self.est = est;
+    }
+
+    /// Moves the estimate to time `t` (s): no prediction at the first epoch, otherwise one
+    /// prediction over `t − t_prev`. Returns the time step used (0 at the first epoch).
+    /// Time going backwards is an error.
+    pub fn advance(&mut self, t: f64) -> Result<f64> {
+        check_finite("time", t)?;
+        let dt = match self.t {
+            None => 0.0,
+            Some(prev) => t - prev,
+        };
+        if dt < 0.0 {
+            return Err(Error::param(
+                "time",
+                t,
+                format!("goes backwards (previous {})", self.t.unwrap_or(0.0)),
+            ));
+        }
+        if dt > 0.0 {
+            let (f, q) = match self.cache {
+                Some((cdt, f, q)) if cdt == dt => (f, q),
+                _ => {
+                    let fq = (self.model.f(dt), self.model.q(dt));
+                    self.cache = Some((dt, fq.0, fq.1));
+                    fq
+                }
+            };
+            self.est.predict(&f, &q)?;
+        }
+        self.t = Some(t);
+        Ok(dt)
+    }
+
+    /// Fuses one scalar measurement at the current time.
+    pub fn fuse(&mut self, m: &Measurement) -> Result<Innovation> {
+        let h = observation_row(m.kind, self.baro_scale);
+        self.est.update(m.z, &h, m.r, self.gate)
+    }
+
+    /// Fuses one measurement with an explicit gate, overriding the filter's own.
+    pub fn fuse_gated(&mut self, m: &Measurement, gate: Option<f64>) -> Result<Innovation> {
+        let h = observation_row(m.kind, self.baro_scale);
+        self.est.update(m.z, &h, m.r, gate)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    fn model() -> ProcessModel {
+        ProcessModel {
+            jerk_psd: 1e-4,
+            bias: BiasProcess::GaussMarkov {
+                variance: 25.0,
+                tau: 60.0,
+            },
+        }
+    }
+
+    #[test]
+    fn f_composes_over_steps() {
+        // Kinematics: two steps of T equal one step of 2T (the bias part too: φ(T)² = φ(2T)).
+        let m = model();
+        assert_relative_eq!(m.f(0.1) * m.f(0.1), m.f(0.2), max_relative = 1e-12);
+    }
+
+    #[test]
+    fn q_composes_over_steps() {
+        // Continuous-time discretisation: Q(2T) = F(T) Q(T) F(T)ᵀ + Q(T).
+        let m = model();
+        let (f, q) = (m.f(0.5), m.q(0.5));
+        assert_relative_eq!(f * q * f.transpose() + q, m.q(1.0), max_relative = 1e-10);
+    }
+
+    #[test]
+    fn gauss_markov_keeps_steady_state_variance() {
+        let b = BiasProcess::GaussMarkov {
+            variance: 25.0,
+            tau: 60.0,
+        };
+        let (phi, q) = b.discrete(0.1);
+        assert_relative_eq!(phi * phi * 25.0 + q, 25.0, max_relative = 1e-12);
+        let rw = BiasProcess::RandomWalk { psd: 2.0 };
+        assert_eq!(rw.discrete(0.5), (1.0, 1.0));
+        assert!(BiasProcess::from_fields("filter", 25.0, Some(0.0), 1.0).is_err());
+        assert!(BiasProcess::from_fields("filter", -1.0, Some(60.0), 1.0).is_err());
+        assert!(BiasProcess::from_fields("filter", -1.0, None, 1.0).is_ok());
+    }
+
+    #[test]
+    fn advance_predicts_and_refuses_time_reversal() {
+        let p0 = Mat4::identity() * 10.0;
+        let mut f =
+            AltitudeFilter::new(model(), State::new(0.0, 1.0, 0.0, 0.0), p0, 0.0, None).unwrap();
+        assert_eq!(f.advance(5.0).unwrap(), 0.0);
+        assert_eq!(f.estimate().x[0], 0.0);
+        assert_relative_eq!(f.advance(7.0).unwrap(), 2.0);
+        assert_relative_eq!(f.estimate().x[0], 2.0);
+        assert!(f.advance(6.0).is_err());
+    }
+
+    #[test]
+    fn baro_row_carries_scale_and_bias() {
+        assert_eq!(
+            observation_row(SensorKind::Baro, 0.02),
+            State::new(1.02, 0.0, 0.0, 1.0)
+        );
+        let bad = AltitudeFilter::new(model(), State::zeros(), Mat4::identity(), -1.0, None);
+        assert!(bad.is_err());
+    }
+}

@@ -1,0 +1,340 @@
+//! All run parameters in one serde structure: the library, the CLI (`--params FILE`) and the
+//! dashboard's sliders share this JSON shape.
+//!
+//! JSON is camel-case; every field is optional on input (a missing field takes the paper's
+//! value, [`Params::default`]); an unknown field is an error naming it. `sensors` is what the
+//! simulated sensors really do, `filter` what the filter assumes; they are equal by default.
+//!
+//! ```
+//! let p = altfuse::params::Params::from_json(r#"{"filter": {"jerkPsd": 1e-3}}"#).unwrap();
+//! assert_eq!(p.filter.jerk_psd, 1e-3);
+//! assert_eq!(p.filter.x0, [2001.0, 1.0, 0.01, 0.0]); // the paper's X̂(0)
+//! assert!(altfuse::params::Params::from_json(r#"{"filter": {"jerkPSD": 1}}"#).is_err());
+//! ```
+
+use crate::atmosphere::{GravityModel, ReferencePlane};
+use crate::error::{check_finite, check_positive, Error, Result};
+use crate::model::{BiasProcess, Mat4, ProcessModel, State};
+use serde::{Deserialize, Serialize};
+
+/// Largest number of samples one simulation may have (memory guard: ~1 KB a sample).
+pub const MAX_SAMPLES: usize = 2_000_001;
+
+/// Every parameter of a run.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, rename_all = "camelCase", deny_unknown_fields)]
+pub struct Params {
+    /// Time base, seed and true trajectory.
+    pub scenario: Scenario,
+    /// What the simulated sensors really do.
+    pub sensors: SensorParams,
+    /// What the filter assumes.
+    pub filter: FilterParams,
+    /// Barometric reference plane and gravity model.
+    pub atmosphere: AtmosphereParams,
+}
+
+/// The simulated experiment (`SPEC.md` §6): `h(t) = base + amplitude·sin(ω·t)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, rename_all = "camelCase", deny_unknown_fields)]
+pub struct Scenario {
+    /// Length of the run (s). Default 200.
+    pub duration: f64,
+    /// Sampling interval T (s). Default 0.1 (2001 samples).
+    pub dt: f64,
+    /// Random seed; the same seed gives the same run everywhere. Default 1.
+    pub seed: u64,
+    /// Metrics marked "after settling" use samples with t ≥ settle (s). Default 50.
+    pub settle: f64,
+    /// Mean true altitude (m). Default 500.
+    pub base_altitude: f64,
+    /// Amplitude of the true altitude's oscillation (m). Default 10.
+    pub amplitude: f64,
+    /// Angular frequency ω of the oscillation (rad/s). Default 0.1.
+    pub omega: f64,
+}
+
+impl Default for Scenario {
+    fn default() -> Self {
+        Scenario {
+            duration: 200.0,
+            dt: 0.1,
+            seed: 1,
+            settle: 50.0,
+            base_altitude: 500.0,
+            amplitude: 10.0,
+            omega: 0.1,
+        }
+    }
+}
+
+/// The true behaviour of the simulated sensors (eqs. 16–17).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, rename_all = "camelCase", deny_unknown_fields)]
+pub struct SensorParams {
+    /// GPS noise variances of receivers 1 and 2 (m²). Default [100, 100].
+    pub gps_var: [f64; 2],
+    /// Barometer white-noise variance σ_ap² (m²). Default 255.
+    pub baro_var: f64,
+    /// Accelerometer noise variance σ_g² ((m/s²)²). Default 0.01.
+    pub accel_var: f64,
+    /// Baro bias steady-state variance σ_b² (m²). Default 25.
+    pub bias_var: f64,
+    /// Baro bias correlation time τ_b (s); `null` makes the bias a random walk. Default 60.
+    pub bias_tau: Option<f64>,
+    /// Random-walk variance growth of the bias (m²/s), used when `biasTau` is null.
+    /// Default 2·25/60, the Gauss–Markov default's short-term rate.
+    pub bias_walk_psd: f64,
+    /// Baro scale-factor error λ (dimensionless). Default 0.
+    pub baro_scale: f64,
+}
+
+impl Default for SensorParams {
+    fn default() -> Self {
+        SensorParams {
+            gps_var: [100.0, 100.0],
+            baro_var: 255.0,
+            accel_var: 0.01,
+            bias_var: 25.0,
+            bias_tau: Some(60.0),
+            bias_walk_psd: 2.0 * 25.0 / 60.0,
+            baro_scale: 0.0,
+        }
+    }
+}
+
+/// What the filter assumes (eqs. 24–26).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, rename_all = "camelCase", deny_unknown_fields)]
+pub struct FilterParams {
+    /// Assumed GPS noise variances (m²). Default [100, 100].
+    pub gps_var: [f64; 2],
+    /// Assumed baro noise variance (m²). Default 255.
+    pub baro_var: f64,
+    /// Assumed accelerometer noise variance ((m/s²)²). Default 0.01.
+    pub accel_var: f64,
+    /// Assumed bias steady-state variance (m²). Default 25.
+    pub bias_var: f64,
+    /// Assumed bias correlation time (s); `null` = random walk. Default 60.
+    pub bias_tau: Option<f64>,
+    /// Assumed bias random-walk variance growth (m²/s), used when `biasTau` is null.
+    pub bias_walk_psd: f64,
+    /// Jerk spectral density q_a (m²/s⁵). Default 1e-4.
+    pub jerk_psd: f64,
+    /// Assumed baro scale-factor error λ̂. Default 0.
+    pub baro_scale: f64,
+    /// Initial state X̂(0) = [h (m), v (m/s), a (m/s²), b (m)]. Default [2001, 1, 0.01, 0].
+    pub x0: [f64; 4],
+    /// Diagonal of P(0) (m², (m/s)², (m/s²)², m²). Default [10, 10, 10, 10].
+    pub p0: [f64; 4],
+    /// Innovation gate in standard deviations; `null` = no gating (the paper). Default null.
+    pub gate_sigma: Option<f64>,
+}
+
+impl Default for FilterParams {
+    fn default() -> Self {
+        FilterParams {
+            gps_var: [100.0, 100.0],
+            baro_var: 255.0,
+            accel_var: 0.01,
+            bias_var: 25.0,
+            bias_tau: Some(60.0),
+            bias_walk_psd: 2.0 * 25.0 / 60.0,
+            jerk_psd: 1e-4,
+            baro_scale: 0.0,
+            x0: [2001.0, 1.0, 0.01, 0.0],
+            p0: [10.0, 10.0, 10.0, 10.0],
+            gate_sigma: None,
+        }
+    }
+}
+
+/// The barometric reference plane and the gravity model (`SPEC.md` §1).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, rename_all = "camelCase", deny_unknown_fields)]
+pub struct AtmosphereParams {
+    /// Plane the baro altitude is measured from (eq. 10). Default the standard plane.
+    pub reference: ReferencePlane,
+    /// `"constant"` (the paper) or `"inverseSquare"` (eq. 11). Default constant.
+    pub gravity: GravityModel,
+}
+
+impl Params {
+    /// Parses parameter JSON; missing fields take defaults, unknown fields are errors.
+    pub fn from_json(text: &str) -> Result<Params> {
+        let p: Params = serde_json::from_str(text).map_err(|e| Error::Params(e.to_string()))?;
+        Ok(p)
+    }
+
+    /// Pretty-printed JSON of every parameter.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_else(|e| format!("{{\"error\": \"{e}\"}}"))
+    }
+
+    /// Number of samples of the run: t_k = k·dt for k = 0..=duration/dt.
+    pub fn samples(&self) -> usize {
+        ((self.scenario.duration / self.scenario.dt) + 1e-9).floor() as usize + 1
+    }
+
+    /// Checks every field; the error names the first invalid one by its JSON path.
+    pub fn validate(&self) -> Result<()> {
+        let s = &self.scenario;
+        check_positive("scenario.duration", s.duration)?;
+        check_positive("scenario.dt", s.dt)?;
+        if s.dt > s.duration {
+            return Err(Error::param(
+                "scenario.dt",
+                s.dt,
+                "must not exceed scenario.duration",
+            ));
+        }
+        let n = self.samples();
+        if n > MAX_SAMPLES {
+            return Err(Error::param(
+                "scenario.duration",
+                s.duration,
+                format!(
+                    "with dt = {} this is {n} samples; at most {MAX_SAMPLES} are allowed",
+                    s.dt
+                ),
+            ));
+        }
+        check_finite("scenario.settle", s.settle)?;
+        check_finite("scenario.baseAltitude", s.base_altitude)?;
+        check_finite("scenario.amplitude", s.amplitude)?;
+        check_finite("scenario.omega", s.omega)?;
+        let se = &self.sensors;
+        check_positive("sensors.gpsVar[0]", se.gps_var[0])?;
+        check_positive("sensors.gpsVar[1]", se.gps_var[1])?;
+        check_positive("sensors.baroVar", se.baro_var)?;
+        check_positive("sensors.accelVar", se.accel_var)?;
+        self.sensor_bias()?;
+        check_finite("sensors.baroScale", se.baro_scale)?;
+        if se.baro_scale <= -1.0 {
+            return Err(Error::param(
+                "sensors.baroScale",
+                se.baro_scale,
+                "must be greater than −1",
+            ));
+        }
+        let f = &self.filter;
+        check_positive("filter.gpsVar[0]", f.gps_var[0])?;
+        check_positive("filter.gpsVar[1]", f.gps_var[1])?;
+        check_positive("filter.baroVar", f.baro_var)?;
+        check_positive("filter.accelVar", f.accel_var)?;
+        check_positive("filter.jerkPsd", f.jerk_psd)?;
+        self.process_model()?;
+        check_finite("filter.baroScale", f.baro_scale)?;
+        for (i, v) in f.x0.iter().enumerate() {
+            check_finite(&format!("filter.x0[{i}]"), *v)?;
+        }
+        for (i, v) in f.p0.iter().enumerate() {
+            check_positive(&format!("filter.p0[{i}]"), *v)?;
+        }
+        if let Some(g) = f.gate_sigma {
+            check_positive("filter.gateSigma", g)?;
+        }
+        self.atmosphere.reference.validate()?;
+        Ok(())
+    }
+
+    /// The true bias process of the simulated barometer.
+    pub fn sensor_bias(&self) -> Result<BiasProcess> {
+        let s = &self.sensors;
+        BiasProcess::from_fields("sensors", s.bias_var, s.bias_tau, s.bias_walk_psd)
+    }
+
+    /// The filter's process model.
+    pub fn process_model(&self) -> Result<ProcessModel> {
+        let f = &self.filter;
+        Ok(ProcessModel {
+            jerk_psd: check_positive("filter.jerkPsd", f.jerk_psd)?,
+            bias: BiasProcess::from_fields("filter", f.bias_var, f.bias_tau, f.bias_walk_psd)?,
+        })
+    }
+
+    /// The filter's initial state X̂(0) and covariance P(0) = diag(p0).
+    pub fn initial(&self) -> (State, Mat4) {
+        let f = &self.filter;
+        (State::from(f.x0), Mat4::from_diagonal(&State::from(f.p0)))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_the_papers_values() {
+        let p = Params::default();
+        assert_eq!(p.samples(), 2001);
+        assert_eq!(p.sensors.gps_var, [100.0, 100.0]);
+        assert_eq!(p.sensors.baro_var, 255.0);
+        assert_eq!(p.sensors.accel_var, 0.01);
+        assert_eq!(p.sensors.bias_var, 25.0);
+        assert_eq!(p.filter.p0, [10.0; 4]);
+        assert_eq!(p.filter.x0, [2001.0, 1.0, 0.01, 0.0]);
+        assert_eq!(p.filter.gate_sigma, None);
+        p.validate().unwrap();
+    }
+
+    #[test]
+    fn json_round_trips_and_uses_the_issue_shape() {
+        let p = Params::default();
+        let text = p.to_json();
+        assert!(
+            text.contains("\"gpsVar\"")
+                && text.contains("\"jerkPsd\"")
+                && text.contains("\"gateSigma\": null")
+        );
+        assert_eq!(Params::from_json(&text).unwrap(), p);
+        assert_eq!(Params::from_json("{}").unwrap(), p);
+    }
+
+    #[test]
+    fn unknown_fields_are_named() {
+        let e = Params::from_json(r#"{"sensors": {"gpsVariance": [1, 2]}}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("gpsVariance"), "{e}");
+        let e = Params::from_json(r#"{"scenery": {}}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("scenery"), "{e}");
+    }
+
+    #[test]
+    fn invalid_values_name_their_field() {
+        let cases = [
+            (r#"{"scenario": {"dt": 0}}"#, "scenario.dt"),
+            (r#"{"scenario": {"dt": -0.1}}"#, "scenario.dt"),
+            (r#"{"sensors": {"gpsVar": [100, -1]}}"#, "sensors.gpsVar[1]"),
+            (r#"{"filter": {"baroVar": 0}}"#, "filter.baroVar"),
+            (r#"{"filter": {"p0": [10, 10, 0, 10]}}"#, "filter.p0[2]"),
+            (r#"{"filter": {"biasTau": 0}}"#, "filter.biasTau"),
+            (r#"{"filter": {"gateSigma": -3}}"#, "filter.gateSigma"),
+            (
+                r#"{"scenario": {"duration": 1e9, "dt": 0.001}}"#,
+                "scenario.duration",
+            ),
+        ];
+        for (json, name) in cases {
+            let e = Params::from_json(json)
+                .unwrap()
+                .validate()
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(name), "{json}: {e}");
+        }
+    }
+
+    #[test]
+    fn null_bias_tau_selects_random_walk() {
+        let p = Params::from_json(r#"{"filter": {"biasTau": null}}"#).unwrap();
+        assert_eq!(p.filter.bias_tau, None);
+        assert!(matches!(
+            p.process_model().unwrap().bias,
+            BiasProcess::RandomWalk { .. }
+        ));
+    }
+}
