@@ -44,7 +44,7 @@ fn io_err(e: impl std::fmt::Display) -> Error {
     Error::input("output", None, None, format!("could not write: {e}"))
 }
 
-/// Writes `run` as CSV with [`SIMULATION_COLUMNS`], one row per sample.
+/// Writes `run` as CSV (an empty cell where a sensor gave no reading) with [`SIMULATION_COLUMNS`], one row per sample.
 pub fn write_simulation_csv<W: Write>(run: &Run, out: W) -> Result<()> {
     let mut w = csv::Writer::from_writer(out);
     w.write_record(SIMULATION_COLUMNS).map_err(io_err)?;
@@ -53,37 +53,23 @@ pub fn write_simulation_csv<W: Write>(run: &Run, out: W) -> Result<()> {
         let f = &run.output.filtered[i];
         let sm = &run.output.smoothed[i];
         let inn = &run.output.innovations[i];
-        let values: [f64; SIMULATION_COLUMNS.len()] = [
-            s.t,
-            s.truth[0],
-            s.truth[1],
-            s.truth[2],
-            s.truth[3],
-            s.gps[0],
-            s.gps[1],
-            s.baro,
-            s.accel,
-            f.x[0],
-            f.x[1],
-            f.x[2],
-            f.x[3],
-            f.var[0],
-            f.var[1],
-            f.var[2],
-            f.var[3],
-            s.baro_pressure,
-            sm.x[0],
-            sm.x[1],
-            sm.x[2],
-            sm.x[3],
-            sm.var[0],
-            inn[0].nis,
-            inn[1].nis,
-            inn[2].nis,
-            inn[3].nis,
+        let nis = |j: usize| inn[j].map(|i| i.nis);
+        #[rustfmt::skip]
+        let values: [Option<f64>; SIMULATION_COLUMNS.len()] = [
+            Some(s.t), Some(s.truth[0]), Some(s.truth[1]), Some(s.truth[2]), Some(s.truth[3]),
+            s.gps[0], s.gps[1], s.baro, s.accel,
+            Some(f.x[0]), Some(f.x[1]), Some(f.x[2]), Some(f.x[3]),
+            Some(f.var[0]), Some(f.var[1]), Some(f.var[2]), Some(f.var[3]), s.baro_pressure,
+            Some(sm.x[0]), Some(sm.x[1]), Some(sm.x[2]), Some(sm.x[3]), Some(sm.var[0]),
+            nis(0), nis(1), nis(2), nis(3),
         ];
         row.clear();
-        row.extend(values.iter().map(f64::to_string));
+        // A missing reading is an empty cell.
+        row.extend(
+            values
+                .iter()
+                .map(|v| v.map_or_else(String::new, |v| v.to_string())),
+        );
         w.write_record(&row).map_err(io_err)?;
     }
     w.flush().map_err(io_err)?;

@@ -22,8 +22,8 @@
 //! let run = altfuse::simulation::simulate(&altfuse::params::Params::default()).unwrap();
 //! // After 50 s the fused altitude beats every sensor alone.
 //! let r = run.metrics.rmse;
-//! assert!(r.estimate.after_settle < r.gps_mean.after_settle);
-//! assert!(r.estimate.after_settle < r.baro.after_settle);
+//! assert!(r.estimate.after_settle < r.gps_mean.unwrap().after_settle);
+//! assert!(r.estimate.after_settle < r.baro.unwrap().after_settle);
 //! ```
 
 pub mod airdata;

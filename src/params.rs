@@ -87,6 +87,131 @@ pub struct SensorParams {
     pub bias_walk_psd: f64,
     /// Baro scale-factor error λ (dimensionless). Default 0.
     pub baro_scale: f64,
+    /// Which sensors are fitted (a switched-off sensor reports nothing). Default all on.
+    pub enabled: SensorSwitches,
+    /// A fault injected on one sensor. Default none.
+    pub fault: Fault,
+}
+
+/// One switch per simulated sensor.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default, rename_all = "camelCase", deny_unknown_fields)]
+pub struct SensorSwitches {
+    /// GPS receiver 1.
+    pub gps1: bool,
+    /// GPS receiver 2.
+    pub gps2: bool,
+    /// Barometer.
+    pub baro: bool,
+    /// Accelerometer.
+    pub accel: bool,
+}
+
+impl Default for SensorSwitches {
+    fn default() -> Self {
+        SensorSwitches {
+            gps1: true,
+            gps2: true,
+            baro: true,
+            accel: true,
+        }
+    }
+}
+
+impl SensorSwitches {
+    /// The switches in update order gps1, gps2, baro, accel.
+    pub fn as_array(&self) -> [bool; 4] {
+        [self.gps1, self.gps2, self.baro, self.accel]
+    }
+}
+
+/// Which simulated sensor a fault hits.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum FaultSensor {
+    /// GPS receiver 1.
+    #[default]
+    Gps1,
+    /// GPS receiver 2.
+    Gps2,
+    /// Barometer.
+    Baro,
+    /// Accelerometer.
+    Accel,
+}
+
+impl FaultSensor {
+    /// Index in update order gps1, gps2, baro, accel.
+    pub fn index(self) -> usize {
+        match self {
+            FaultSensor::Gps1 => 0,
+            FaultSensor::Gps2 => 1,
+            FaultSensor::Baro => 2,
+            FaultSensor::Accel => 3,
+        }
+    }
+}
+
+/// The shape of an injected fault.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum FaultKind {
+    /// No fault.
+    #[default]
+    None,
+    /// The reading jumps by `magnitude` during the window.
+    Step,
+    /// The reading drifts linearly from 0 to `magnitude` across the window.
+    Ramp,
+    /// The sensor reports nothing during the window.
+    Dropout,
+}
+
+/// A fault on one sensor over the window [start, end) s.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, rename_all = "camelCase", deny_unknown_fields)]
+pub struct Fault {
+    /// Which sensor.
+    pub sensor: FaultSensor,
+    /// Step, ramp, dropout or none.
+    pub kind: FaultKind,
+    /// Window start (s). Default 100.
+    pub start: f64,
+    /// Window end (s). Default 130.
+    pub end: f64,
+    /// Size of a step or the end value of a ramp (m, or m/s² for the accelerometer). Default 50.
+    pub magnitude: f64,
+}
+
+impl Default for Fault {
+    fn default() -> Self {
+        Fault {
+            sensor: FaultSensor::Gps1,
+            kind: FaultKind::None,
+            start: 100.0,
+            end: 130.0,
+            magnitude: 50.0,
+        }
+    }
+}
+
+impl Fault {
+    /// The fault's effect on `sensor` at time `t`: `None` = dropout, `Some(offset)` otherwise.
+    pub fn offset(&self, sensor: usize, t: f64) -> Option<f64> {
+        if self.kind == FaultKind::None
+            || sensor != self.sensor.index()
+            || t < self.start
+            || t >= self.end
+        {
+            return Some(0.0);
+        }
+        match self.kind {
+            FaultKind::None => Some(0.0),
+            FaultKind::Step => Some(self.magnitude),
+            FaultKind::Ramp => Some(self.magnitude * (t - self.start) / (self.end - self.start)),
+            FaultKind::Dropout => None,
+        }
+    }
 }
 
 impl Default for SensorParams {
@@ -99,6 +224,8 @@ impl Default for SensorParams {
             bias_tau: Some(60.0),
             bias_walk_psd: 2.0 * 25.0 / 60.0,
             baro_scale: 0.0,
+            enabled: SensorSwitches::default(),
+            fault: Fault::default(),
         }
     }
 }

@@ -27,43 +27,41 @@ pub struct Sample {
     pub t: f64,
     /// True [h (m), v (m/s), a (m/s²), baro bias b (m)].
     pub truth: [f64; 4],
-    /// GPS altitudes of receivers 1 and 2 (m).
-    pub gps: [f64; 2],
+    /// GPS altitudes of receivers 1 and 2 (m); `None` when the receiver is off or dropped out.
+    pub gps: [Option<f64>; 2],
     /// Barometric altitude (m) converted from the reported pressure.
-    pub baro: f64,
+    pub baro: Option<f64>,
     /// The pressure the barometer reported (Pa).
-    pub baro_pressure: f64,
+    pub baro_pressure: Option<f64>,
     /// Measured vertical acceleration (m/s²).
-    pub accel: f64,
+    pub accel: Option<f64>,
 }
 
 impl Sample {
-    /// The scalar measurements of this sample in update order, with the variances the filter
-    /// assumes.
-    pub fn measurements(&self, p: &Params) -> [Measurement; 4] {
+    /// The readings in update order gps1, gps2, baro, accel.
+    pub fn readings(&self) -> [Option<f64>; 4] {
+        [self.gps[0], self.gps[1], self.baro, self.accel]
+    }
+
+    /// The scalar measurements of this sample in update order (`None` for a missing reading),
+    /// with the variances the filter assumes.
+    pub fn measurements(&self, p: &Params) -> [Option<Measurement>; 4] {
         let f = &p.filter;
-        [
-            Measurement {
-                kind: SensorKind::Gps,
-                z: self.gps[0],
-                r: f.gps_var[0],
-            },
-            Measurement {
-                kind: SensorKind::Gps,
-                z: self.gps[1],
-                r: f.gps_var[1],
-            },
-            Measurement {
-                kind: SensorKind::Baro,
-                z: self.baro,
-                r: f.baro_var,
-            },
-            Measurement {
-                kind: SensorKind::Accel,
-                z: self.accel,
-                r: f.accel_var,
-            },
-        ]
+        let kinds = [
+            SensorKind::Gps,
+            SensorKind::Gps,
+            SensorKind::Baro,
+            SensorKind::Accel,
+        ];
+        let r = [f.gps_var[0], f.gps_var[1], f.baro_var, f.accel_var];
+        let z = self.readings();
+        std::array::from_fn(|i| {
+            z[i].map(|z| Measurement {
+                kind: kinds[i],
+                z,
+                r: r[i],
+            })
+        })
     }
 }
 
@@ -92,8 +90,12 @@ pub struct FilterRun {
     pub filtered: Vec<Summary>,
     /// Rauch–Tung–Striebel smoothed estimate at each sample.
     pub smoothed: Vec<Summary>,
-    /// Innovation of each sensor at each sample, in [`SENSOR_NAMES`] order.
-    pub innovations: Vec<[Innovation; 4]>,
+    /// Innovation of each sensor at each sample, in [`SENSOR_NAMES`] order (`None` where the
+    /// sensor gave no reading).
+    pub innovations: Vec<[Option<Innovation>; 4]>,
+    /// Normalised estimation error squared `eᵀP⁻¹e` of the filtered state against the samples'
+    /// truth (χ²(4) for a consistent filter).
+    pub nees: Vec<f64>,
 }
 
 /// A whole simulated run.
@@ -127,28 +129,28 @@ pub struct RmseTable {
     pub estimate: Rmse,
     /// The smoother's estimate.
     pub smoothed: Rmse,
-    /// GPS receiver 1 alone.
-    pub gps1: Rmse,
+    /// GPS receiver 1 alone (None when it gave no reading).
+    pub gps1: Option<Rmse>,
     /// GPS receiver 2 alone.
-    pub gps2: Rmse,
+    pub gps2: Option<Rmse>,
     /// The barometer alone (bias included).
-    pub baro: Rmse,
-    /// The plain average of the two GPS receivers.
-    pub gps_mean: Rmse,
+    pub baro: Option<Rmse>,
+    /// The plain average of the two GPS receivers (where both report).
+    pub gps_mean: Option<Rmse>,
 }
 
-/// Mean NIS of each sensor (1 for a consistent filter).
+/// Mean NIS of each sensor (1 for a consistent filter); None for a sensor that gave no reading.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(rename_all = "camelCase")]
 pub struct NisTable {
     /// GPS 1.
-    pub gps1: f64,
+    pub gps1: Option<f64>,
     /// GPS 2.
-    pub gps2: f64,
+    pub gps2: Option<f64>,
     /// Barometer.
-    pub baro: f64,
+    pub baro: Option<f64>,
     /// Accelerometer.
-    pub accel: f64,
+    pub accel: Option<f64>,
 }
 
 /// Summary metrics of a run.
@@ -167,6 +169,10 @@ pub struct Metrics {
     pub convergence_time: Option<f64>,
     /// Largest |h − ĥ| after settling (m).
     pub max_abs_error_after_settle: f64,
+    /// Mean NEES of the filtered state over the run (4 for a consistent filter).
+    pub mean_nees: f64,
+    /// Number of measurements the innovation gate rejected.
+    pub rejected: usize,
     /// Filter's σ_h at the end of the run (m).
     pub final_sigma_h: f64,
 }
@@ -192,6 +198,7 @@ pub fn generate(p: &Params) -> Result<Vec<Sample>> {
         Noise::new(seed, 3),
     );
     let mut accel = Accelerometer::new(se.accel_var, Noise::new(seed, 4));
+    let on = se.enabled.as_array();
     let plane = p.atmosphere.reference;
     let gravity: GravityModel = p.atmosphere.gravity;
     let n = p.samples();
@@ -205,17 +212,32 @@ pub fn generate(p: &Params) -> Result<Vec<Sample>> {
         if k > 0 {
             baro.step(s.dt);
         }
-        let g = [gps[0].read(h), gps[1].read(h)];
-        let indicated = baro.read(h);
-        let pressure = plane.pressure_at(gravity.geopotential(indicated))?;
-        let baro_alt = gravity.geometric(plane.altitude(pressure)?);
+        // Every sensor draws its noise at every sample, so switching one off or a dropout
+        // leaves the other samples' noise unchanged.
+        let raw = [gps[0].read(h), gps[1].read(h), baro.read(h), accel.read(a)];
+        let reading = |i: usize| -> Option<f64> {
+            if !on[i] {
+                return None;
+            }
+            se.fault.offset(i, t).map(|off| raw[i] + off)
+        };
+        let (baro_alt, baro_pressure) = match reading(2) {
+            Some(indicated) => {
+                let pressure = plane.pressure_at(gravity.geopotential(indicated))?;
+                (
+                    Some(gravity.geometric(plane.altitude(pressure)?)),
+                    Some(pressure),
+                )
+            }
+            None => (None, None),
+        };
         out.push(Sample {
             t,
             truth: [h, v, a, baro.bias()],
-            gps: g,
+            gps: [reading(0), reading(1)],
             baro: baro_alt,
-            baro_pressure: pressure,
-            accel: accel.read(a),
+            baro_pressure,
+            accel: reading(3),
         });
     }
     Ok(out)
@@ -235,46 +257,67 @@ pub fn run_filter(p: &Params, samples: &[Sample]) -> Result<FilterRun> {
     let mut posts = Vec::with_capacity(n);
     let mut dts = Vec::with_capacity(n);
     let mut innovations = Vec::with_capacity(n);
+    let mut nees = Vec::with_capacity(n);
     for s in samples {
         dts.push(filter.advance(s.t)?);
         priors.push(*filter.estimate());
-        let m = s.measurements(p);
-        let inn = [
-            filter.fuse(&m[0])?,
-            filter.fuse(&m[1])?,
-            filter.fuse(&m[2])?,
-            filter.fuse(&m[3])?,
-        ];
+        let mut inn = [None; 4];
+        for (slot, m) in inn.iter_mut().zip(s.measurements(p)) {
+            if let Some(m) = m {
+                *slot = Some(filter.fuse(&m)?);
+            }
+        }
         innovations.push(inn);
-        posts.push(*filter.estimate());
+        let post = *filter.estimate();
+        nees.push(normalised_error(&post, &s.truth)?);
+        posts.push(post);
     }
     let smoothed = rts_smooth(&priors, &posts, |k| model.f(dts[k]))?;
     Ok(FilterRun {
         filtered: posts.iter().map(Summary::from).collect(),
         smoothed: smoothed.iter().map(Summary::from).collect(),
         innovations,
+        nees,
     })
 }
 
-fn rmse(samples: &[Sample], settle: f64, err: impl Fn(usize, &Sample) -> f64) -> Rmse {
-    let (mut all, mut late, mut n_late) = (0.0, 0.0, 0usize);
+/// `eᵀP⁻¹e` with `e = x̂ − truth`.
+fn normalised_error(est: &Estimate<NX>, truth: &[f64; 4]) -> Result<f64> {
+    let e = est.x - crate::model::State::from(*truth);
+    let chol = nalgebra::Cholesky::new(est.p).ok_or_else(|| {
+        Error::NotPositiveDefinite("the filter covariance (computing NEES)".into())
+    })?;
+    Ok(e.dot(&chol.solve(&e)))
+}
+
+/// RMSE over the samples where `err` has a value; None if it never has.
+fn rmse(
+    samples: &[Sample],
+    settle: f64,
+    err: impl Fn(usize, &Sample) -> Option<f64>,
+) -> Option<Rmse> {
+    let (mut all, mut n_all, mut late, mut n_late) = (0.0, 0usize, 0.0, 0usize);
     for (i, s) in samples.iter().enumerate() {
-        let e = err(i, s);
+        let Some(e) = err(i, s) else { continue };
         all += e * e;
+        n_all += 1;
         if s.t >= settle {
             late += e * e;
             n_late += 1;
         }
     }
-    let overall = (all / samples.len().max(1) as f64).sqrt();
-    Rmse {
+    if n_all == 0 {
+        return None;
+    }
+    let overall = (all / n_all as f64).sqrt();
+    Some(Rmse {
         overall,
         after_settle: if n_late > 0 {
             (late / n_late as f64).sqrt()
         } else {
             overall
         },
-    }
+    })
 }
 
 /// Computes the summary metrics of a filtered run against its truth.
@@ -282,18 +325,36 @@ pub fn metrics(p: &Params, samples: &[Sample], out: &FilterRun) -> Metrics {
     let settle = p.scenario.settle;
     let f = &out.filtered;
     let sm = &out.smoothed;
+    let zero = Rmse {
+        overall: 0.0,
+        after_settle: 0.0,
+    };
     let rmse = RmseTable {
-        estimate: rmse(samples, settle, |i, s| f[i].x[0] - s.truth[0]),
-        smoothed: rmse(samples, settle, |i, s| sm[i].x[0] - s.truth[0]),
-        gps1: rmse(samples, settle, |_, s| s.gps[0] - s.truth[0]),
-        gps2: rmse(samples, settle, |_, s| s.gps[1] - s.truth[0]),
-        baro: rmse(samples, settle, |_, s| s.baro - s.truth[0]),
+        estimate: rmse(samples, settle, |i, s| Some(f[i].x[0] - s.truth[0])).unwrap_or(zero),
+        smoothed: rmse(samples, settle, |i, s| Some(sm[i].x[0] - s.truth[0])).unwrap_or(zero),
+        gps1: rmse(samples, settle, |_, s| s.gps[0].map(|z| z - s.truth[0])),
+        gps2: rmse(samples, settle, |_, s| s.gps[1].map(|z| z - s.truth[0])),
+        baro: rmse(samples, settle, |_, s| s.baro.map(|z| z - s.truth[0])),
         gps_mean: rmse(samples, settle, |_, s| {
-            0.5 * (s.gps[0] + s.gps[1]) - s.truth[0]
+            Some(0.5 * (s.gps[0]? + s.gps[1]?) - s.truth[0])
         }),
     };
-    let n = out.innovations.len().max(1) as f64;
-    let nis = |j: usize| out.innovations.iter().map(|inn| inn[j].nis).sum::<f64>() / n;
+    let nis = |j: usize| {
+        let (sum, n) = out
+            .innovations
+            .iter()
+            .filter_map(|inn| inn[j])
+            .fold((0.0, 0usize), |(s, n), i| (s + i.nis, n + 1));
+        (n > 0).then(|| sum / n as f64)
+    };
+    let rejected = out
+        .innovations
+        .iter()
+        .flatten()
+        .flatten()
+        .filter(|i| !i.accepted)
+        .count();
+    let mean_nees = out.nees.iter().sum::<f64>() / out.nees.len().max(1) as f64;
     let mut convergence_time = None;
     for (i, s) in samples.iter().enumerate().rev() {
         if (f[i].x[0] - s.truth[0]).abs() >= CONVERGENCE_BAND {
@@ -318,6 +379,8 @@ pub fn metrics(p: &Params, samples: &[Sample], out: &FilterRun) -> Metrics {
         },
         convergence_time,
         max_abs_error_after_settle,
+        mean_nees,
+        rejected,
         final_sigma_h: f.last().map_or(0.0, |e| e.var[0].sqrt()),
     }
 }
@@ -358,9 +421,69 @@ mod tests {
         p.sensors.baro_scale = 0.01;
         for s in generate(&p).unwrap().iter().step_by(97) {
             let expect = 1.01 * s.truth[0] + s.truth[3];
-            assert!((s.baro - expect).abs() < 1e-6, "{} vs {}", s.baro, expect);
-            assert!(s.baro_pressure > 90_000.0 && s.baro_pressure < 101_325.0);
+            let (baro, pressure) = (s.baro.unwrap(), s.baro_pressure.unwrap());
+            assert!((baro - expect).abs() < 1e-6, "{baro} vs {expect}");
+            assert!(pressure > 90_000.0 && pressure < 101_325.0);
         }
+    }
+
+    #[test]
+    fn switched_off_and_dropped_out_sensors_report_nothing() {
+        let mut p = Params::default();
+        p.sensors.enabled.gps2 = false;
+        p.sensors.fault = crate::params::Fault {
+            sensor: crate::params::FaultSensor::Baro,
+            kind: crate::params::FaultKind::Dropout,
+            start: 10.0,
+            end: 20.0,
+            magnitude: 0.0,
+        };
+        let run = simulate(&p).unwrap();
+        assert!(run.samples.iter().all(|s| s.gps[1].is_none()));
+        assert!(run
+            .samples
+            .iter()
+            .all(|s| s.baro.is_none() == (s.t >= 10.0 && s.t < 20.0)));
+        assert_eq!(run.metrics.rmse.gps2, None);
+        assert_eq!(run.metrics.mean_nis.gps2, None);
+        assert!(run.output.innovations.iter().all(|i| i[1].is_none()));
+        // GPS 1's noise is the same as with every sensor on.
+        let full = simulate(&Params::default()).unwrap();
+        assert_eq!(full.samples[500].gps[0], run.samples[500].gps[0]);
+    }
+
+    #[test]
+    fn step_fault_is_caught_by_the_gate_and_not_without_it() {
+        let mut p = Params::default();
+        p.filter.x0 = [500.0, 1.0, 0.0, 0.0];
+        p.sensors.fault = crate::params::Fault {
+            sensor: crate::params::FaultSensor::Gps1,
+            kind: crate::params::FaultKind::Step,
+            start: 100.0,
+            end: 150.0,
+            magnitude: 200.0,
+        };
+        let ungated = simulate(&p).unwrap().metrics;
+        p.filter.gate_sigma = Some(5.0);
+        let gated = simulate(&p).unwrap().metrics;
+        assert!(gated.rejected > 400, "rejected {}", gated.rejected);
+        assert_eq!(ungated.rejected, 0);
+        assert!(gated.rmse.estimate.after_settle < 0.5 * ungated.rmse.estimate.after_settle);
+    }
+
+    #[test]
+    fn ramp_fault_grows_linearly() {
+        let f = crate::params::Fault {
+            sensor: crate::params::FaultSensor::Accel,
+            kind: crate::params::FaultKind::Ramp,
+            start: 10.0,
+            end: 20.0,
+            magnitude: 4.0,
+        };
+        assert_eq!(f.offset(3, 15.0), Some(2.0));
+        assert_eq!(f.offset(3, 9.9), Some(0.0));
+        assert_eq!(f.offset(3, 20.0), Some(0.0));
+        assert_eq!(f.offset(0, 15.0), Some(0.0));
     }
 
     #[test]

@@ -23,10 +23,10 @@ fn check_case(name: &str) {
         .map(|k| Sample {
             t: input["t"][k],
             truth: [0.0; 4],
-            gps: [input["gps1"][k], input["gps2"][k]],
-            baro: input["baro"][k],
-            baro_pressure: 0.0,
-            accel: input["accel"][k],
+            gps: [Some(input["gps1"][k]), Some(input["gps2"][k])],
+            baro: Some(input["baro"][k]),
+            baro_pressure: None,
+            accel: Some(input["accel"][k]),
         })
         .collect();
     let out = run_filter(&params, &samples).unwrap();

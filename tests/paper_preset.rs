@@ -26,18 +26,24 @@ fn fused_estimate_beats_every_sensor_after_fifty_seconds() {
     let m = simulate(&Params::default()).unwrap().metrics;
     let r = m.rmse;
     let fused = r.estimate.after_settle;
-    assert!(
-        fused < 0.5 * r.gps_mean.after_settle,
-        "{fused} vs gps mean {}",
-        r.gps_mean.after_settle
+    let (gps1, gps2, baro, gps_mean) = (
+        r.gps1.unwrap(),
+        r.gps2.unwrap(),
+        r.baro.unwrap(),
+        r.gps_mean.unwrap(),
     );
-    assert!(fused < 0.2 * r.gps1.after_settle);
-    assert!(fused < 0.2 * r.gps2.after_settle);
-    assert!(fused < 0.2 * r.baro.after_settle);
+    assert!(
+        fused < 0.5 * gps_mean.after_settle,
+        "{fused} vs gps mean {}",
+        gps_mean.after_settle
+    );
+    assert!(fused < 0.2 * gps1.after_settle);
+    assert!(fused < 0.2 * gps2.after_settle);
+    assert!(fused < 0.2 * baro.after_settle);
     // The raw sensors have the variances they were given: √100 = 10 m for each GPS, and the
     // average of two independent GPS √50 ≈ 7.07 m (±10 % over ~1500 samples).
-    assert!((r.gps1.after_settle - 10.0).abs() < 1.0);
-    assert!((r.gps_mean.after_settle - 50f64.sqrt()).abs() < 0.7);
+    assert!((gps1.after_settle - 10.0).abs() < 1.0);
+    assert!((gps_mean.after_settle - 50f64.sqrt()).abs() < 0.7);
     // The smoother uses the whole run and does better still.
     assert!(r.smoothed.after_settle < fused);
 }
@@ -78,12 +84,14 @@ fn consistent_filter_has_mean_nis_near_one_once_converged() {
     p.filter.x0 = [500.0, 1.0, 0.0, 0.0];
     p.filter.p0 = [100.0, 1.0, 0.01, 25.0];
     let m = simulate(&p).unwrap().metrics;
+    let nis = m.mean_nis;
     for (name, v) in [
-        ("gps1", m.mean_nis.gps1),
-        ("gps2", m.mean_nis.gps2),
-        ("baro", m.mean_nis.baro),
-        ("accel", m.mean_nis.accel),
+        ("gps1", nis.gps1),
+        ("gps2", nis.gps2),
+        ("baro", nis.baro),
+        ("accel", nis.accel),
     ] {
+        let v = v.unwrap();
         // 2001 samples: the mean of χ²(1) has sd √(2/2001) ≈ 0.032; allow 5σ.
         assert!((v - 1.0).abs() < 0.16, "{name} mean NIS {v}");
     }
@@ -98,6 +106,9 @@ fn same_seed_same_run_other_seed_other_run() {
     p.scenario.seed = 2;
     let c = simulate(&p).unwrap();
     assert_ne!(a.samples[10].gps, c.samples[10].gps);
+    // A consistent filter started at the truth has mean NEES ≈ 4 (χ²(4)); the paper's far start
+    // makes it far larger: the filter is overconfident at first, by design of the preset.
+    assert!(a.metrics.mean_nees > 100.0);
 }
 
 #[test]

@@ -90,7 +90,7 @@ proptest! {
             prop_assert!(s.var.iter().all(|v| *v > 0.0));
         }
         let m = run.metrics;
-        prop_assert!(m.rmse.estimate.overall.is_finite() && m.mean_nis.baro.is_finite());
+        prop_assert!(m.rmse.estimate.overall.is_finite() && m.mean_nis.baro.is_some_and(f64::is_finite));
     }
 
     /// Pressure ↔ altitude round trip, standard atmosphere and any physical take-off plane.
