@@ -1,23 +1,47 @@
 # altfuse — the two commands that matter:
 #   make serve   build the release wasm and serve the dashboard on http://127.0.0.1:$(PORT)
 #   make test    run every test (installs what it needs on a fresh machine)
+# and:
+#   make dist    write the complete static site into dist/
 
 PORT ?= 8000
 SHELL := /bin/bash
+export PATH := $(HOME)/.cargo/bin:$(PATH)
+# Page tests and the site build share one target dir; wasm and native builds do not collide.
+WASM_PKG := target/wasm-pkg
 
-.PHONY: serve dist test setup check native-test lint fmt
+.PHONY: serve dist test setup setup-build lint native-test wasm-test e2e-test site
 
 setup:
-	scripts/setup.sh
+	scripts/setup.sh all
 
-# Until the dashboard lands, `serve` runs the paper's experiment with the CLI.
-serve:
-	cargo run --release -- simulate --out paper_run.csv
-	@echo "wrote paper_run.csv (metrics above)"
+setup-build:
+	scripts/setup.sh build
+
+WASM_OPT := tools/node_modules/.bin/wasm-opt
+WASM_FEATURES := --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext \
+	--enable-mutable-globals --enable-multivalue --enable-reference-types
+
+$(WASM_PKG)/altfuse_bg.wasm: $(shell find src -name '*.rs') Cargo.toml Cargo.lock
+	wasm-pack --log-level warn build --release --target web --out-dir $(WASM_PKG) --no-pack
+	$(WASM_OPT) -O3 $(WASM_FEATURES) $@ -o $@
+
+site: $(WASM_PKG)/altfuse_bg.wasm
+	rm -rf dist && mkdir -p dist/pkg
+	cp www/index.html www/app.js www/style.css dist/
+	cp $(WASM_PKG)/altfuse.js $(WASM_PKG)/altfuse_bg.wasm dist/pkg/
+	@echo "dist/ is the complete static site ($$(du -sh dist | cut -f1))"
+
+dist: setup-build site
+
+serve: dist
+	@echo "altfuse dashboard: http://127.0.0.1:$(PORT)/  (Ctrl-C to stop)"
+	cd dist && python3 -m http.server --bind 127.0.0.1 $(PORT)
 
 lint:
 	cargo fmt --check
 	cargo clippy --all-targets -- -D warnings
+	cargo clippy --lib --target wasm32-unknown-unknown -- -D warnings
 
 native-test:
 	cargo test

@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Installs everything altfuse needs on a fresh machine of this kind, skipping what is there.
-#   scripts/setup.sh          native + wasm toolchain, browser, page-test deps
-#   scripts/setup.sh native   only what `cargo test` needs (nothing beyond the Rust toolchain)
+#   scripts/setup.sh          everything: wasm toolchain, browser and driver, page-test deps
+#   scripts/setup.sh build    only what building the site needs (wasm target, wasm-pack,
+#                             wasm-bindgen CLI, wasm-opt)
 # Every step uses a package registry only (crates.io, Debian, npm); see ../shared/TOOLCHAIN.md.
+# wasm-opt comes from the npm package binaryen (tools/package.json), not Debian's binaryen 108,
+# whose optimiser breaks wasm-bindgen's externref table.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -14,7 +17,6 @@ wb_version() {
   awk '/^name = "wasm-bindgen"$/ {getline; gsub(/version = |"/, ""); print; exit}' Cargo.lock
 }
 
-if [ "$want" = native ]; then exit 0; fi
 
 if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
   log "adding rust target wasm32-unknown-unknown"
@@ -22,9 +24,10 @@ if ! rustup target list --installed | grep -qx wasm32-unknown-unknown; then
 fi
 
 apt_pkgs=()
-command -v wasm-opt >/dev/null || apt_pkgs+=(binaryen)
-[ -x /usr/bin/chromium ] || apt_pkgs+=(chromium)
-[ -x /usr/bin/chromedriver ] || apt_pkgs+=(chromium-driver)
+if [ "$want" = all ]; then
+  [ -x /usr/bin/chromium ] || apt_pkgs+=(chromium)
+  [ -x /usr/bin/chromedriver ] || apt_pkgs+=(chromium-driver)
+fi
 if [ ${#apt_pkgs[@]} -gt 0 ]; then
   log "apt-get install ${apt_pkgs[*]}"
   export DEBIAN_FRONTEND=noninteractive
@@ -41,11 +44,19 @@ if [ -f Cargo.lock ]; then
   v="$(wb_version)"
   if [ -n "$v" ] && ! wasm-bindgen --version 2>/dev/null | grep -qF "$v"; then
     log "cargo install wasm-bindgen-cli $v (a few minutes, once)"
-    cargo install wasm-bindgen-cli --version "=$v" --locked --quiet --force
+    # Its own lockfile can pin a dependency version the registry no longer serves; then build
+    # against the newest compatible versions instead.
+    cargo install wasm-bindgen-cli --version "=$v" --locked --quiet --force \
+      || cargo install wasm-bindgen-cli --version "=$v" --quiet --force
   fi
 fi
 
-if [ -f tests/e2e/package.json ] && [ ! -d tests/e2e/node_modules/playwright-core ]; then
+if [ ! -x tools/node_modules/.bin/wasm-opt ]; then
+  log "npm install binaryen (wasm-opt)"
+  (cd tools && npm install --no-audit --no-fund --silent)
+fi
+
+if [ "$want" = all ] && [ -f tests/e2e/package.json ] && [ ! -d tests/e2e/node_modules/playwright-core ]; then
   log "npm install playwright-core (page tests)"
   (cd tests/e2e && npm install --no-audit --no-fund --silent)
 fi

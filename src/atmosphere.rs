@@ -217,7 +217,13 @@ impl ReferencePlane {
 
     /// Barometric altitude (m) of measured pressure `p` (Pa) against this plane, eq. 10.
     pub fn altitude(&self, p: f64) -> Result<f64> {
-        self.validate()?;
+        // A cheap guard on the hot path; `validate` names the field when it fails.
+        if !(self.temperature > 0.0
+            && self.pressure > 0.0
+            && (self.temperature + self.pressure + self.altitude).is_finite())
+        {
+            self.validate()?;
+        }
         if !(p.is_finite() && p > 0.0) {
             return Err(Error::OutOfRange {
                 quantity: "pressure (Pa)",
@@ -243,7 +249,12 @@ impl ReferencePlane {
 
     /// Pressure (Pa) at altitude `h` (m) above this plane's datum: the inverse of eq. 10.
     pub fn pressure_at(&self, h: f64) -> Result<f64> {
-        self.validate()?;
+        if !(self.temperature > 0.0
+            && self.pressure > 0.0
+            && (self.temperature + self.pressure + self.altitude).is_finite())
+        {
+            self.validate()?;
+        }
         let dh = h - self.altitude;
         let (lo, hi) = self.span();
         if !(dh.is_finite() && (lo..=hi).contains(&dh)) {

@@ -42,6 +42,9 @@ pub enum Error {
     /// The parameter JSON could not be read.
     #[error("parameters: {0}")]
     Params(String),
+    /// A plot could not be drawn (backend failure or an empty range).
+    #[error("plot: {0}")]
+    Plot(String),
     /// An input table (CSV) is malformed; names the source, line and column where known.
     #[error("{0}")]
     Input(InputError),

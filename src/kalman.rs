@@ -34,6 +34,17 @@ pub struct Estimate<const N: usize> {
     pub p: Mat<N>,
 }
 
+/// Makes `p` exactly symmetric: the mean of each off-diagonal pair.
+pub fn symmetrize<const N: usize>(p: &mut Mat<N>) {
+    for i in 0..N {
+        for j in (i + 1)..N {
+            let m = 0.5 * (p[(i, j)] + p[(j, i)]);
+            p[(i, j)] = m;
+            p[(j, i)] = m;
+        }
+    }
+}
+
 /// The outcome of one scalar measurement update.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(rename_all = "camelCase")]
@@ -62,7 +73,9 @@ impl<const N: usize> Estimate<N> {
     }
 
     fn check(&self, what: &str) -> Result<()> {
-        if self.x.iter().chain(self.p.iter()).all(|v| v.is_finite()) {
+        // A NaN or ±∞ anywhere makes the sum non-finite (so would entries near f64::MAX, which
+        // are a numerical failure too); one pass, no branches.
+        if (self.x.sum() + self.p.sum()).is_finite() {
             Ok(())
         } else {
             Err(Error::NonFinite(what.to_string()))
@@ -72,8 +85,8 @@ impl<const N: usize> Estimate<N> {
     /// Time update: x̂ ← F x̂, P ← F P Fᵀ + Q.
     pub fn predict(&mut self, f: &Mat<N>, q: &Mat<N>) -> Result<()> {
         self.x = f * self.x;
-        let p = f * self.p * f.transpose() + q;
-        self.p = (p + p.transpose()) * 0.5;
+        self.p = f * self.p * f.transpose() + q;
+        symmetrize(&mut self.p);
         self.check("the predicted state")
     }
 
@@ -132,9 +145,13 @@ impl<const N: usize> Estimate<N> {
         }
         let k = ph / s;
         self.x += k * y;
-        let a = Mat::<N>::identity() - k * h.transpose();
-        let p = a * self.p * a.transpose() + k * k.transpose() * r;
-        self.p = (p + p.transpose()) * 0.5;
+        // Joseph form (I − khᵀ)P(I − khᵀ)ᵀ + k r kᵀ, evaluated as two rank-1 corrections instead
+        // of two N×N products (O(N²), the same expression by associativity; P is symmetric so
+        // hᵀP = (Ph)ᵀ):  B = P − k(Ph)ᵀ,  P⁺ = B − (Bh)kᵀ + r·kkᵀ.
+        let b = self.p - k * ph.transpose();
+        let bh = b * h;
+        self.p = b - bh * k.transpose() + k * (k.transpose() * r);
+        symmetrize(&mut self.p);
         self.check("the updated state")?;
         Ok(Innovation {
             y,

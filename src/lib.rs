@@ -16,7 +16,10 @@
 //! | [`model`] | the four-state altitude model [h, v, a, b] | eqs. 24–26 |
 //! | [`params`] | every parameter in one serde struct | §3 |
 //! | [`simulation`] | the paper's 200 s experiment and its metrics | §3 |
+//! | [`montecarlo`] | many seeds: RMSE band, NEES against χ² bounds | |
+//! | [`plot`] | figures as data, drawn on any plotters backend | Figs. 3–6 |
 //! | [`export`] | CSV of a run | |
+//! | `web` (wasm32 only) | the browser boundary: every `#[wasm_bindgen]` item | |
 //!
 //! ```
 //! let run = altfuse::simulation::simulate(&altfuse::params::Params::default()).unwrap();
@@ -33,8 +36,13 @@ pub mod error;
 pub mod export;
 pub mod kalman;
 pub mod model;
+pub mod montecarlo;
 pub mod params;
+pub mod plot;
 pub mod sensors;
 pub mod simulation;
 
 pub use error::{Error, Result};
+
+#[cfg(target_arch = "wasm32")]
+pub mod web;

@@ -118,6 +118,38 @@ impl ProcessModel {
     }
 }
 
+/// `P ← F P Fᵀ + Q`, `x ← F x` for this model's F (kinematic block upper-triangular with the
+/// pattern [[1, T, T²/2], [0, 1, T], [0, 0, 1]], bias factor φ), as row then column operations
+/// instead of two 4×4 products. The result equals [`Estimate::predict`] with [`ProcessModel::f`]
+/// to rounding (tested).
+pub fn predict_structured(est: &mut Estimate<NX>, dt: f64, phi: f64, q: &Mat4) -> Result<()> {
+    let h2 = 0.5 * dt * dt;
+    let x = &mut est.x;
+    x[0] += dt * x[1] + h2 * x[2];
+    x[1] += dt * x[2];
+    x[3] *= phi;
+    let p = &mut est.p;
+    // M = F·P: rows.
+    for j in 0..NX {
+        p[(0, j)] += dt * p[(1, j)] + h2 * p[(2, j)];
+        p[(1, j)] += dt * p[(2, j)];
+        p[(3, j)] *= phi;
+    }
+    // M·Fᵀ: columns.
+    for i in 0..NX {
+        p[(i, 0)] += dt * p[(i, 1)] + h2 * p[(i, 2)];
+        p[(i, 1)] += dt * p[(i, 2)];
+        p[(i, 3)] *= phi;
+    }
+    *p += q;
+    crate::kalman::symmetrize(p);
+    if (est.x.sum() + est.p.sum()).is_finite() {
+        Ok(())
+    } else {
+        Err(Error::NonFinite("the predicted state".into()))
+    }
+}
+
 /// The kinds of measurement the filter fuses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
@@ -233,15 +265,17 @@ impl AltitudeFilter {
             ));
         }
         if dt > 0.0 {
+            // Uniform sampling gives steps that differ only in their last bits (k·T − (k−1)·T);
+            // they share one cached model.
             let (f, q) = match self.cache {
-                Some((cdt, f, q)) if cdt == dt => (f, q),
+                Some((cdt, f, q)) if (dt - cdt).abs() <= 1e-9 * cdt => (f, q),
                 _ => {
                     let fq = (self.model.f(dt), self.model.q(dt));
                     self.cache = Some((dt, fq.0, fq.1));
                     fq
                 }
             };
-            self.est.predict(&f, &q)?;
+            predict_structured(&mut self.est, dt, f[(3, 3)], &q)?;
         }
         self.t = Some(t);
         Ok(dt)
@@ -315,6 +349,27 @@ mod tests {
         assert_relative_eq!(f.advance(7.0).unwrap(), 2.0);
         assert_relative_eq!(f.estimate().x[0], 2.0);
         assert!(f.advance(6.0).is_err());
+    }
+
+    #[test]
+    fn structured_predict_equals_the_general_one() {
+        let m = model();
+        #[rustfmt::skip]
+        let p = Mat4::new(
+            9.0, 1.0, 0.2, 0.5,
+            1.0, 4.0, 0.3, -0.1,
+            0.2, 0.3, 1.0, 0.05,
+            0.5, -0.1, 0.05, 16.0,
+        );
+        let x = State::new(100.0, -2.0, 0.3, 4.0);
+        for dt in [1e-3, 0.1, 2.5] {
+            let mut general = Estimate::new(x, p).unwrap();
+            general.predict(&m.f(dt), &m.q(dt)).unwrap();
+            let mut fast = Estimate::new(x, p).unwrap();
+            predict_structured(&mut fast, dt, m.f(dt)[(3, 3)], &m.q(dt)).unwrap();
+            assert_relative_eq!(fast.x, general.x, max_relative = 1e-13);
+            assert_relative_eq!(fast.p, general.p, max_relative = 1e-12, epsilon = 1e-12);
+        }
     }
 
     #[test]

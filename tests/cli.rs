@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))]
 //! The `altfuse` command-line tool, run as a user runs it.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]

@@ -1,3 +1,4 @@
+#![cfg(not(target_arch = "wasm32"))]
 //! Property tests: invariants over the whole parameter range of the dashboard's sliders.
 
 #![allow(clippy::unwrap_used, clippy::expect_used)]

@@ -1,0 +1,426 @@
+//! Plots as data, drawn by one function generic over the plotters backend.
+//!
+//! A [`Figure`] holds everything a chart shows: title, axis labels, lines and shaded bands,
+//! already reduced to a few points per pixel column ([`decimate`]). [`draw`] puts it on any
+//! `DrawingArea<DB: DrawingBackend>`: the browser passes a canvas, the native tests an SVG string.
+//! Drawing cost therefore depends on the plot's width in pixels, not on the number of samples.
+//!
+//! [`figures`] builds the paper's figures (Figs. 3–6) and the others the dashboard shows.
+
+pub mod decimate;
+pub mod figures;
+
+pub use decimate::decimate;
+
+use crate::error::{Error, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
+
+/// An RGB colour.
+pub type Rgb = (u8, u8, u8);
+
+/// A polyline, possibly broken into segments where data is missing.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Line {
+    /// Legend label.
+    pub label: String,
+    /// Colour.
+    pub color: Rgb,
+    /// Stroke width in CSS pixels.
+    pub width: f64,
+    /// Opacity 0–1.
+    pub alpha: f64,
+    /// Segments of (x, y) points.
+    pub segments: Vec<Vec<(f64, f64)>>,
+}
+
+/// A shaded band between a lower and an upper curve (same x values).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Band {
+    /// Legend label.
+    pub label: String,
+    /// Fill colour (drawn translucent).
+    pub color: Rgb,
+    /// (x, lower, upper) points.
+    pub points: Vec<(f64, f64, f64)>,
+}
+
+/// Everything one chart shows.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Figure {
+    /// Caption.
+    pub title: String,
+    /// x-axis description.
+    pub x_label: String,
+    /// y-axis description.
+    pub y_label: String,
+    /// The y values are log10 of the quantity; axis labels show 10^y.
+    pub log_y: bool,
+    /// x range.
+    pub x_range: (f64, f64),
+    /// y range.
+    pub y_range: (f64, f64),
+    /// Bands, drawn first.
+    pub bands: Vec<Band>,
+    /// Lines, drawn in order.
+    pub lines: Vec<Line>,
+    /// Horizontal reference lines: (y, colour, label).
+    pub rules: Vec<(f64, Rgb, String)>,
+}
+
+/// Where the plotting area of a drawn figure ended up, for mapping the cursor back to data.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct Frame {
+    /// Left and right pixel of the plotting area.
+    pub px: (i32, i32),
+    /// Top and bottom pixel of the plotting area.
+    pub py: (i32, i32),
+    /// The x range shown.
+    pub x_range: (f64, f64),
+    /// The y range shown.
+    pub y_range: (f64, f64),
+}
+
+impl Frame {
+    /// The x value under pixel column `px`, or None outside the plotting area.
+    pub fn x_at(&self, px: f64) -> Option<f64> {
+        let (l, r) = (self.px.0 as f64, self.px.1 as f64);
+        if px < l || px > r || r <= l {
+            return None;
+        }
+        Some(self.x_range.0 + (px - l) / (r - l) * (self.x_range.1 - self.x_range.0))
+    }
+}
+
+/// Drawing style: `scale` is the device-pixel ratio (fonts and strokes grow with it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Style {
+    /// Device pixels per CSS pixel.
+    pub scale: f64,
+}
+
+impl Default for Style {
+    fn default() -> Self {
+        Style { scale: 1.0 }
+    }
+}
+
+fn plot_err(e: impl std::fmt::Display) -> Error {
+    Error::Plot(e.to_string())
+}
+
+fn color(c: Rgb) -> RGBColor {
+    RGBColor(c.0, c.1, c.2)
+}
+
+fn tick_label(v: f64, log: bool) -> String {
+    if log {
+        let p = 10f64.powf(v);
+        if (1e-3..1e4).contains(&p) {
+            format!("{}", (p * 1e3).round() / 1e3)
+        } else {
+            format!("{p:.0e}")
+        }
+    } else if v != 0.0 && (v.abs() >= 1e5 || v.abs() < 1e-3) {
+        format!("{v:.1e}")
+    } else {
+        let s = format!("{v:.3}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
+/// Draws `fig` filling `area`; returns where the plotting area is.
+pub fn draw<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+    style: &Style,
+) -> Result<Frame> {
+    let s = style.scale.clamp(0.5, 4.0);
+    let px = |v: f64| (v * s).round() as i32;
+    area.fill(&WHITE).map_err(plot_err)?;
+    let (x0, x1) = fig.x_range;
+    let (mut y0, mut y1) = fig.y_range;
+    if !(x0.is_finite() && x1.is_finite() && x1 > x0) {
+        return Err(Error::Plot(format!("`{}`: empty x range", fig.title)));
+    }
+    if !(y0.is_finite() && y1.is_finite()) {
+        return Err(Error::Plot(format!("`{}`: non-finite y range", fig.title)));
+    }
+    if y1 <= y0 {
+        let pad = if y0 == 0.0 { 1.0 } else { y0.abs() * 0.05 };
+        y0 -= pad;
+        y1 += pad;
+    }
+    let font = ("sans-serif", 12.0 * s).into_font();
+    let mut chart = ChartBuilder::on(area)
+        .caption(&fig.title, ("sans-serif", 14.0 * s).into_font())
+        .margin(px(8.0))
+        .x_label_area_size(px(34.0))
+        .y_label_area_size(px(58.0))
+        .build_cartesian_2d(x0..x1, y0..y1)
+        .map_err(plot_err)?;
+    let log = fig.log_y;
+    chart
+        .configure_mesh()
+        .x_desc(fig.x_label.as_str())
+        .y_desc(fig.y_label.as_str())
+        .label_style(font.clone())
+        .axis_desc_style(font.clone())
+        .light_line_style(RGBColor(235, 235, 235))
+        .bold_line_style(RGBColor(210, 210, 210))
+        .x_labels(8)
+        .y_labels(6)
+        .x_label_formatter(&|v| tick_label(*v, false))
+        .y_label_formatter(&|v| tick_label(*v, log))
+        .draw()
+        .map_err(plot_err)?;
+    let clamp = |y: f64| y.clamp(y0, y1);
+    let mut legend: Vec<(&str, LegendMark)> = Vec::new();
+    for b in &fig.bands {
+        if b.points.len() < 2 {
+            continue;
+        }
+        let mut poly: Vec<(f64, f64)> = b.points.iter().map(|p| (p.0, clamp(p.1))).collect();
+        poly.extend(b.points.iter().rev().map(|p| (p.0, clamp(p.2))));
+        let fill = color(b.color).mix(0.25);
+        chart
+            .draw_series(std::iter::once(Polygon::new(poly, fill.filled())))
+            .map_err(plot_err)?;
+        legend.push((b.label.as_str(), LegendMark::Band(b.color)));
+    }
+    for (y, c, label) in &fig.rules {
+        let st = ShapeStyle::from(&color(*c)).stroke_width(px(1.0).max(1) as u32);
+        chart
+            .draw_series(LineSeries::new([(x0, clamp(*y)), (x1, clamp(*y))], st))
+            .map_err(plot_err)?;
+        legend.push((label.as_str(), LegendMark::Line(*c, 1.0, 1.0)));
+    }
+    for l in &fig.lines {
+        let st =
+            ShapeStyle::from(&color(l.color).mix(l.alpha)).stroke_width(px(l.width).max(1) as u32);
+        for seg in &l.segments {
+            chart
+                .draw_series(LineSeries::new(seg.iter().map(|p| (p.0, clamp(p.1))), st))
+                .map_err(plot_err)?;
+        }
+        legend.push((
+            l.label.as_str(),
+            LegendMark::Line(l.color, l.width, l.alpha),
+        ));
+    }
+    let (xr, yr) = chart.plotting_area().get_pixel_range();
+    draw_legend(area, &legend, (xr.end, yr.start), s)?;
+    area.present().map_err(plot_err)?;
+    Ok(Frame {
+        px: (xr.start, xr.end),
+        py: (yr.start, yr.end),
+        x_range: (x0, x1),
+        y_range: (y0, y1),
+    })
+}
+
+/// What a legend entry shows beside its label.
+#[derive(Debug, Clone, Copy)]
+enum LegendMark {
+    /// A stroke: colour, width (CSS px), opacity.
+    Line(Rgb, f64, f64),
+    /// A translucent fill.
+    Band(Rgb),
+}
+
+/// Draws the legend in the upper-right corner of the plotting area, whose top-right pixel is
+/// `corner`. Text is measured through the drawing area, i.e. by the backend (the browser's canvas
+/// measures it without touching the page layout).
+fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    entries: &[(&str, LegendMark)],
+    corner: (i32, i32),
+    s: f64,
+) -> Result<()> {
+    if entries.is_empty() {
+        return Ok(());
+    }
+    let px = |v: f64| (v * s).round() as i32;
+    let font = ("sans-serif", 12.0 * s).into_font();
+    let mut text_w = 0;
+    for (label, _) in entries {
+        let (w, _) = area
+            .estimate_text_size(label, &TextStyle::from(font.clone()))
+            .map_err(plot_err)?;
+        text_w = text_w.max(w as i32);
+    }
+    let (pad, mark_w, row_h) = (px(6.0), px(20.0), px(16.0));
+    let width = pad * 3 + mark_w + text_w;
+    let height = pad * 2 + row_h * entries.len() as i32;
+    let (x0, y0) = (corner.0 - width - px(6.0), corner.1 + px(6.0));
+    area.draw(&Rectangle::new(
+        [(x0, y0), (x0 + width, y0 + height)],
+        WHITE.mix(0.85).filled(),
+    ))
+    .map_err(plot_err)?;
+    area.draw(&Rectangle::new(
+        [(x0, y0), (x0 + width, y0 + height)],
+        RGBColor(180, 180, 180),
+    ))
+    .map_err(plot_err)?;
+    for (i, (label, mark)) in entries.iter().enumerate() {
+        let yc = y0 + pad + row_h * i as i32 + row_h / 2;
+        let xm = x0 + pad;
+        match *mark {
+            LegendMark::Line(c, w, a) => {
+                let st = ShapeStyle::from(&color(c).mix(a)).stroke_width(px(w).max(1) as u32);
+                area.draw(&PathElement::new(vec![(xm, yc), (xm + mark_w, yc)], st))
+                    .map_err(plot_err)?;
+            }
+            LegendMark::Band(c) => {
+                area.draw(&Rectangle::new(
+                    [(xm, yc - px(5.0)), (xm + mark_w, yc + px(5.0))],
+                    color(c).mix(0.25).filled(),
+                ))
+                .map_err(plot_err)?;
+            }
+        }
+        let style = TextStyle::from(font.clone()).pos(Pos::new(HPos::Left, VPos::Center));
+        area.draw(&Text::new(
+            label.to_string(),
+            (xm + mark_w + pad, yc),
+            style,
+        ))
+        .map_err(plot_err)?;
+    }
+    Ok(())
+}
+
+/// Draws `fig` into an SVG document of `width`×`height` pixels (native use and tests).
+pub fn to_svg(fig: &Figure, width: u32, height: u32) -> Result<String> {
+    let mut out = String::new();
+    {
+        let root = SVGBackend::with_string(&mut out, (width, height)).into_drawing_area();
+        draw(&root, fig, &Style::default())?;
+    }
+    Ok(out)
+}
+
+/// A y range covering every line and band point with x ≥ `from` (all points when none
+/// qualifies), padded by 5 %.
+pub fn auto_range(fig: &Figure, from: f64) -> (f64, f64) {
+    let mut lo = f64::INFINITY;
+    let mut hi = f64::NEG_INFINITY;
+    let mut take = |x: f64, y: f64| {
+        if x >= from && y.is_finite() {
+            lo = lo.min(y);
+            hi = hi.max(y);
+        }
+    };
+    for l in &fig.lines {
+        for p in l.segments.iter().flatten() {
+            take(p.0, p.1);
+        }
+    }
+    for b in &fig.bands {
+        for p in &b.points {
+            take(p.0, p.1);
+            take(p.0, p.2);
+        }
+    }
+    for r in &fig.rules {
+        take(f64::INFINITY, r.0);
+    }
+    if !lo.is_finite() {
+        if from > f64::NEG_INFINITY {
+            return auto_range(fig, f64::NEG_INFINITY);
+        }
+        return (0.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-9 * hi.abs().max(1.0));
+    (lo - pad, hi + pad)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn fig() -> Figure {
+        Figure {
+            title: "t".into(),
+            x_label: "x".into(),
+            y_label: "y".into(),
+            log_y: false,
+            x_range: (0.0, 10.0),
+            y_range: (0.0, 1.0),
+            bands: vec![Band {
+                label: "b".into(),
+                color: (0, 0, 255),
+                points: vec![(0.0, 0.1, 0.3), (10.0, 0.2, 0.4)],
+            }],
+            lines: vec![Line {
+                label: "line".into(),
+                color: (255, 0, 0),
+                width: 1.5,
+                alpha: 1.0,
+                segments: vec![vec![(0.0, 0.0), (5.0, 0.5)], vec![(6.0, 0.6), (10.0, 1.0)]],
+            }],
+            rules: vec![(0.5, (0, 0, 0), "rule".into())],
+        }
+    }
+
+    #[test]
+    fn svg_has_the_lines_labels_and_frame() {
+        let svg = to_svg(&fig(), 640, 360).unwrap();
+        assert!(svg.starts_with("<svg"));
+        assert!(
+            svg.contains("<polyline") || svg.contains("<path"),
+            "no lines"
+        );
+        assert!(
+            svg.contains("\nline\n") && svg.contains("\nrule\n"),
+            "legend missing"
+        );
+        assert!(svg.contains("<polygon"), "band missing");
+    }
+
+    #[test]
+    fn frame_maps_pixels_back_to_x() {
+        let mut svg = String::new();
+        let frame = {
+            let root = SVGBackend::with_string(&mut svg, (640, 360)).into_drawing_area();
+            draw(&root, &fig(), &Style::default()).unwrap()
+        };
+        assert!(frame.px.0 > 0 && frame.px.1 <= 640 && frame.px.0 < frame.px.1);
+        assert_eq!(frame.x_at(frame.px.0 as f64), Some(0.0));
+        assert!((frame.x_at(frame.px.1 as f64).unwrap() - 10.0).abs() < 1e-9);
+        assert_eq!(frame.x_at(0.0), None);
+    }
+
+    #[test]
+    fn bad_ranges_are_errors_not_panics() {
+        let mut f = fig();
+        f.x_range = (1.0, 1.0);
+        assert!(to_svg(&f, 100, 100).is_err());
+        let mut f = fig();
+        f.y_range = (f64::NAN, 1.0);
+        assert!(to_svg(&f, 100, 100).is_err());
+        let mut f = fig();
+        f.y_range = (3.0, 3.0);
+        assert!(to_svg(&f, 100, 100).is_ok());
+    }
+
+    #[test]
+    fn auto_range_pads_and_respects_from() {
+        let f = fig();
+        let (lo, hi) = auto_range(&f, f64::NEG_INFINITY);
+        assert!(lo < 0.0 && hi > 1.0);
+        let (lo, _) = auto_range(&f, 6.0);
+        assert!(lo > 0.15, "{lo}");
+    }
+
+    #[test]
+    fn log_ticks_read_as_powers_of_ten() {
+        assert_eq!(tick_label(2.0, true), "100");
+        assert_eq!(tick_label(-1.0, true), "0.1");
+        assert_eq!(tick_label(-6.0, true), "1e-6");
+        assert_eq!(tick_label(2.5, false), "2.5");
+    }
+}

@@ -1,0 +1,398 @@
+//! The browser boundary: every `#[wasm_bindgen]` item lives here, and nothing else in the crate
+//! knows about JavaScript.
+//!
+//! One call per user interaction: [`Dashboard::update`] takes the whole parameter object,
+//! simulates, filters, smooths and redraws every figure, and returns a small summary; the run
+//! stays in Rust for the tooltip ([`Dashboard::hover`]) and the CSV download. Errors arrive in
+//! JavaScript as `Error` exceptions whose message is the core's message and whose `field`
+//! property names the offending parameter (e.g. `filter.gpsVar[0]`) when there is one. A panic
+//! (which would be a bug) is reported on the page by the panic hook instead of dying silently.
+
+use crate::error::Error;
+use crate::montecarlo::MonteCarlo;
+use crate::params::Params;
+use crate::plot::figures::{self, FigureKind, SIMULATION_FIGURES};
+use crate::plot::{draw, Figure, Frame, Style};
+use crate::simulation::{simulate, Run};
+use plotters::prelude::{DrawingBackend, IntoDrawingArea};
+use plotters_backend::{
+    BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind,
+};
+use plotters_canvas::CanvasBackend;
+use serde::Serialize;
+use wasm_bindgen::prelude::*;
+
+impl From<Error> for JsValue {
+    fn from(e: Error) -> JsValue {
+        let err = js_sys::Error::new(&e.to_string());
+        if let Error::InvalidParameter { name, .. } = &e {
+            let _ = js_sys::Reflect::set(&err, &"field".into(), &name.into());
+        }
+        err.into()
+    }
+}
+
+fn js_err(msg: impl std::fmt::Display) -> JsValue {
+    js_sys::Error::new(&msg.to_string()).into()
+}
+
+fn to_js<T: Serialize>(v: &T) -> Result<JsValue, JsValue> {
+    v.serialize(&serde_wasm_bindgen::Serializer::json_compatible())
+        .map_err(js_err)
+}
+
+fn params_from(v: JsValue) -> Result<Params, JsValue> {
+    let p: Params = serde_wasm_bindgen::from_value(v).map_err(|e| Error::Params(e.to_string()))?;
+    p.validate()?;
+    Ok(p)
+}
+
+/// Installs the panic hook: a panic is logged to the console and shown in the page's
+/// `#fatal` element, so a bug is never a silent dead page.
+#[wasm_bindgen(start)]
+pub fn start() {
+    std::panic::set_hook(Box::new(|info| {
+        console_error_panic_hook::hook(info);
+        let msg = format!("Internal error (please reload the page): {info}");
+        if let Some(el) = web_sys::window()
+            .and_then(|w| w.document())
+            .and_then(|d| d.get_element_by_id("fatal"))
+        {
+            el.set_text_content(Some(&msg));
+            let _ = el.set_attribute("class", "fatal shown");
+        }
+    }));
+}
+
+/// The paper's parameters (SPEC.md §6) as a plain object.
+#[wasm_bindgen(js_name = defaultParams)]
+pub fn default_params() -> Result<JsValue, JsValue> {
+    to_js(&Params::default())
+}
+
+/// Fills in defaults and validates a parameter object; returns the complete object or throws.
+#[wasm_bindgen(js_name = normalizeParams)]
+pub fn normalize_params(params: JsValue) -> Result<JsValue, JsValue> {
+    to_js(&params_from(params)?)
+}
+
+/// Runs the simulation once and returns its metrics, without drawing (used by tests and the
+/// benchmark harness).
+#[wasm_bindgen(js_name = simulateMetrics)]
+pub fn simulate_metrics(params: JsValue) -> Result<JsValue, JsValue> {
+    let run = simulate(&params_from(params)?)?;
+    to_js(&run.metrics)
+}
+
+/// The simulation CSV for these parameters (same bytes as `altfuse simulate`).
+#[wasm_bindgen(js_name = simulationCsv)]
+pub fn simulation_csv(params: JsValue) -> Result<String, JsValue> {
+    let run = simulate(&params_from(params)?)?;
+    Ok(crate::export::simulation_csv(&run)?)
+}
+
+/// Filtered altitude of a run as a Float64Array (tests compare wasm and native numbers).
+#[wasm_bindgen(js_name = simulateAltitude)]
+pub fn simulate_altitude(params: JsValue) -> Result<Vec<f64>, JsValue> {
+    let run = simulate(&params_from(params)?)?;
+    Ok(run.output.filtered.iter().map(|e| e.x[0]).collect())
+}
+
+fn now_ms() -> f64 {
+    web_sys::window()
+        .and_then(|w| w.performance())
+        .map_or(0.0, |p| p.now())
+}
+
+/// The canvas backend with text measured by the 2D context's `measureText`.
+///
+/// plotters' web font code measures every label by adding a styled `<span>` to the document and
+/// reading its layout, which forces a synchronous page layout per label (about 15 ms for the five
+/// figures) and needs inline style attributes. Measuring on the canvas costs microseconds.
+struct MeasuredCanvas {
+    inner: CanvasBackend,
+    context: web_sys::CanvasRenderingContext2d,
+}
+
+type CanvasErr = <CanvasBackend as DrawingBackend>::ErrorType;
+type DrawResult<T> = Result<T, DrawingErrorKind<CanvasErr>>;
+
+impl DrawingBackend for MeasuredCanvas {
+    type ErrorType = CanvasErr;
+
+    fn get_size(&self) -> (u32, u32) {
+        self.inner.get_size()
+    }
+    fn ensure_prepared(&mut self) -> DrawResult<()> {
+        self.inner.ensure_prepared()
+    }
+    fn present(&mut self) -> DrawResult<()> {
+        self.inner.present()
+    }
+    fn draw_pixel(&mut self, p: BackendCoord, c: BackendColor) -> DrawResult<()> {
+        self.inner.draw_pixel(p, c)
+    }
+    fn draw_line<S: BackendStyle>(
+        &mut self,
+        a: BackendCoord,
+        b: BackendCoord,
+        s: &S,
+    ) -> DrawResult<()> {
+        self.inner.draw_line(a, b, s)
+    }
+    fn draw_rect<S: BackendStyle>(
+        &mut self,
+        a: BackendCoord,
+        b: BackendCoord,
+        s: &S,
+        fill: bool,
+    ) -> DrawResult<()> {
+        self.inner.draw_rect(a, b, s, fill)
+    }
+    fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        path: I,
+        s: &S,
+    ) -> DrawResult<()> {
+        self.inner.draw_path(path, s)
+    }
+    fn draw_circle<S: BackendStyle>(
+        &mut self,
+        c: BackendCoord,
+        r: u32,
+        s: &S,
+        fill: bool,
+    ) -> DrawResult<()> {
+        self.inner.draw_circle(c, r, s, fill)
+    }
+    fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
+        &mut self,
+        v: I,
+        s: &S,
+    ) -> DrawResult<()> {
+        self.inner.fill_polygon(v, s)
+    }
+    fn draw_text<T: BackendTextStyle>(
+        &mut self,
+        text: &str,
+        s: &T,
+        pos: BackendCoord,
+    ) -> DrawResult<()> {
+        self.inner.draw_text(text, s, pos)
+    }
+    fn estimate_text_size<T: BackendTextStyle>(&self, text: &str, s: &T) -> DrawResult<(u32, u32)> {
+        self.context.set_font(&format!(
+            "{} {}px {}",
+            s.style().as_str(),
+            s.size(),
+            s.family().as_str()
+        ));
+        let w = self
+            .context
+            .measure_text(text)
+            .map(|m| m.width())
+            .unwrap_or(0.0);
+        Ok((w.ceil().max(0.0) as u32, s.size().ceil().max(0.0) as u32))
+    }
+    fn blit_bitmap(&mut self, pos: BackendCoord, size: (u32, u32), src: &[u8]) -> DrawResult<()> {
+        self.inner.blit_bitmap(pos, size, src)
+    }
+}
+
+fn canvas(canvas_id: &str) -> Result<web_sys::HtmlCanvasElement, JsValue> {
+    use wasm_bindgen::JsCast;
+    web_sys::window()
+        .and_then(|w| w.document())
+        .and_then(|d| d.get_element_by_id(canvas_id))
+        .and_then(|e| e.dyn_into::<web_sys::HtmlCanvasElement>().ok())
+        .ok_or_else(|| js_err(format!("no canvas with id `{canvas_id}` on the page")))
+}
+
+fn draw_on(canvas_id: &str, fig: &Figure, scale: f64) -> Result<Frame, JsValue> {
+    use wasm_bindgen::JsCast;
+    let el = canvas(canvas_id)?;
+    let context = el
+        .get_context("2d")?
+        .and_then(|c| c.dyn_into::<web_sys::CanvasRenderingContext2d>().ok())
+        .ok_or_else(|| js_err(format!("canvas `{canvas_id}` has no 2D context")))?;
+    let inner = CanvasBackend::with_canvas_object(el)
+        .ok_or_else(|| js_err(format!("canvas `{canvas_id}` cannot be drawn on")))?;
+    let area = MeasuredCanvas { inner, context }.into_drawing_area();
+    Ok(draw(&area, fig, &Style { scale })?)
+}
+
+/// Columns for decimation: the canvas width in device pixels.
+fn canvas_width(canvas_id: &str) -> usize {
+    canvas(canvas_id).map_or(800, |c| c.width() as usize)
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct UpdateSummary<'a> {
+    metrics: &'a crate::simulation::Metrics,
+    params: &'a Params,
+    simulate_ms: f64,
+    draw_ms: f64,
+    frames: &'a [Option<Frame>],
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct Hover {
+    t: f64,
+    rows: Vec<(String, Option<f64>, &'static str)>,
+}
+
+/// The simulation panel: owns the last good run and the canvases it draws on.
+#[wasm_bindgen]
+pub struct Dashboard {
+    canvases: Vec<String>,
+    run: Option<Run>,
+    frames: Vec<Option<Frame>>,
+    mc: Option<MonteCarlo>,
+    mc_canvases: Vec<String>,
+}
+
+#[wasm_bindgen]
+impl Dashboard {
+    /// A dashboard drawing the five simulation figures (variance, altitude, error, measurements,
+    /// bias) on the canvases with these ids, and the two Monte-Carlo figures on `mc_canvases`.
+    #[wasm_bindgen(constructor)]
+    pub fn new(canvases: Vec<String>, mc_canvases: Vec<String>) -> Result<Dashboard, JsValue> {
+        if canvases.len() != SIMULATION_FIGURES.len() || mc_canvases.len() != 2 {
+            return Err(js_err(format!(
+                "Dashboard needs {} simulation canvas ids and 2 Monte-Carlo canvas ids",
+                SIMULATION_FIGURES.len()
+            )));
+        }
+        Ok(Dashboard {
+            canvases,
+            run: None,
+            frames: vec![None; SIMULATION_FIGURES.len()],
+            mc: None,
+            mc_canvases,
+        })
+    }
+
+    /// Simulates with `params`, redraws every figure at device-pixel ratio `scale`, and returns
+    /// `{metrics, params, simulateMs, drawMs, frames}`. On error nothing is replaced: the last
+    /// good run and plots stay.
+    pub fn update(&mut self, params: JsValue, scale: f64) -> Result<JsValue, JsValue> {
+        let p = params_from(params)?;
+        let t0 = now_ms();
+        let run = simulate(&p)?;
+        let t1 = now_ms();
+        self.run = Some(run);
+        self.redraw_all(scale)?;
+        let t2 = now_ms();
+        let run = self.run.as_ref().ok_or_else(|| js_err("no run"))?;
+        to_js(&UpdateSummary {
+            metrics: &run.metrics,
+            params: &run.params,
+            simulate_ms: t1 - t0,
+            draw_ms: t2 - t1,
+            frames: &self.frames,
+        })
+    }
+
+    /// Redraws the last run (after a resize). Does nothing before the first run.
+    pub fn redraw(&mut self, scale: f64) -> Result<(), JsValue> {
+        self.redraw_all(scale)
+    }
+
+    fn redraw_all(&mut self, scale: f64) -> Result<(), JsValue> {
+        let Some(run) = &self.run else { return Ok(()) };
+        for (i, kind) in SIMULATION_FIGURES.iter().enumerate() {
+            let id = &self.canvases[i];
+            let fig = figures::build(*kind, run, canvas_width(id));
+            self.frames[i] = Some(draw_on(id, &fig, scale)?);
+        }
+        Ok(())
+    }
+
+    /// Tooltip data for figure `index` at canvas pixel column `px`: `{t, rows: [[label, value,
+    /// unit]]}`, or `null` outside the plotting area.
+    pub fn hover(&self, index: usize, px: f64) -> Result<JsValue, JsValue> {
+        let (Some(run), Some(Some(frame)), Some(kind)) = (
+            &self.run,
+            self.frames.get(index),
+            SIMULATION_FIGURES.get(index),
+        ) else {
+            return Ok(JsValue::NULL);
+        };
+        let Some(t) = frame.x_at(px) else {
+            return Ok(JsValue::NULL);
+        };
+        let i = figures::nearest(run, t);
+        to_js(&Hover {
+            t: run.samples[i].t,
+            rows: figures::values_at(*kind, run, i),
+        })
+    }
+
+    /// The last run as CSV (same columns and bytes as `altfuse simulate`).
+    pub fn csv(&self) -> Result<String, JsValue> {
+        let run = self
+            .run
+            .as_ref()
+            .ok_or_else(|| js_err("nothing has run yet"))?;
+        Ok(crate::export::simulation_csv(run)?)
+    }
+
+    /// Kinds of the simulation figures in canvas order (for labels and file names).
+    #[wasm_bindgen(js_name = figureKinds)]
+    pub fn figure_kinds(&self) -> Result<JsValue, JsValue> {
+        to_js(&SIMULATION_FIGURES.iter().collect::<Vec<&FigureKind>>())
+    }
+
+    /// Starts a Monte-Carlo batch of `runs` seeds of `params` (replacing any batch under way).
+    #[wasm_bindgen(js_name = mcStart)]
+    pub fn mc_start(&mut self, params: JsValue, runs: usize) -> Result<(), JsValue> {
+        self.mc = Some(MonteCarlo::new(&params_from(params)?, runs)?);
+        Ok(())
+    }
+
+    /// Runs Monte-Carlo seeds for about `budget_ms` milliseconds (at least one), then returns
+    /// the summary so far; `runs == total` when finished.
+    #[wasm_bindgen(js_name = mcStep)]
+    pub fn mc_step(&mut self, budget_ms: f64) -> Result<JsValue, JsValue> {
+        let mc = self
+            .mc
+            .as_mut()
+            .ok_or_else(|| js_err("no Monte-Carlo batch started"))?;
+        let t0 = now_ms();
+        while mc.step()? {
+            if now_ms() - t0 >= budget_ms {
+                break;
+            }
+        }
+        to_js(&mc.summary())
+    }
+
+    /// Draws the Monte-Carlo figures of the batch so far.
+    #[wasm_bindgen(js_name = mcDraw)]
+    pub fn mc_draw(&self, scale: f64) -> Result<(), JsValue> {
+        let mc = self
+            .mc
+            .as_ref()
+            .ok_or_else(|| js_err("no Monte-Carlo batch started"))?;
+        let ids = &self.mc_canvases;
+        draw_on(
+            &ids[0],
+            &figures::monte_carlo_error(mc, canvas_width(&ids[0])),
+            scale,
+        )?;
+        draw_on(
+            &ids[1],
+            &figures::monte_carlo_nees(mc, canvas_width(&ids[1])),
+            scale,
+        )?;
+        Ok(())
+    }
+
+    /// Drops the Monte-Carlo batch (cancel).
+    #[wasm_bindgen(js_name = mcCancel)]
+    pub fn mc_cancel(&mut self) {
+        self.mc = None;
+    }
+}

@@ -1,0 +1,502 @@
+// altfuse dashboard: DOM, events and files only. Every number is computed in Rust (pkg/altfuse.js);
+// each interaction makes one call into WebAssembly, and every call sits in a try/catch that shows
+// the error next to the control that caused it, leaving the last good plots on screen.
+import init, { Dashboard, defaultParams, normalizeParams } from './pkg/altfuse.js';
+
+const $ = (id) => document.getElementById(id);
+
+// ---- parameter paths -------------------------------------------------------------------------
+function getPath(obj, path) {
+  return path.split('.').reduce((o, k) => (o == null ? undefined : o[k]), obj);
+}
+function setPath(obj, path, value) {
+  const keys = path.split('.');
+  let o = obj;
+  for (const k of keys.slice(0, -1)) o = o[k];
+  o[keys[keys.length - 1]] = value;
+}
+function flatten(obj, prefix = '', out = {}) {
+  for (const [k, v] of Object.entries(obj)) {
+    const p = prefix ? `${prefix}.${k}` : k;
+    if (v !== null && typeof v === 'object') flatten(v, p, out);
+    else out[p] = v;
+  }
+  return out;
+}
+const clone = (v) => JSON.parse(JSON.stringify(v));
+
+// ---- the controls ------------------------------------------------------------------------------
+// A slider maps position 0..1000 to [min, max], logarithmically where the range spans decades.
+const NOISE = [
+  ['gpsVar.0', 'GPS 1 noise variance', 'm²', 1e-2, 1e4],
+  ['gpsVar.1', 'GPS 2 noise variance', 'm²', 1e-2, 1e4],
+  ['baroVar', 'Baro noise variance σ²ap', 'm²', 1e-2, 1e4],
+  ['accelVar', 'Accel noise variance σ²g', '(m/s²)²', 1e-6, 1],
+  ['biasVar', 'Baro bias variance σ²b', 'm²', 1e-2, 1e4],
+  ['biasTau', 'Baro bias time constant τb', 's', 1, 1e4],
+];
+const GROUPS = [
+  { title: 'Scenario', controls: [
+    { path: 'scenario.dt', label: 'Sample interval T', unit: 's', min: 0.001, max: 1, log: true, rate: true },
+    { path: 'scenario.duration', label: 'Duration', unit: 's', min: 10, max: 1000, log: false, step: 1 },
+    { path: 'scenario.seed', label: 'Random seed', unit: '', min: 1, max: 100000, log: false, int: true, newSeed: true },
+  ] },
+  { title: 'Sensors: what they really do', id: 'grp-sensors', controls: [
+    ...NOISE.map(([k, label, unit, min, max]) => ({ path: `sensors.${k}`, label, unit, min, max, log: true, mirror: `filter.${k}` })),
+    { path: 'sensors.baroScale', label: 'Baro scale error λ', unit: '', min: -0.05, max: 0.05, log: false, step: 0.0005 },
+  ], extra: 'sensors' },
+  { title: 'Filter: what it assumes', id: 'grp-filter', controls: [
+    ...NOISE.map(([k, label, unit, min, max]) => ({ path: `filter.${k}`, label, unit, min, max, log: true, linked: true })),
+    { path: 'filter.jerkPsd', label: 'Jerk spectral density qa', unit: 'm²/s⁵', min: 1e-8, max: 1e2, log: true },
+  ], extra: 'filter' },
+  { title: 'Initial covariance P(0)', controls: [
+    { path: 'filter.p0.0', label: 'P(0) altitude', unit: 'm²', min: 1e-4, max: 1e6, log: true },
+    { path: 'filter.p0.1', label: 'P(0) velocity', unit: '(m/s)²', min: 1e-4, max: 1e6, log: true },
+    { path: 'filter.p0.2', label: 'P(0) acceleration', unit: '(m/s²)²', min: 1e-4, max: 1e6, log: true },
+    { path: 'filter.p0.3', label: 'P(0) baro bias', unit: 'm²', min: 1e-4, max: 1e6, log: true },
+  ] },
+  { title: 'Initial state X̂(0)', controls: [
+    { path: 'filter.x0.0', label: 'altitude ĥ(0)', unit: 'm', min: -1000, max: 3000, log: false, step: 1 },
+    { path: 'filter.x0.1', label: 'velocity v̂(0)', unit: 'm/s', min: -20, max: 20, log: false, step: 0.01 },
+    { path: 'filter.x0.2', label: 'acceleration â(0)', unit: 'm/s²', min: -2, max: 2, log: false, step: 0.001 },
+    { path: 'filter.x0.3', label: 'baro bias b̂(0)', unit: 'm', min: -50, max: 50, log: false, step: 0.1 },
+  ] },
+];
+
+const controls = new Map(); // path -> {spec, el, range, num, err}
+let params = null;
+let defaults = null;
+let linked = true;
+let dash = null;
+let figureKinds = [];
+let pending = false;
+let pendingInputAt = null;
+let lastSummary = null;
+const dpr = () => Math.min(Math.max(window.devicePixelRatio || 1, 1), 3);
+
+function toPos(spec, v) {
+  const t = spec.log ? (Math.log10(v) - Math.log10(spec.min)) / (Math.log10(spec.max) - Math.log10(spec.min))
+    : (v - spec.min) / (spec.max - spec.min);
+  return Math.round(Math.min(Math.max(t, 0), 1) * 1000);
+}
+function fromPos(spec, pos) {
+  const t = pos / 1000;
+  let v = spec.log ? 10 ** (Math.log10(spec.min) + t * (Math.log10(spec.max) - Math.log10(spec.min)))
+    : spec.min + t * (spec.max - spec.min);
+  if (spec.int) return Math.round(v);
+  // Round to 3 significant digits so the number box shows what a person would type.
+  return Number(v.toPrecision(3));
+}
+function fmt(v) {
+  if (v === null || v === undefined) return '—';
+  if (typeof v !== 'number') return String(v);
+  if (v !== 0 && (Math.abs(v) >= 1e5 || Math.abs(v) < 1e-3)) return v.toExponential(2);
+  return String(Number(v.toPrecision(4)));
+}
+function rateText(dt) {
+  const hz = 1 / dt;
+  return `${fmt(hz)} Hz`;
+}
+
+function el(tag, attrs = {}, ...children) {
+  const e = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs)) {
+    if (k === 'class') e.className = v;
+    else if (k === 'text') e.textContent = v;
+    else e.setAttribute(k, v);
+  }
+  for (const c of children) if (c) e.append(c);
+  return e;
+}
+
+function buildControls() {
+  const root = $('control-groups');
+  for (const g of GROUPS) {
+    const fs = el('fieldset', g.id ? { id: g.id } : {}, el('legend', { text: g.title }));
+    if (g.extra === 'filter') {
+      const cb = el('input', { type: 'checkbox', id: 'link-noise', checked: '' });
+      cb.addEventListener('change', () => { linked = cb.checked; syncLinked(); requestRun(); });
+      fs.append(el('label', { class: 'check', for: 'link-noise' }, cb, 'filter assumes the true noise'));
+    }
+    for (const spec of g.controls) fs.append(buildControl(spec));
+    if (g.extra === 'sensors') fs.append(buildSensorExtras());
+    if (g.extra === 'filter') fs.append(buildGate());
+    root.append(fs);
+  }
+}
+
+function buildControl(spec) {
+  const id = 'c-' + spec.path.replaceAll('.', '-');
+  const range = el('input', { type: 'range', min: '0', max: '1000', step: '1', id: id + '-r', 'aria-label': spec.label + ' slider' });
+  const num = el('input', { type: 'number', id, step: spec.int ? '1' : 'any', 'aria-describedby': id + '-e' });
+  const unit = el('span', { class: 'unit', text: spec.unit });
+  const err = el('div', { class: 'err', id: id + '-e', role: 'alert' });
+  const row = el('div', { class: 'ctl-row' }, range, num, unit);
+  if (spec.newSeed) {
+    const b = el('button', { type: 'button', id: 'new-seed', text: 'new seed' });
+    b.addEventListener('click', () => {
+      setValue(spec.path, 1 + Math.floor(Math.random() * 100000));
+      requestRun();
+    });
+    row.append(b);
+  }
+  const wrap = el('div', { class: 'ctl', 'data-path': spec.path }, el('label', { class: 'name', for: id, text: spec.label }), row, err);
+  const c = { spec, el: wrap, range, num, err, unit };
+  controls.set(spec.path, c);
+  range.addEventListener('input', (e) => {
+    const v = fromPos(spec, Number(range.value));
+    setValue(spec.path, v, { from: 'range' });
+    pendingInputAt = e.timeStamp || performance.now();
+    requestRun();
+  });
+  num.addEventListener('input', () => onNumber(c));
+  num.addEventListener('change', () => onNumber(c));
+  return wrap;
+}
+
+function onNumber(c) {
+  const text = c.num.value.trim();
+  const v = Number(text);
+  if (text === '' || !Number.isFinite(v)) {
+    markInvalid(c.spec.path, `“${c.num.value}” is not a number`);
+    return;
+  }
+  if (c.spec.int && !Number.isInteger(v)) {
+    markInvalid(c.spec.path, 'must be a whole number');
+    return;
+  }
+  setValue(c.spec.path, v, { from: 'num' });
+  pendingInputAt = performance.now();
+  requestRun();
+}
+
+function setValue(path, v, { from } = {}) {
+  setPath(params, path, v);
+  const c = controls.get(path);
+  if (c) {
+    if (from !== 'num') c.num.value = String(v);
+    if (from !== 'range') c.range.value = String(toPos(c.spec, v));
+    if (c.spec.rate) c.unit.textContent = `s (${rateText(v)})`;
+    if (c.spec.mirror && linked) setValue(c.spec.mirror, v);
+  }
+}
+
+function syncLinked() {
+  for (const c of controls.values()) {
+    if (!c.spec.linked) continue;
+    c.el.classList.toggle('disabled', linked);
+    c.range.disabled = linked;
+    c.num.disabled = linked;
+    if (linked) setValue(c.spec.path, getPath(params, c.spec.path.replace(/^filter\./, 'sensors.')));
+  }
+}
+
+const SENSORS = [['gps1', 'GPS 1'], ['gps2', 'GPS 2'], ['baro', 'barometer'], ['accel', 'accelerometer']];
+
+function buildSensorExtras() {
+  const box = el('div');
+  box.append(el('div', { class: 'name', text: 'sensors fitted' }));
+  for (const [k, label] of SENSORS) {
+    const cb = el('input', { type: 'checkbox', id: `on-${k}`, checked: '' });
+    cb.addEventListener('change', () => { setPath(params, `sensors.enabled.${k}`, cb.checked); requestRun(); });
+    box.append(el('label', { class: 'check', for: `on-${k}` }, cb, label));
+  }
+  box.append(el('div', { class: 'name', text: 'fault injection' }));
+  const sensor = el('select', { id: 'fault-sensor' });
+  for (const [k, label] of SENSORS) sensor.append(el('option', { value: k, text: label }));
+  const kind = el('select', { id: 'fault-kind' });
+  for (const [k, label] of [['none', 'none'], ['step', 'step'], ['ramp', 'ramp'], ['dropout', 'dropout']]) kind.append(el('option', { value: k, text: label }));
+  const grid = el('div', { class: 'row2' },
+    el('label', { for: 'fault-sensor' }, 'sensor', sensor),
+    el('label', { for: 'fault-kind' }, 'kind', kind));
+  const nums = [['start', 'from (s)'], ['end', 'to (s)'], ['magnitude', 'size (m or m/s²)']];
+  for (const [k, label] of nums) {
+    const inp = el('input', { type: 'number', id: `fault-${k}`, step: 'any' });
+    grid.append(el('label', { for: `fault-${k}` }, label, inp));
+    inp.addEventListener('change', () => {
+      const v = Number(inp.value);
+      if (inp.value.trim() === '' || !Number.isFinite(v)) { showGlobalError(`fault ${label}: “${inp.value}” is not a number`); return; }
+      setPath(params, `sensors.fault.${k}`, v);
+      requestRun();
+    });
+  }
+  sensor.addEventListener('change', () => { params.sensors.fault.sensor = sensor.value; requestRun(); });
+  kind.addEventListener('change', () => { params.sensors.fault.kind = kind.value; requestRun(); });
+  box.append(grid);
+  return box;
+}
+
+function buildGate() {
+  const cb = el('input', { type: 'checkbox', id: 'gate-on' });
+  const num = el('input', { type: 'number', id: 'gate-sigma', step: 'any', value: '5', min: '0.5', 'aria-label': 'gate in standard deviations' });
+  const apply = () => {
+    const v = Number(num.value);
+    if (cb.checked && !(Number.isFinite(v) && v > 0)) { showGlobalError(`innovation gate: “${num.value}” is not a positive number`); return; }
+    params.filter.gateSigma = cb.checked ? v : null;
+    requestRun();
+  };
+  cb.addEventListener('change', apply);
+  num.addEventListener('change', apply);
+  return el('label', { class: 'check', for: 'gate-on' }, cb, 'innovation gate at', num, 'σ');
+}
+
+function refreshControls() {
+  for (const [path, c] of controls) {
+    const v = getPath(params, path);
+    c.num.value = String(v);
+    c.range.value = String(toPos(c.spec, v ?? c.spec.min));
+    if (c.spec.rate) c.unit.textContent = `s (${rateText(v)})`;
+  }
+  for (const [k] of SENSORS) $(`on-${k}`).checked = params.sensors.enabled[k];
+  const f = params.sensors.fault;
+  $('fault-sensor').value = f.sensor;
+  $('fault-kind').value = f.kind;
+  for (const k of ['start', 'end', 'magnitude']) $(`fault-${k}`).value = String(f[k]);
+  $('gate-on').checked = params.filter.gateSigma !== null;
+  if (params.filter.gateSigma !== null) $('gate-sigma').value = String(params.filter.gateSigma);
+  // The link stays on only while the filter's noise equals the sensors'.
+  linked = NOISE.every(([k]) => getPath(params, `filter.${k}`) === getPath(params, `sensors.${k}`));
+  $('link-noise').checked = linked;
+  syncLinked();
+}
+
+// ---- errors ------------------------------------------------------------------------------------
+function clearErrors() {
+  for (const c of controls.values()) { c.el.classList.remove('invalid'); c.err.textContent = ''; }
+  $('global-error').classList.remove('shown');
+  $('global-error').textContent = '';
+}
+function markInvalid(path, msg) {
+  const c = controls.get(path);
+  if (c) { c.el.classList.add('invalid'); c.err.textContent = msg; } else showGlobalError(msg);
+}
+function showGlobalError(msg) {
+  const g = $('global-error');
+  g.textContent = msg;
+  g.classList.add('shown');
+}
+// A core error names the parameter as `filter.gpsVar[0]`; controls use `filter.gpsVar.0`.
+function errorPath(e) {
+  return e && e.field ? e.field.replace(/\[(\d+)\]/g, '.$1') : null;
+}
+
+// ---- running -----------------------------------------------------------------------------------
+// Runs at once when nothing ran in this frame (so a slider answers with no added latency), and
+// otherwise coalesces the requests into one run at the next frame.
+let ranAt = -1;
+function requestRun() {
+  if (pending) return;
+  const now = performance.now();
+  if (now - ranAt > 16) { ranAt = now; runNow(); return; }
+  pending = true;
+  requestAnimationFrame(() => { ranAt = performance.now(); runNow(); });
+}
+
+function runNow() {
+  pending = false;
+  const started = pendingInputAt ?? performance.now();
+  pendingInputAt = null;
+  try {
+    const summary = dash.update(params, dpr());
+    clearErrors();
+    lastSummary = summary;
+    renderMetrics(summary.metrics);
+    saveToUrl();
+    window.altfuse.lastRedrawMs = performance.now() - started;
+    window.altfuse.redraws += 1;
+    window.altfuse.lastSummary = summary;
+  } catch (e) {
+    const path = errorPath(e);
+    const msg = e && e.message ? e.message : String(e);
+    if (path && controls.has(path)) markInvalid(path, msg);
+    else showGlobalError(msg);
+    window.altfuse.errors += 1;
+  }
+}
+
+function row(tbody, name, rmse, nis, best) {
+  const tr = el('tr', best ? { class: 'best' } : {});
+  tr.append(el('td', { text: name }), el('td', { text: rmse ? fmt(rmse.overall) : '—' }),
+    el('td', { text: rmse ? fmt(rmse.afterSettle) : '—' }), el('td', { text: nis === undefined ? '' : fmt(nis) }));
+  tbody.append(tr);
+}
+
+function renderMetrics(m) {
+  const tbody = $('metrics').querySelector('tbody');
+  tbody.replaceChildren();
+  row(tbody, 'fused estimate (filter)', m.rmse.estimate, undefined, true);
+  row(tbody, 'fused estimate (RTS smoother)', m.rmse.smoothed, undefined, false);
+  row(tbody, 'GPS 1 alone', m.rmse.gps1, m.meanNis.gps1);
+  row(tbody, 'GPS 2 alone', m.rmse.gps2, m.meanNis.gps2);
+  row(tbody, 'average of the two GPS', m.rmse.gpsMean, undefined);
+  row(tbody, 'barometer alone (with bias)', m.rmse.baro, m.meanNis.baro);
+  row(tbody, 'accelerometer', null, m.meanNis.accel);
+  const conv = m.convergenceTime === null ? 'never within 3 m' : `within 3 m from t = ${fmt(m.convergenceTime)} s`;
+  $('metrics-extra').textContent = `${m.samples} samples · converges ${conv} · max |error| after ${fmt(m.settle)} s: ${fmt(m.maxAbsErrorAfterSettle)} m · final σh ${fmt(m.finalSigmaH)} m · mean NEES ${fmt(m.meanNees)} (4 if consistent) · gate rejections ${m.rejected}`;
+}
+
+// ---- URL state ---------------------------------------------------------------------------------
+function saveToUrl() {
+  const now = flatten(params);
+  const base = flatten(defaults);
+  const q = new URLSearchParams();
+  for (const [k, v] of Object.entries(now)) if (v !== base[k]) q.set(k, v === null ? 'null' : String(v));
+  const hash = q.toString();
+  history.replaceState(null, '', hash ? `#${hash}` : location.pathname + location.search);
+}
+
+function loadFromUrl() {
+  const p = clone(defaults);
+  const hash = location.hash.slice(1);
+  if (!hash) return p;
+  const base = flatten(defaults);
+  for (const [k, raw] of new URLSearchParams(hash)) {
+    if (!(k in base)) { showGlobalError(`The link names an unknown parameter “${k}”; it was ignored.`); continue; }
+    let v = raw;
+    if (raw === 'null') v = null;
+    else if (raw === 'true' || raw === 'false') v = raw === 'true';
+    else if (typeof base[k] === 'number' || base[k] === null) v = Number(raw);
+    if (typeof v === 'number' && !Number.isFinite(v)) { showGlobalError(`The link's value for “${k}” is not a number; it was ignored.`); continue; }
+    setPath(p, k, v);
+  }
+  try {
+    return normalizeParams(p);
+  } catch (e) {
+    showGlobalError(`The link's parameters are not valid (${e.message}); showing the paper's preset instead.`);
+    return clone(defaults);
+  }
+}
+
+// ---- figures -----------------------------------------------------------------------------------
+const FIG_NAMES = { variance: 'fig3-error-variance', altitude: 'fig4-altitude', error: 'fig5-error', measurements: 'fig6-measurements', bias: 'baro-bias' };
+
+function buildFigure(container, id, name, hoverIndex) {
+  const canvas = el('canvas', { id, role: 'img', 'aria-label': name.replaceAll('-', ' ') });
+  const save = el('button', { type: 'button', text: 'save PNG', 'aria-label': `save ${name} as PNG` });
+  save.addEventListener('click', () => canvas.toBlob((b) => b && download(b, `altfuse-${name}.png`)));
+  const tip = el('div', { class: 'tooltip' });
+  const guide = el('div', { class: 'guide' });
+  const fig = el('div', { class: 'fig' }, el('div', { class: 'fig-head' }, save), canvas, guide, tip);
+  container.append(fig);
+  if (hoverIndex !== null) {
+    canvas.addEventListener('mousemove', (e) => {
+      let h = null;
+      try { h = dash.hover(hoverIndex, e.offsetX * (canvas.width / canvas.clientWidth)); } catch (err) { h = null; }
+      if (!h) { tip.style.display = 'none'; guide.style.display = 'none'; return; }
+      tip.replaceChildren(el('div', { text: `t = ${fmt(h.t)} s` }), ...h.rows.map(([l, v, u]) => el('div', { text: `${l}: ${fmt(v)} ${v === null ? '' : u}` })));
+      tip.style.display = 'block';
+      const x = canvas.offsetLeft + e.offsetX;
+      tip.style.left = `${Math.min(x + 12, fig.clientWidth - tip.offsetWidth - 4)}px`;
+      tip.style.top = `${canvas.offsetTop + Math.max(e.offsetY - 20, 0)}px`;
+      guide.style.display = 'block';
+      guide.style.left = `${x}px`;
+      guide.style.top = `${canvas.offsetTop}px`;
+      guide.style.height = `${canvas.clientHeight}px`;
+    });
+    canvas.addEventListener('mouseleave', () => { tip.style.display = 'none'; guide.style.display = 'none'; });
+  }
+  return canvas;
+}
+
+function sizeCanvases() {
+  const r = dpr();
+  for (const c of document.querySelectorAll('canvas')) {
+    const w = Math.round(c.clientWidth * r);
+    const h = Math.round(c.clientHeight * r);
+    if (w > 0 && h > 0 && (c.width !== w || c.height !== h)) { c.width = w; c.height = h; }
+  }
+}
+
+function download(blob, name) {
+  const a = el('a', { href: URL.createObjectURL(blob), download: name });
+  document.body.append(a);
+  a.click();
+  a.remove();
+  setTimeout(() => URL.revokeObjectURL(a.href), 1000);
+}
+
+// ---- Monte Carlo -------------------------------------------------------------------------------
+let mcCancelled = false;
+function startMonteCarlo() {
+  const runs = Number($('mc-runs').value);
+  if (!Number.isInteger(runs) || runs < 1) { showGlobalError(`Monte Carlo: “${$('mc-runs').value}” is not a whole number of runs`); return; }
+  try { dash.mcStart(params, runs); } catch (e) { showGlobalError(`Monte Carlo: ${e.message}`); return; }
+  mcCancelled = false;
+  if ($('mc-figures').classList.contains('hidden')) { $('mc-figures').classList.remove('hidden'); sizeCanvases(); }
+  $('mc-start').disabled = true;
+  $('mc-cancel').disabled = false;
+  $('mc-progress').value = 0;
+  let lastDraw = 0;
+  const step = () => {
+    if (mcCancelled) { finish('cancelled'); return; }
+    let s;
+    try { s = dash.mcStep(12); } catch (e) { finish(`error: ${e.message}`); return; }
+    $('mc-progress').value = s.runs / s.total;
+    $('mc-status').textContent = `${s.runs} / ${s.total} runs`;
+    const now = performance.now();
+    if (s.runs === s.total || now - lastDraw > 250) {
+      try { dash.mcDraw(dpr()); } catch (e) { finish(`error: ${e.message}`); return; }
+      lastDraw = now;
+    }
+    if (s.runs < s.total) setTimeout(step, 0);
+    else finish(`${s.runs} runs: RMSE after settle ${fmt(s.meanRmseAfterSettle)} ± ${fmt(s.sdRmseAfterSettle)} m · average NEES ${fmt(s.meanNeesAfterSettle)} (95 % bounds ${fmt(s.neesLower)}–${fmt(s.neesUpper)}), inside ${fmt(100 * s.fractionInside)} % of the time`);
+  };
+  const finish = (msg) => {
+    $('mc-status').textContent = msg;
+    $('mc-start').disabled = false;
+    $('mc-cancel').disabled = true;
+    window.altfuse.mcDone = true;
+  };
+  window.altfuse.mcDone = false;
+  setTimeout(step, 0);
+}
+
+// ---- start -------------------------------------------------------------------------------------
+async function main() {
+  window.altfuse = { ready: false, redraws: 0, errors: 0, lastRedrawMs: null };
+  await init();
+  defaults = defaultParams();
+  buildControls();
+  const figs = $('figures');
+  const ids = [];
+  dash = null;
+  // Figure order is the core's (variance, altitude, error, measurements, bias).
+  ['variance', 'altitude', 'error', 'measurements', 'bias'].forEach((k, i) => { ids.push(`plot-${k}`); buildFigure(figs, `plot-${k}`, FIG_NAMES[k], i); });
+  const mcIds = ['plot-mc-error', 'plot-mc-nees'];
+  buildFigure($('mc-figures'), mcIds[0], 'monte-carlo-error', null);
+  buildFigure($('mc-figures'), mcIds[1], 'monte-carlo-nees', null);
+  dash = new Dashboard(ids, mcIds);
+  figureKinds = dash.figureKinds();
+  params = loadFromUrl();
+  refreshControls();
+  sizeCanvases();
+
+  $('reset').addEventListener('click', () => { params = clone(defaults); refreshControls(); clearErrors(); requestRun(); });
+  $('copy-link').addEventListener('click', async () => {
+    saveToUrl();
+    try { await navigator.clipboard.writeText(location.href); $('copy-link').textContent = 'Link copied'; } catch { $('copy-link').textContent = 'Link is in the address bar'; }
+    setTimeout(() => { $('copy-link').textContent = 'Copy link'; }, 1500);
+  });
+  $('download-csv').addEventListener('click', () => {
+    try { download(new Blob([dash.csv()], { type: 'text/csv' }), 'altfuse-run.csv'); } catch (e) { showGlobalError(e.message); }
+  });
+  $('mc-start').addEventListener('click', startMonteCarlo);
+  $('mc-cancel').addEventListener('click', () => { mcCancelled = true; });
+  window.addEventListener('hashchange', () => { params = loadFromUrl(); refreshControls(); requestRun(); });
+  new ResizeObserver(() => {
+    sizeCanvases();
+    try { dash.redraw(dpr()); } catch (e) { showGlobalError(e.message); }
+  }).observe(figs);
+
+  runNow();
+  window.altfuse.params = () => clone(params);
+  window.altfuse.figureKinds = figureKinds;
+  window.altfuse.ready = true;
+  document.body.dataset.ready = '1';
+}
+
+main().catch((e) => {
+  const f = $('fatal');
+  f.textContent = `altfuse could not start: ${e && e.message ? e.message : e}`;
+  f.classList.add('shown');
+});
