@@ -17,6 +17,7 @@
 //! | [`params`] | every parameter in one serde struct | §3 |
 //! | [`simulation`] | the paper's 200 s experiment and its metrics | §3 |
 //! | [`export`] | CSV of a run | |
+//! | [`logs`] | flight-log readers: PX4, ArduPilot, MAVLink and generic CSV → sensor streams | |
 //!
 //! ```
 //! let run = altfuse::simulation::simulate(&altfuse::params::Params::default()).unwrap();
@@ -32,6 +33,7 @@ pub mod compensation;
 pub mod error;
 pub mod export;
 pub mod kalman;
+pub mod logs;
 pub mod model;
 pub mod params;
 pub mod sensors;

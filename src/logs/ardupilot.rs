@@ -1,0 +1,313 @@
+//! ArduPilot DataFlash logs exported by `mavlogdump.py --format csv --types TYPE LOG.bin`.
+//!
+//! One file per message type. The columns are `timestamp` (Unix s, which pymavlink derives from
+//! GPS time), `TimeUS` (µs since boot), then the fields with their bare names. The type comes from
+//! the file name (`…_BARO.csv`) or, failing that, from the field names. Newer firmware logs
+//! several instances in one type with an instance column (`I`, or `C` for the EKF core); those
+//! become one stream each, named `BARO[0]`, `BARO[1]`.
+//!
+//! | type | stream | fields (units) |
+//! |---|---|---|
+//! | `BARO`, `BAR2`, `BAR3` | baro | `Press` Pa, `Alt` m **relative to the ground calibration at boot**, `Temp` °C |
+//! | `GPS`, `GPS2` | GPS | `Alt` m MSL, `Status` (≥ 3 = 3D fix) |
+//! | `GPA`, `GPA2` | GPS accuracy | `VAcc` m, joined to `GPS`/`GPS2` by nearest time (≤ 0.1 s) |
+//! | `IMU`, `IMU2`, `IMU3` | accel | `AccX`, `AccY`, `AccZ` m/s² body FRD |
+//! | `ATT` | attitude (preferred) | `Roll`, `Pitch` **degrees** |
+//! | `NKF1`, `XKF1` | attitude (second choice), reference | `Roll`, `Pitch` degrees; `PD` m **down** from the EKF origin, negated |
+//! | `AHR2` | attitude (third choice) | `Roll`, `Pitch` degrees (backup DCM) |
+//! | `POS` | reference | `Alt` m MSL |
+//! | `CTUN` | reference | `Alt` m above home |
+//!
+//! Other types are recognised and reported as not used.
+
+use super::table::Table;
+use super::{AccelAxes, AltFrame, Clock, Ctx, Kind, Raw, Unit, UnitSource};
+use crate::error::{Error, Result};
+
+/// The message types with streams, and the rest this reader knows by signature.
+const KNOWN: [&str; 18] = [
+    "BARO", "BAR2", "BAR3", "GPS", "GPS2", "GPA", "GPA2", "IMU", "IMU2", "IMU3", "ATT", "NKF1",
+    "XKF1", "AHR2", "POS", "CTUN", "MODE", "RCOU",
+];
+
+/// `Some(type)` when the table has a `TimeUS` column: the type from the file name's last
+/// `_`-separated part, else from the fields.
+pub(crate) fn recognise(t: &Table) -> Option<String> {
+    t.find("TimeUS")?;
+    let base = t.name.rsplit(['/', '\\']).next().unwrap_or(t.name);
+    let stem = base.rsplit_once('.').map_or(base, |(s, _)| s);
+    let last = stem.rsplit('_').next().unwrap_or(stem);
+    let from_name = last.to_ascii_uppercase();
+    let plausible = !last.is_empty()
+        && last.len() <= 4
+        && last
+            .bytes()
+            .all(|b| b.is_ascii_uppercase() || b.is_ascii_digit());
+    if KNOWN.contains(&from_name.as_str()) || plausible {
+        return Some(from_name);
+    }
+    let has = |c: &str| t.find(c).is_some();
+    let ty = if has("Press") && has("Alt") {
+        "BARO"
+    } else if has("Status") && has("NSats") && has("Alt") {
+        "GPS"
+    } else if has("VAcc") {
+        "GPA"
+    } else if has("AccZ") {
+        "IMU"
+    } else if has("PD") && has("VD") {
+        "NKF1"
+    } else if has("DAlt") && has("BAlt") {
+        "CTUN"
+    } else if has("DesRoll") {
+        "ATT"
+    } else if has("Roll") && has("Alt") && has("Lat") {
+        "AHR2"
+    } else if has("Alt") && has("Lat") && has("Lng") {
+        "POS"
+    } else {
+        "unknown"
+    };
+    Some(ty.to_owned())
+}
+
+fn need(ctx: &Ctx, ty: &str, column: &str) -> Result<()> {
+    match ctx.col(column) {
+        Some(_) => Ok(()),
+        None => Err(Error::input(
+            ctx.table.name,
+            Some(1),
+            Some(column),
+            format!("ArduPilot message `{ty}` needs this column, which the header does not have"),
+        )),
+    }
+}
+
+/// `1` for `BAR2`/`GPS2`/`IMU2`, `2` for `BAR3`/`IMU3`, else `0`.
+fn numbered(ty: &str) -> u8 {
+    match ty.as_bytes().last() {
+        Some(b'2') => 1,
+        Some(b'3') => 2,
+        _ => 0,
+    }
+}
+
+/// Reads one ArduPilot message type.
+pub(crate) fn read(ctx: &mut Ctx, ty: &str) -> Result<Vec<Raw>> {
+    ctx.report.topic = Some(ty.to_owned());
+    // Fields after TimeUS, timestamp, I, C.
+    let fields: &[&str] = match ty {
+        "BARO" | "BAR2" | "BAR3" => &["Press", "Alt", "Temp"],
+        "GPS" | "GPS2" => &["Alt", "Status"],
+        "GPA" | "GPA2" => &["VAcc"],
+        "IMU" | "IMU2" | "IMU3" => &["AccX", "AccY", "AccZ"],
+        "ATT" | "AHR2" => &["Roll", "Pitch"],
+        "NKF1" | "XKF1" => &["Roll", "Pitch", "PD"],
+        "POS" | "CTUN" => &["Alt"],
+        _ => {
+            ctx.note(format!(
+                "ArduPilot message `{ty}` has nothing used for altitude fusion"
+            ));
+            return Ok(Vec::new());
+        }
+    };
+    for f in fields {
+        if !(ty.starts_with("BAR") && *f != "Press" && ctx.col(f).is_none()) {
+            need(ctx, ty, f)?;
+        }
+    }
+    let mut names = vec!["TimeUS", "timestamp", "I", "C"];
+    names.extend_from_slice(fields);
+    let mut p = ctx.pick(&names)?;
+    let n = p.rows();
+    let lines = p.lines();
+    let instance = if p.has(2) {
+        p.get(2).to_vec()
+    } else {
+        p.get(3).to_vec()
+    };
+    if let Some(c) = p.idx[2].or(p.idx[3]) {
+        ctx.record(c, "instance (one stream per value)");
+    }
+    let epoch_values = p.take(1);
+    let epoch = ctx.epoch_axis(epoch_values, p.idx[1]);
+    let mut boot = p.take(0);
+    for t in boot.iter_mut() {
+        if *t == 0.0 {
+            *t = f64::NAN;
+        }
+    }
+    let boot = ctx.time_column(
+        boot,
+        p.idx[0].unwrap_or(0),
+        Clock::Boot,
+        Unit::Us,
+        UnitSource::ColumnName,
+    );
+    let times = |raw: Raw| -> Raw {
+        let raw = raw.time(boot.clone());
+        match &epoch {
+            Some(e) => raw.time(e.clone()),
+            None => raw,
+        }
+    };
+    let fmt = UnitSource::Format;
+    let mut out = Vec::new();
+    match ty {
+        "BARO" | "BAR2" | "BAR3" => {
+            let press = ctx.take(&mut p, 4, "baro pressure", Unit::Pa, fmt);
+            let alt = ctx.take(
+                &mut p,
+                5,
+                "baro altitude above the boot calibration",
+                Unit::M,
+                fmt,
+            );
+            let temp = ctx.take(&mut p, 6, "baro temperature", Unit::DegC, fmt);
+            out.push(
+                times(Raw::new(Kind::Baro, ty, lines, vec![press, alt, temp]))
+                    .priority(numbered(ty))
+                    .frame(AltFrame::Relative, "ground calibration at boot"),
+            );
+        }
+        "GPS" | "GPS2" => {
+            let alt = ctx.take(&mut p, 4, "GPS altitude MSL", Unit::M, fmt);
+            let status = p.take(5);
+            if let Some(c) = p.idx[5] {
+                ctx.record(c, "GPS fix status (≥ 3 = 3D fix)");
+            }
+            let fix = status
+                .iter()
+                .map(|&s| f64::from(u8::from(s >= 3.0)))
+                .collect();
+            out.push(
+                times(Raw::new(
+                    Kind::Gps,
+                    ty,
+                    lines,
+                    vec![alt, super::nan(n), fix],
+                ))
+                .priority(numbered(ty))
+                .frame(AltFrame::Msl, "mean sea level"),
+            );
+        }
+        "GPA" | "GPA2" => {
+            let vacc = ctx.take(&mut p, 4, "GPS vertical accuracy", Unit::M, fmt);
+            let mut raw = times(Raw::new(Kind::GpsVacc, ty, lines, vec![vacc]));
+            raw.join = Some(if ty == "GPA2" { "GPS2" } else { "GPS" }.to_owned());
+            out.push(raw);
+        }
+        "IMU" | "IMU2" | "IMU3" => {
+            let mut v = Vec::new();
+            for k in 4..7 {
+                v.push(ctx.take(&mut p, k, "specific force, body FRD", Unit::Mps2, fmt));
+            }
+            let mut raw = times(Raw::new(Kind::Accel, ty, lines, v)).priority(numbered(ty));
+            raw.axes = AccelAxes::Xyz;
+            out.push(raw);
+        }
+        "ATT" | "AHR2" | "NKF1" | "XKF1" => {
+            let roll = ctx.take(&mut p, 4, "roll", Unit::Deg, fmt);
+            let pitch = ctx.take(&mut p, 5, "pitch", Unit::Deg, fmt);
+            let prio = match ty {
+                "ATT" => 0,
+                "NKF1" | "XKF1" => 1,
+                _ => 2,
+            };
+            out.push(
+                times(Raw::new(
+                    Kind::Attitude,
+                    ty,
+                    lines.clone(),
+                    vec![roll, pitch],
+                ))
+                .priority(prio),
+            );
+            if ty.ends_with("KF1") {
+                let pd = ctx.take(&mut p, 6, "EKF position, down (negated)", Unit::M, fmt);
+                let up = pd.iter().map(|d| -d).collect();
+                out.push(
+                    times(Raw::new(
+                        Kind::Reference,
+                        format!("{ty}.PD"),
+                        lines,
+                        vec![up],
+                    ))
+                    .frame(AltFrame::Relative, "EKF origin (−PD)"),
+                );
+            }
+        }
+        "POS" => {
+            let alt = ctx.take(&mut p, 4, "EKF altitude MSL", Unit::M, fmt);
+            out.push(
+                times(Raw::new(Kind::Reference, "POS.Alt", lines, vec![alt]))
+                    .priority(1)
+                    .frame(AltFrame::Msl, "mean sea level"),
+            );
+        }
+        _ => {
+            let alt = ctx.take(&mut p, 4, "EKF altitude above home", Unit::M, fmt);
+            out.push(
+                times(Raw::new(Kind::Reference, "CTUN.Alt", lines, vec![alt]))
+                    .priority(2)
+                    .frame(AltFrame::Relative, "home"),
+            );
+        }
+    }
+    if instance.iter().any(|v| v.is_finite()) {
+        out = out
+            .into_iter()
+            .flat_map(|r| r.split_instances(&instance))
+            .collect();
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{read_logs, ColumnMap, InputFile};
+
+    #[test]
+    fn instance_column_splits_streams_and_degrees_become_radians() {
+        let baro = b"timestamp,TimeUS,I,Alt,Press,Temp\n\
+            1.0,1000000,0,0.5,101000,30\n1.0,1000000,1,0.7,100990,31\n\
+            1.1,1100000,0,0.6,100999,30\n1.1,1100000,1,0.8,100989,31\n";
+        let att = b"timestamp,TimeUS,Roll,Pitch,Yaw\n1.0,1000000,90,-45,0\n";
+        let log = read_logs(
+            &[
+                InputFile {
+                    name: "a_BARO.csv",
+                    bytes: baro,
+                },
+                InputFile {
+                    name: "a_ATT.csv",
+                    bytes: att,
+                },
+            ],
+            &ColumnMap::new(),
+        )
+        .unwrap();
+        let names: Vec<&str> = log.baro.iter().map(|b| b.name.as_str()).collect();
+        assert_eq!(names, ["BARO[0]", "BARO[1]"]);
+        assert_eq!(log.baro[1].samples.len(), 2);
+        assert_eq!(log.baro[1].samples[0].pressure_pa, Some(100_990.0));
+        let a = log.attitude.unwrap();
+        assert!((a.samples[0].roll - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
+        assert!((a.samples[0].pitch + std::f64::consts::FRAC_PI_4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn missing_field_is_an_error_naming_it() {
+        let gps = b"timestamp,TimeUS,Status,Lat\n1.0,1000000,3,1.0\n";
+        let e = read_logs(
+            &[InputFile {
+                name: "a_GPS.csv",
+                bytes: gps,
+            }],
+            &ColumnMap::new(),
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("a_GPS.csv") && e.contains("`Alt`"), "{e}");
+    }
+}

@@ -1,0 +1,407 @@
+//! MAVLink telemetry (`.tlog`) exported by `mavlogdump.py --format csv`.
+//!
+//! Every column but `timestamp` is `TYPE.field`. With one `--types` there is one type per file;
+//! with several, one **sparse** table: each row is one message and the other types' cells are
+//! empty. A row belongs to a type when any of that type's used cells is non-empty, so both shapes
+//! read the same way.
+//!
+//! Times: the message's own `time_boot_ms` (ms) or `time_usec` (µs) since boot, preferred; a
+//! `time_usec` above 10¹⁵ is Unix time in µs (PX4 sends GPS time there) and goes on the Unix
+//! clock. A time of 0 (ArduPilot's `GPS_RAW_INT.time_usec` before the first fix) means "not set".
+//! `timestamp` is the Unix time at which the ground station **received** the message; it is the
+//! fallback clock when the boot clock restarts.
+//!
+//! | type | stream | fields (units) |
+//! |---|---|---|
+//! | `SCALED_PRESSURE`, `…2`, `…3` | baro | `press_abs` **hPa** (checked by magnitude), `temperature` **centi-°C** |
+//! | `GPS_RAW_INT`, `GPS2_RAW` | GPS | `alt` **mm** MSL, `fix_type` (≥ 3), `v_acc` mm (0 = unknown) |
+//! | `RAW_IMU`, `SCALED_IMU`, `…2`, `…3` | accel | `xacc`, `yacc`, `zacc` **milli-g** body FRD |
+//! | `HIGHRES_IMU` | accel | `xacc`, `yacc`, `zacc` m/s² |
+//! | `ATTITUDE` | attitude | `roll`, `pitch` rad |
+//! | `GLOBAL_POSITION_INT` | reference ×2 | `alt` mm MSL (rows with `lat` = `lon` = 0, no position yet, dropped); `relative_alt` mm above home |
+//! | `LOCAL_POSITION_NED` | reference | `z` m **down** from the EKF origin, negated |
+//!
+//! Other types (`VFR_HUD`, `AHRS2`, …) are recognised and reported as not used.
+
+use super::table::Table;
+use super::units::{guess_pressure_unit, median};
+use super::{nan, AccelAxes, AltFrame, Clock, Ctx, Kind, Raw, TimeAxis, Unit, UnitSource};
+use crate::error::Result;
+use std::collections::BTreeMap;
+
+/// Whether a header is `TYPE.field` with an upper-case MAVLink message name.
+fn split_type(h: &str) -> Option<(&str, &str)> {
+    let (ty, field) = h.split_once('.')?;
+    let ok_ty = !ty.is_empty()
+        && ty.as_bytes()[0].is_ascii_uppercase()
+        && ty
+            .bytes()
+            .all(|b| b.is_ascii_uppercase() || b.is_ascii_digit() || b == b'_');
+    (ok_ty && !field.is_empty()).then_some((ty, field))
+}
+
+/// A mavlogdump tlog CSV: at least half the columns are `TYPE.field`.
+pub(crate) fn recognise(t: &Table) -> bool {
+    let typed = t.headers.iter().filter(|h| split_type(h).is_some()).count();
+    typed > 0 && typed * 2 >= t.headers.len()
+}
+
+/// What one message type gives.
+struct Spec {
+    kind: Kind,
+    priority: u8,
+    /// Fields, in the order of the stream's values (plus extra fields handled per kind).
+    fields: &'static [(&'static str, Unit, &'static str)],
+}
+
+fn spec(ty: &str) -> Option<Spec> {
+    const BARO: &[(&str, Unit, &str)] = &[
+        ("press_abs", Unit::HPa, "baro pressure"),
+        ("temperature", Unit::CentiDegC, "baro temperature"),
+    ];
+    const GPS: &[(&str, Unit, &str)] = &[
+        ("alt", Unit::Mm, "GPS altitude MSL"),
+        ("v_acc", Unit::Mm, "GPS vertical accuracy (0 = unknown)"),
+        ("fix_type", Unit::One, "GPS fix type (≥ 3 = 3D fix)"),
+    ];
+    const IMU_MG: &[(&str, Unit, &str)] = &[
+        ("xacc", Unit::MilliG, "specific force x, body FRD"),
+        ("yacc", Unit::MilliG, "specific force y, body FRD"),
+        ("zacc", Unit::MilliG, "specific force z, body FRD"),
+    ];
+    const IMU_SI: &[(&str, Unit, &str)] = &[
+        ("xacc", Unit::Mps2, "specific force x, body FRD"),
+        ("yacc", Unit::Mps2, "specific force y, body FRD"),
+        ("zacc", Unit::Mps2, "specific force z, body FRD"),
+    ];
+    const ATT: &[(&str, Unit, &str)] =
+        &[("roll", Unit::Rad, "roll"), ("pitch", Unit::Rad, "pitch")];
+    const GPI: &[(&str, Unit, &str)] = &[
+        ("alt", Unit::Mm, "EKF altitude MSL"),
+        ("relative_alt", Unit::Mm, "EKF altitude above home"),
+        ("lat", Unit::One, "latitude (0 = no position yet)"),
+        ("lon", Unit::One, "longitude (0 = no position yet)"),
+    ];
+    const LPN: &[(&str, Unit, &str)] = &[("z", Unit::M, "EKF position, down (negated)")];
+    let (kind, priority, fields) = match ty {
+        "SCALED_PRESSURE" => (Kind::Baro, 0, BARO),
+        "SCALED_PRESSURE2" => (Kind::Baro, 1, BARO),
+        "SCALED_PRESSURE3" => (Kind::Baro, 2, BARO),
+        "GPS_RAW_INT" => (Kind::Gps, 0, GPS),
+        "GPS2_RAW" => (Kind::Gps, 1, GPS),
+        "HIGHRES_IMU" => (Kind::Accel, 0, IMU_SI),
+        "RAW_IMU" => (Kind::Accel, 0, IMU_MG),
+        "SCALED_IMU" => (Kind::Accel, 1, IMU_MG),
+        "SCALED_IMU2" => (Kind::Accel, 2, IMU_MG),
+        "SCALED_IMU3" => (Kind::Accel, 3, IMU_MG),
+        "ATTITUDE" => (Kind::Attitude, 0, ATT),
+        "GLOBAL_POSITION_INT" => (Kind::Reference, 0, GPI),
+        "LOCAL_POSITION_NED" => (Kind::Reference, 1, LPN),
+        _ => return None,
+    };
+    Some(Spec {
+        kind,
+        priority,
+        fields,
+    })
+}
+
+/// Reads every supported message type of a tlog CSV.
+pub(crate) fn read(ctx: &mut Ctx) -> Result<Vec<Raw>> {
+    // Types in order of first appearance in the header.
+    let mut types: Vec<String> = Vec::new();
+    for h in &ctx.table.headers {
+        if let Some((ty, _)) = split_type(h) {
+            if !types.iter().any(|t| t == ty) {
+                types.push(ty.to_owned());
+            }
+        }
+    }
+    ctx.report.topic = Some(types.join(", "));
+    // Every column needed, read in one pass.
+    let mut wanted: Vec<usize> = Vec::new();
+    let mut slot_of: BTreeMap<usize, usize> = BTreeMap::new();
+    let mut want = |c: usize, wanted: &mut Vec<usize>| -> usize {
+        *slot_of.entry(c).or_insert_with(|| {
+            wanted.push(c);
+            wanted.len() - 1
+        })
+    };
+    let ts = ctx.col("timestamp");
+    let ts_slot = ts.map(|c| want(c, &mut wanted));
+    struct Plan {
+        ty: String,
+        spec: Spec,
+        time: Option<(usize, usize, Unit)>,
+        fields: Vec<Option<(usize, usize)>>,
+    }
+    let mut plans = Vec::new();
+    let mut unused = Vec::new();
+    for ty in &types {
+        let Some(spec) = spec(ty) else {
+            unused.push(ty.clone());
+            continue;
+        };
+        let time = [("time_boot_ms", Unit::Ms), ("time_usec", Unit::Us)]
+            .into_iter()
+            .find_map(|(f, u)| {
+                ctx.col(&format!("{ty}.{f}"))
+                    .map(|c| (c, want(c, &mut wanted), u))
+            });
+        let fields = spec
+            .fields
+            .iter()
+            .map(|(f, _, _)| {
+                ctx.col(&format!("{ty}.{f}"))
+                    .map(|c| (c, want(c, &mut wanted)))
+            })
+            .collect();
+        plans.push(Plan {
+            ty: ty.clone(),
+            spec,
+            time,
+            fields,
+        });
+    }
+    if !unused.is_empty() {
+        ctx.note(format!(
+            "MAVLink messages not used for altitude fusion: {}",
+            unused.join(", ")
+        ));
+    }
+    if plans.is_empty() {
+        return Ok(Vec::new());
+    }
+    let mut c = ctx.read(&wanted)?;
+    let n = c.rows();
+    let epoch_all = match (ts, ts_slot) {
+        (Some(col), Some(s)) => ctx.epoch_axis(std::mem::take(&mut c.values[s]), Some(col)),
+        _ => None,
+    };
+    let mut out = Vec::new();
+    for plan in plans {
+        let Plan {
+            ty,
+            spec,
+            time,
+            fields,
+        } = plan;
+        // The rows of this type: any of its cells non-empty.
+        let mut keep = vec![false; n];
+        let slots = fields
+            .iter()
+            .flatten()
+            .map(|f| f.1)
+            .chain(time.iter().map(|t| t.1));
+        for s in slots {
+            for (k, v) in keep.iter_mut().zip(&c.values[s]) {
+                *k |= !v.is_nan();
+            }
+        }
+        let rows = keep.iter().filter(|&&k| k).count();
+        if rows == 0 {
+            continue;
+        }
+        let lines: Vec<u64> = c
+            .lines
+            .iter()
+            .zip(&keep)
+            .filter(|(_, &k)| k)
+            .map(|(l, _)| *l)
+            .collect();
+        let pick = |v: &[f64]| -> Vec<f64> {
+            v.iter()
+                .zip(&keep)
+                .filter(|(_, &k)| k)
+                .map(|(x, _)| *x)
+                .collect()
+        };
+        let mut vals: Vec<Vec<f64>> = Vec::new();
+        for (k, f) in fields.iter().enumerate() {
+            let (_, unit, used_as) = spec.fields[k];
+            let v = match f {
+                Some((col, s)) => {
+                    let mut v = pick(&c.values[*s]);
+                    let mut unit = unit;
+                    let mut source = UnitSource::Format;
+                    if unit == Unit::HPa {
+                        let typical = median(&v).unwrap_or(f64::NAN);
+                        if let Some(g) = guess_pressure_unit(typical).filter(|&g| g != unit) {
+                            ctx.note(format!(
+                                "{ty}.press_abs median {typical:.1} is not hPa as MAVLink defines it: read as {g}"
+                            ));
+                            unit = g;
+                            source = UnitSource::Magnitude;
+                        }
+                    }
+                    ctx.convert(&mut v, *col, &format!("{ty} {used_as}"), unit, source);
+                    v
+                }
+                None => nan(rows),
+            };
+            vals.push(v);
+        }
+        let mut times: Vec<TimeAxis> = Vec::new();
+        if let Some((col, s, unit)) = time {
+            let mut t = pick(&c.values[s]);
+            let not_set = t.iter().filter(|&&x| x == 0.0).count();
+            for x in t.iter_mut() {
+                if *x == 0.0 {
+                    *x = f64::NAN;
+                }
+            }
+            if not_set > 0 {
+                ctx.note(format!("{ty}: {not_set} rows with time 0 (not set)"));
+            }
+            let epoch_us = unit == Unit::Us && median(&t).is_some_and(|m| m > 1.0e15);
+            let clock = if epoch_us {
+                Clock::UnixEpoch
+            } else {
+                Clock::Boot
+            };
+            times.push(ctx.time_column(t, col, clock, unit, UnitSource::ColumnName));
+        }
+        if let Some(e) = &epoch_all {
+            times.push(TimeAxis {
+                clock: e.clock.clone(),
+                column: e.column.clone(),
+                t: pick(&e.t),
+            });
+        }
+        let base = |kind: Kind, name: &str, lines: Vec<u64>, v: Vec<Vec<f64>>| {
+            let mut r = Raw::new(kind, name, lines, v).priority(spec.priority);
+            r.times = times.clone();
+            r
+        };
+        match spec.kind {
+            Kind::Baro => {
+                let mut it = vals.into_iter();
+                let p = it.next().unwrap_or_else(|| nan(rows));
+                let temp = it.next().unwrap_or_else(|| nan(rows));
+                out.push(base(Kind::Baro, &ty, lines, vec![p, nan(rows), temp]));
+            }
+            Kind::Gps => {
+                let mut it = vals.into_iter();
+                let alt = it.next().unwrap_or_else(|| nan(rows));
+                let vacc: Vec<f64> = it
+                    .next()
+                    .unwrap_or_else(|| nan(rows))
+                    .into_iter()
+                    .map(|v| if v > 0.0 { v } else { f64::NAN })
+                    .collect();
+                let fix = it.next().map_or_else(
+                    || vec![1.0; rows],
+                    |f| f.iter().map(|&x| f64::from(u8::from(x >= 3.0))).collect(),
+                );
+                out.push(
+                    base(Kind::Gps, &ty, lines, vec![alt, vacc, fix])
+                        .frame(AltFrame::Msl, "mean sea level"),
+                );
+            }
+            Kind::Accel => {
+                let mut r = base(Kind::Accel, &ty, lines, vals);
+                r.axes = AccelAxes::Xyz;
+                out.push(r);
+            }
+            Kind::Attitude => out.push(base(Kind::Attitude, &ty, lines, vals)),
+            _ if ty == "GLOBAL_POSITION_INT" => {
+                let mut it = vals.into_iter();
+                let mut alt = it.next().unwrap_or_else(|| nan(rows));
+                let rel = it.next().unwrap_or_else(|| nan(rows));
+                let lat = it.next().unwrap_or_else(|| nan(rows));
+                let lon = it.next().unwrap_or_else(|| nan(rows));
+                let mut no_pos = 0;
+                for i in 0..rows {
+                    if lat[i] == 0.0 && lon[i] == 0.0 && !alt[i].is_nan() {
+                        alt[i] = f64::NAN;
+                        no_pos += 1;
+                    }
+                }
+                if no_pos > 0 {
+                    ctx.note(format!(
+                        "GLOBAL_POSITION_INT.alt: {no_pos} rows with lat = lon = 0 (no global position yet) not used"
+                    ));
+                }
+                out.push(
+                    base(
+                        Kind::Reference,
+                        "GLOBAL_POSITION_INT.alt",
+                        lines.clone(),
+                        vec![alt],
+                    )
+                    .frame(AltFrame::Msl, "mean sea level"),
+                );
+                out.push(
+                    base(
+                        Kind::Reference,
+                        "GLOBAL_POSITION_INT.relative_alt",
+                        lines,
+                        vec![rel],
+                    )
+                    .priority(spec.priority + 1)
+                    .frame(AltFrame::Relative, "home"),
+                );
+            }
+            _ => {
+                let z = vals.into_iter().next().unwrap_or_else(|| nan(rows));
+                let up = z.iter().map(|z| -z).collect();
+                out.push(
+                    base(Kind::Reference, "LOCAL_POSITION_NED.z", lines, vec![up])
+                        .priority(spec.priority + 1)
+                        .frame(AltFrame::Relative, "EKF origin (−z)"),
+                );
+            }
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::{read_logs, ColumnMap, InputFile};
+    use super::*;
+
+    #[test]
+    fn type_columns() {
+        assert_eq!(
+            split_type("SCALED_PRESSURE.press_abs"),
+            Some(("SCALED_PRESSURE", "press_abs"))
+        );
+        assert_eq!(split_type("mavlink_gps_raw_int_t.lat"), None);
+        assert_eq!(split_type("timestamp"), None);
+    }
+
+    #[test]
+    fn sparse_table_units_and_unset_times() {
+        let csv = b"timestamp,SCALED_PRESSURE.time_boot_ms,SCALED_PRESSURE.press_abs,SCALED_PRESSURE.temperature,GPS_RAW_INT.time_usec,GPS_RAW_INT.fix_type,GPS_RAW_INT.alt,RAW_IMU.time_usec,RAW_IMU.xacc,RAW_IMU.yacc,RAW_IMU.zacc\n\
+            1537227848.9,13041,1010.25,3575,,,,,,,\n\
+            1537227849.0,,,,0,0,0,,,,\n\
+            1537227849.1,,,,,,,13041307,13,1,-991\n\
+            1537227849.9,14041,1010.20,3579,,,,,,,\n\
+            1537227850.0,,,,14000000,3,85560,,,,\n";
+        let log = read_logs(
+            &[InputFile {
+                name: "m.csv",
+                bytes: csv,
+            }],
+            &ColumnMap::new(),
+        )
+        .unwrap();
+        assert_eq!(log.clock, Clock::Boot);
+        let b = &log.baro[0];
+        assert_eq!(b.samples.len(), 2);
+        assert!((b.samples[0].pressure_pa.unwrap() - 101_025.0).abs() < 1e-6);
+        assert!((b.samples[0].temp_c.unwrap() - 35.75).abs() < 1e-9);
+        // GPS: the row with time_usec = 0 is dropped; the fixed one is kept in m.
+        let g = &log.gps[0];
+        assert_eq!(g.samples.len(), 1);
+        assert!((g.samples[0].alt - 85.56).abs() < 1e-9 && g.samples[0].fix_ok);
+        let a = &log.accel[0];
+        assert!((a.samples[0].body[2] + 0.991 * 9.806_65).abs() < 1e-9);
+        assert_eq!(log.time_origin, 13.041);
+        assert!(log
+            .warnings
+            .iter()
+            .any(|w| w.contains("GPS_RAW_INT") && w.contains("no valid time")));
+    }
+}

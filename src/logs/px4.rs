@@ -1,0 +1,507 @@
+//! PX4 ULog topics exported by pyulog's `ulog2csv` (`<log>_<topic>_<instance>.csv`).
+//!
+//! The first column is `timestamp` in µs since boot; where a topic has `timestamp_sample` (the
+//! time the sensor was sampled), that is used instead. A time of 0 means "not set" and drops the
+//! row. The topic comes from the file name; a file renamed beyond recognition is still known by
+//! its columns (`baro_pressure_pa`, `accelerometer_m_s2[2]`, `q[0]`, `ref_alt`, …).
+//!
+//! | topic | stream | columns (units) |
+//! |---|---|---|
+//! | `vehicle_air_data` | baro | `baro_pressure_pa` Pa, `baro_alt_meter` m standard-atmosphere altitude, `baro_temp_celcius` °C |
+//! | `sensor_baro` | baro | `pressure` **hPa in PX4 ≤ 1.12, Pa later: decided by magnitude** and reported, `temperature` °C |
+//! | `vehicle_gps_position`, `sensor_gps` | GPS | `alt` mm MSL (or `altitude_msl_m` m), `epv` m, `fix_type` (≥ 3 = fix) |
+//! | `sensor_combined` | accel | `accelerometer_m_s2[0..2]` m/s² FRD at `timestamp + accelerometer_timestamp_relative` |
+//! | `sensor_accel` | accel | `x`, `y`, `z` m/s² |
+//! | `vehicle_attitude` | attitude | quaternion `q[0..3]` (w, x, y, z), body FRD → NED |
+//! | `vehicle_local_position` | reference | `−z + ref_alt` m MSL when the origin is global (`z_global`, or `ref_alt` ≠ 0), else `−z` m above the EKF origin; rows with `z_valid = 0` dropped |
+//! | `vehicle_global_position` | reference | `alt` m MSL |
+//!
+//! Other topics (`airspeed`, `vehicle_land_detected`, `vehicle_status`, `vehicle_imu`, …) are
+//! recognised and reported as not used.
+
+use super::table::Table;
+use super::units::{guess_pressure_unit, median};
+use super::{nan, AccelAxes, AltFrame, Clock, Ctx, Kind, Raw, TimeAxis, Unit, UnitSource};
+use crate::error::{Error, Result};
+
+/// Topics this reader turns into streams.
+const USED: [&str; 9] = [
+    "vehicle_air_data",
+    "sensor_baro",
+    "vehicle_gps_position",
+    "sensor_gps",
+    "sensor_combined",
+    "sensor_accel",
+    "vehicle_attitude",
+    "vehicle_local_position",
+    "vehicle_global_position",
+];
+
+/// Topics recognised as PX4 but without anything used here.
+const UNUSED: [&str; 20] = [
+    "airspeed",
+    "airspeed_validated",
+    "vehicle_land_detected",
+    "vehicle_status",
+    "vehicle_imu",
+    "vehicle_imu_status",
+    "vehicle_angular_velocity",
+    "vehicle_acceleration",
+    "vehicle_magnetometer",
+    "sensor_gyro",
+    "sensor_mag",
+    "battery_status",
+    "estimator_status",
+    "estimator_innovations",
+    "actuator_outputs",
+    "actuator_controls_0",
+    "input_rc",
+    "vehicle_local_position_setpoint",
+    "vehicle_attitude_setpoint",
+    "distance_sensor",
+];
+
+/// `(topic, instance)` from a `ulog2csv` file name, when it names a known topic.
+fn topic_from_name(name: &str) -> Option<(String, u32)> {
+    let base = name.rsplit(['/', '\\']).next().unwrap_or(name);
+    let stem = base
+        .strip_suffix(".csv")
+        .or_else(|| base.strip_suffix(".CSV"))
+        .unwrap_or(base);
+    let (rest, instance) = match stem.rsplit_once('_') {
+        Some((r, n)) if !n.is_empty() && n.bytes().all(|b| b.is_ascii_digit()) => {
+            (r, n.parse().unwrap_or(0))
+        }
+        _ => (stem, 0),
+    };
+    USED.iter()
+        .chain(UNUSED.iter())
+        .filter(|t| rest == **t || rest.ends_with(&format!("_{t}")))
+        .max_by_key(|t| t.len())
+        .map(|t| ((*t).to_owned(), instance))
+}
+
+/// The topic from the columns alone.
+fn topic_from_header(t: &Table) -> Option<&'static str> {
+    let has = |c: &str| t.find(c).is_some();
+    if has("baro_pressure_pa") {
+        Some("vehicle_air_data")
+    } else if has("accelerometer_m_s2[2]") {
+        Some("sensor_combined")
+    } else if has("q[0]") && has("q[3]") {
+        Some("vehicle_attitude")
+    } else if has("ref_alt") && has("z") {
+        Some("vehicle_local_position")
+    } else if has("fix_type") && (has("alt") || has("altitude_msl_m")) && has("lat") {
+        Some("vehicle_gps_position")
+    } else if has("pressure") && has("temperature") && has("device_id") {
+        Some("sensor_baro")
+    } else {
+        None
+    }
+}
+
+/// `Some(topic)` when the file is a `ulog2csv` export: `timestamp` first, and a known topic in
+/// the name or a known column signature.
+pub(crate) fn recognise(t: &Table) -> Option<String> {
+    if t.headers.first().map(String::as_str) != Some("timestamp") {
+        return None;
+    }
+    topic_from_name(t.name)
+        .map(|(topic, _)| topic)
+        .or_else(|| topic_from_header(t).map(str::to_owned))
+}
+
+/// Roll and pitch (rad) from a unit quaternion (w, x, y, z) rotating body FRD to NED.
+pub(crate) fn roll_pitch(q: [f64; 4]) -> (f64, f64) {
+    let [w, x, y, z] = q;
+    let roll = (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y));
+    let pitch = (2.0 * (w * y - z * x)).clamp(-1.0, 1.0).asin();
+    (roll, pitch)
+}
+
+fn need(ctx: &Ctx, topic: &str, column: &str) -> Result<usize> {
+    ctx.col(column).ok_or_else(|| {
+        Error::input(
+            ctx.table.name,
+            Some(1),
+            Some(column),
+            format!("PX4 topic `{topic}` needs this column, which the header does not have"),
+        )
+    })
+}
+
+/// Reads one PX4 topic.
+pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<Raw>> {
+    ctx.report.topic = Some(topic.to_owned());
+    let instance = topic_from_name(ctx.table.name).map_or(0, |(_, i)| i);
+    let name = format!("{topic}_{instance}");
+    let inst = u8::try_from(instance).unwrap_or(9);
+    if !USED.contains(&topic) {
+        ctx.note(format!(
+            "PX4 topic `{topic}` has nothing used for altitude fusion"
+        ));
+        return Ok(Vec::new());
+    }
+    // The time column: the sample time where the topic has it.
+    let tcol = match ctx.col("timestamp_sample") {
+        Some(c) => c,
+        None => need(ctx, topic, "timestamp")?,
+    };
+    let mut cols = vec![tcol];
+    let mut slot = |c: usize| {
+        cols.push(c);
+        cols.len() - 1
+    };
+    let raw = match topic {
+        "vehicle_air_data" | "sensor_baro" => {
+            let (p, a, temp) = if topic == "vehicle_air_data" {
+                (
+                    Some(need(ctx, topic, "baro_pressure_pa")?),
+                    ctx.col("baro_alt_meter"),
+                    ctx.col("baro_temp_celcius")
+                        .or_else(|| ctx.col("baro_temp_celsius")),
+                )
+            } else {
+                (
+                    Some(need(ctx, topic, "pressure")?),
+                    None,
+                    ctx.col("temperature"),
+                )
+            };
+            let (sp, sa, st) = (p.map(&mut slot), a.map(&mut slot), temp.map(&mut slot));
+            let mut c = ctx.read(&cols)?;
+            let t = time(ctx, &mut c.values[0], tcol);
+            let n = c.rows();
+            let mut pressure = sp.map_or_else(|| nan(n), |s| std::mem::take(&mut c.values[s]));
+            if let (Some(pc), Some(_)) = (p, sp) {
+                let (unit, source) = if topic == "vehicle_air_data" {
+                    (Unit::Pa, UnitSource::ColumnName)
+                } else {
+                    let typical = median(&pressure).unwrap_or(f64::NAN);
+                    match guess_pressure_unit(typical) {
+                        Some(u) => {
+                            ctx.note(format!(
+                                "sensor_baro `pressure` read as {u} (median {typical:.2}; PX4 up to 1.12 logs hPa, later Pa)"
+                            ));
+                            (u, UnitSource::Magnitude)
+                        }
+                        None => {
+                            ctx.note(format!(
+                                "sensor_baro `pressure` median {typical} is neither Pa nor hPa; read as Pa"
+                            ));
+                            (Unit::Pa, UnitSource::Default)
+                        }
+                    }
+                };
+                ctx.convert(&mut pressure, pc, "baro pressure", unit, source);
+            }
+            let mut alt = sa.map_or_else(|| nan(n), |s| std::mem::take(&mut c.values[s]));
+            if let Some(ac) = a {
+                ctx.convert(
+                    &mut alt,
+                    ac,
+                    "baro altitude (standard atmosphere)",
+                    Unit::M,
+                    UnitSource::ColumnName,
+                );
+            }
+            let mut tc = st.map_or_else(|| nan(n), |s| std::mem::take(&mut c.values[s]));
+            if let Some(tcc) = temp {
+                ctx.convert(
+                    &mut tc,
+                    tcc,
+                    "baro temperature",
+                    Unit::DegC,
+                    UnitSource::Format,
+                );
+            }
+            let prio = if topic == "vehicle_air_data" {
+                inst
+            } else {
+                10 + inst
+            };
+            Raw::new(Kind::Baro, name, c.lines, vec![pressure, alt, tc])
+                .time(t)
+                .priority(prio)
+                .frame(
+                    AltFrame::StandardAtmosphere,
+                    "standard atmosphere (1013.25 hPa at 0 m)",
+                )
+        }
+        "vehicle_gps_position" | "sensor_gps" => {
+            let (acol, unit) = match ctx.col("altitude_msl_m") {
+                Some(c) => (c, Unit::M),
+                None => (need(ctx, topic, "alt")?, Unit::Mm),
+            };
+            let sa = slot(acol);
+            let epv = ctx.col("epv").map(&mut slot);
+            let fixc = ctx.col("fix_type");
+            let sf = fixc.map(&mut slot);
+            let mut c = ctx.read(&cols)?;
+            let t = time(ctx, &mut c.values[0], tcol);
+            let n = c.rows();
+            let mut alt = std::mem::take(&mut c.values[sa]);
+            ctx.convert(&mut alt, acol, "GPS altitude MSL", unit, UnitSource::Format);
+            let mut vacc = epv.map_or_else(|| nan(n), |s| std::mem::take(&mut c.values[s]));
+            if let Some(ec) = ctx.col("epv") {
+                ctx.convert(
+                    &mut vacc,
+                    ec,
+                    "GPS vertical accuracy",
+                    Unit::M,
+                    UnitSource::Format,
+                );
+            }
+            let fix: Vec<f64> = match sf {
+                Some(s) => c.values[s]
+                    .iter()
+                    .map(|&f| f64::from(u8::from(f >= 3.0)))
+                    .collect(),
+                None => vec![1.0; n],
+            };
+            if let Some(fc) = fixc {
+                ctx.convert(
+                    &mut [],
+                    fc,
+                    "GPS fix type (≥ 3 = fix)",
+                    Unit::One,
+                    UnitSource::Format,
+                );
+            }
+            let prio = if topic == "vehicle_gps_position" {
+                inst
+            } else {
+                10 + inst
+            };
+            Raw::new(Kind::Gps, name, c.lines, vec![alt, vacc, fix])
+                .time(t)
+                .priority(prio)
+                .frame(AltFrame::Msl, "mean sea level")
+        }
+        "sensor_combined" | "sensor_accel" => {
+            let names: [&str; 3] = if topic == "sensor_combined" {
+                [
+                    "accelerometer_m_s2[0]",
+                    "accelerometer_m_s2[1]",
+                    "accelerometer_m_s2[2]",
+                ]
+            } else {
+                ["x", "y", "z"]
+            };
+            let mut idx = [0; 3];
+            for (k, nm) in names.iter().enumerate() {
+                idx[k] = need(ctx, topic, nm)?;
+            }
+            let s: Vec<usize> = idx.iter().map(|&i| slot(i)).collect();
+            let rel = ctx.col("accelerometer_timestamp_relative");
+            let srel = rel.map(&mut slot);
+            let mut c = ctx.read(&cols)?;
+            if let (Some(sr), Some(_)) = (srel, rel) {
+                // The accelerometer's own time: timestamp + relative offset (µs);
+                // INT32_MAX marks an invalid offset.
+                let relv = std::mem::take(&mut c.values[sr]);
+                for (t, r) in c.values[0].iter_mut().zip(relv) {
+                    *t = if r == f64::from(i32::MAX) {
+                        f64::NAN
+                    } else {
+                        *t + r
+                    };
+                }
+                ctx.note("accelerometer time = timestamp + accelerometer_timestamp_relative");
+            }
+            let t = time(ctx, &mut c.values[0], tcol);
+            let mut v: Vec<Vec<f64>> = Vec::new();
+            for k in 0..3 {
+                let mut col = std::mem::take(&mut c.values[s[k]]);
+                ctx.convert(
+                    &mut col,
+                    idx[k],
+                    "specific force, body FRD",
+                    Unit::Mps2,
+                    UnitSource::ColumnName,
+                );
+                v.push(col);
+            }
+            let prio = if topic == "sensor_combined" {
+                inst
+            } else {
+                10 + inst
+            };
+            let mut raw = Raw::new(Kind::Accel, name, c.lines, v)
+                .time(t)
+                .priority(prio);
+            raw.axes = AccelAxes::Xyz;
+            raw
+        }
+        "vehicle_attitude" => {
+            let mut idx = [0; 4];
+            for (k, i) in idx.iter_mut().enumerate() {
+                *i = need(ctx, topic, &format!("q[{k}]"))?;
+            }
+            let s: Vec<usize> = idx.iter().map(|&i| slot(i)).collect();
+            let c = ctx.read(&cols)?;
+            let mut c = c;
+            let t = time(ctx, &mut c.values[0], tcol);
+            let n = c.rows();
+            let (mut roll, mut pitch) = (nan(n), nan(n));
+            for i in 0..n {
+                let q = [
+                    c.values[s[0]][i],
+                    c.values[s[1]][i],
+                    c.values[s[2]][i],
+                    c.values[s[3]][i],
+                ];
+                let norm = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if norm.is_finite() && (norm - 1.0).abs() < 0.1 {
+                    let (r, p) = roll_pitch(q.map(|x| x / norm));
+                    roll[i] = r;
+                    pitch[i] = p;
+                }
+            }
+            for &i in &idx {
+                ctx.convert(
+                    &mut [],
+                    i,
+                    "attitude quaternion (w, x, y, z)",
+                    Unit::One,
+                    UnitSource::Format,
+                );
+            }
+            Raw::new(Kind::Attitude, name, c.lines, vec![roll, pitch]).time(t)
+        }
+        "vehicle_local_position" => {
+            let zc = need(ctx, topic, "z")?;
+            let sz = slot(zc);
+            let sref = ctx.col("ref_alt").map(&mut slot);
+            let svalid = ctx.col("z_valid").map(&mut slot);
+            let sglobal = ctx.col("z_global").map(&mut slot);
+            let mut c = ctx.read(&cols)?;
+            let t = time(ctx, &mut c.values[0], tcol);
+            let n = c.rows();
+            let mut z = std::mem::take(&mut c.values[sz]);
+            ctx.convert(
+                &mut z,
+                zc,
+                "EKF position, down",
+                Unit::M,
+                UnitSource::Format,
+            );
+            let ref_alt = sref.map_or_else(|| vec![0.0; n], |s| std::mem::take(&mut c.values[s]));
+            let global: Vec<bool> = match sglobal {
+                Some(s) => c.values[s].iter().map(|&g| g == 1.0).collect(),
+                None => ref_alt.iter().map(|&r| r != 0.0 && r.is_finite()).collect(),
+            };
+            let all_global = global.iter().all(|&g| g);
+            if let Some(i) = svalid {
+                let mut invalid = 0;
+                for (zi, &v) in z.iter_mut().zip(&c.values[i]) {
+                    if v == 0.0 {
+                        *zi = f64::NAN;
+                        invalid += 1;
+                    }
+                }
+                if invalid > 0 {
+                    ctx.note(format!("{invalid} rows with z_valid = 0 not used"));
+                }
+            }
+            let (alt, frame, datum): (Vec<f64>, _, _) = if all_global {
+                if let Some(rc) = ctx.col("ref_alt") {
+                    ctx.convert(
+                        &mut [],
+                        rc,
+                        "EKF origin altitude MSL",
+                        Unit::M,
+                        UnitSource::Format,
+                    );
+                }
+                (
+                    z.iter().zip(&ref_alt).map(|(z, r)| -z + r).collect(),
+                    AltFrame::Msl,
+                    "mean sea level (−z + ref_alt)",
+                )
+            } else {
+                ctx.note("the EKF origin has no global altitude (ref_alt / z_global): the reference is −z above the EKF origin");
+                (
+                    z.iter().map(|z| -z).collect(),
+                    AltFrame::Relative,
+                    "EKF origin (−z)",
+                )
+            };
+            Raw::new(Kind::Reference, name, c.lines, vec![alt])
+                .time(t)
+                .frame(frame, datum)
+        }
+        _ => {
+            // vehicle_global_position
+            let ac = need(ctx, topic, "alt")?;
+            let sa = slot(ac);
+            let mut c = ctx.read(&cols)?;
+            let t = time(ctx, &mut c.values[0], tcol);
+            let mut alt = std::mem::take(&mut c.values[sa]);
+            ctx.convert(
+                &mut alt,
+                ac,
+                "EKF altitude MSL",
+                Unit::M,
+                UnitSource::Format,
+            );
+            Raw::new(Kind::Reference, name, c.lines, vec![alt])
+                .time(t)
+                .priority(1)
+                .frame(AltFrame::Msl, "mean sea level")
+        }
+    };
+    Ok(vec![raw])
+}
+
+/// The µs-since-boot time column as seconds; 0 (not set) becomes NaN.
+fn time(ctx: &mut Ctx, values: &mut Vec<f64>, col: usize) -> TimeAxis {
+    let mut v = std::mem::take(values);
+    for x in v.iter_mut() {
+        if *x == 0.0 {
+            *x = f64::NAN;
+        }
+    }
+    ctx.time_column(v, col, Clock::Boot, Unit::Us, UnitSource::Format)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn topic_and_instance_from_file_names() {
+        assert_eq!(
+            topic_from_name("log_376_2018-11-1-10-18-58_vehicle_air_data_0.csv"),
+            Some(("vehicle_air_data".into(), 0))
+        );
+        assert_eq!(
+            topic_from_name("dir/sample_log_small_sensor_baro_1.csv"),
+            Some(("sensor_baro".into(), 1))
+        );
+        // The longest known topic wins (vehicle_local_position_setpoint vs vehicle_local_position).
+        assert_eq!(
+            topic_from_name("x_vehicle_local_position_setpoint_0.csv"),
+            Some(("vehicle_local_position_setpoint".into(), 0))
+        );
+        assert_eq!(topic_from_name("flight_1.csv"), None);
+    }
+
+    #[test]
+    fn quaternion_to_roll_pitch() {
+        let (r, p) = roll_pitch([1.0, 0.0, 0.0, 0.0]);
+        assert_eq!((r, p), (0.0, 0.0));
+        // 30° roll about x.
+        let a = 30f64.to_radians() / 2.0;
+        let (r, p) = roll_pitch([a.cos(), a.sin(), 0.0, 0.0]);
+        assert_relative_eq!(r, 30f64.to_radians(), epsilon = 1e-12);
+        assert_relative_eq!(p, 0.0, epsilon = 1e-12);
+        // 10° pitch about y.
+        let b = 10f64.to_radians() / 2.0;
+        let (r, p) = roll_pitch([b.cos(), 0.0, b.sin(), 0.0]);
+        assert_relative_eq!(r, 0.0, epsilon = 1e-12);
+        assert_relative_eq!(p, 10f64.to_radians(), epsilon = 1e-12);
+    }
+}

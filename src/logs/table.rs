@@ -1,0 +1,422 @@
+//! CSV bytes → numeric columns, with errors that name the file, line and column.
+//!
+//! [`Table::open`] reads only the header: it strips a UTF-8 byte-order mark, refuses binary data,
+//! and picks the separator (`,`, `;` or tab, whichever the header line has most of). Cells are
+//! trimmed, so `a, b` (a space after each comma, as ground-station exports write) reads like `a,b`.
+//! `\r\n` line endings and quoted cells are handled by the `csv` crate.
+//!
+//! [`Table::read`] then parses **only the columns a reader asks for**, straight from the byte
+//! records (no `String` per cell), into `f64` columns in which a missing value is NaN. NaN never
+//! leaves the `logs` module: the stream builders skip and count those rows. Empty cells and the
+//! non-finite literals Python writes (`nan`, `inf`) are counted per column; any other text in a
+//! requested numeric column is an [`Error::input`] naming the file, the 1-based line and the
+//! column. Rows shorter than the header (a truncated last line) read as empty cells and are
+//! counted.
+
+use crate::error::{Error, Result};
+
+/// How to parse the cells of one requested column.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum CellKind {
+    /// A decimal number (`12`, `-9.8`, `1e-3`, `nan`, `inf`).
+    Number,
+    /// A clock time `H:MM:SS[.fff]` with an optional `AM`/`PM`, as seconds after midnight.
+    ClockTime,
+    /// A calendar date, `M/D/YYYY` (US order, as Mission Planner writes it) or `YYYY-MM-DD`,
+    /// as days since 1970-01-01.
+    Date,
+    /// A number if it is one, else NaN counted as non-finite: never an error. Used only to see
+    /// whether a column the reader does not use holds anything.
+    Lenient,
+}
+
+/// A CSV file whose header has been read.
+#[derive(Debug)]
+pub(crate) struct Table<'a> {
+    /// The file name, for messages.
+    pub name: &'a str,
+    /// The bytes after the byte-order mark.
+    body: &'a [u8],
+    /// Column names, trimmed; an empty name is replaced by `column_<n>` (1-based).
+    pub headers: Vec<String>,
+    /// The field separator.
+    pub delimiter: u8,
+    /// Whether the file started with a UTF-8 byte-order mark.
+    pub had_bom: bool,
+}
+
+/// The requested columns of a table.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Columns {
+    /// One vector per requested column, one value per data row; NaN where the cell was empty,
+    /// missing or non-finite.
+    pub values: Vec<Vec<f64>>,
+    /// The 1-based line number of each data row.
+    pub lines: Vec<u64>,
+    /// Empty or missing cells, per requested column.
+    pub empty: Vec<usize>,
+    /// Non-finite cells (`nan`, `inf`), per requested column.
+    pub non_finite: Vec<usize>,
+    /// Rows with fewer fields than the header.
+    pub short_rows: usize,
+}
+
+impl Columns {
+    /// Number of data rows.
+    pub fn rows(&self) -> usize {
+        self.lines.len()
+    }
+}
+
+/// Whether the bytes look like a binary file rather than text: a NUL byte, or more than 5 % of
+/// control characters, in the first 8 KiB.
+pub(crate) fn looks_binary(bytes: &[u8]) -> bool {
+    let head = &bytes[..bytes.len().min(8192)];
+    if head.contains(&0) {
+        return true;
+    }
+    let control = head
+        .iter()
+        .filter(|&&b| b < 0x20 && !matches!(b, b'\t' | b'\n' | b'\r' | 0x0c))
+        .count();
+    control * 20 > head.len()
+}
+
+const BOM: &[u8] = b"\xEF\xBB\xBF";
+
+impl<'a> Table<'a> {
+    /// Reads the header of a CSV file.
+    ///
+    /// Errors: an empty file, binary data, a header that is not UTF-8 text.
+    pub fn open(name: &'a str, bytes: &'a [u8]) -> Result<Table<'a>> {
+        let had_bom = bytes.starts_with(BOM);
+        let body = if had_bom { &bytes[BOM.len()..] } else { bytes };
+        if body.iter().all(u8::is_ascii_whitespace) {
+            return Err(Error::input(name, None, None, "the file is empty"));
+        }
+        if looks_binary(body) {
+            return Err(Error::input(
+                name,
+                None,
+                None,
+                "binary data, not a CSV text table",
+            ));
+        }
+        // The header is the first non-blank line.
+        let start = body
+            .iter()
+            .position(|b| !b.is_ascii_whitespace())
+            .unwrap_or(0);
+        let body = &body[start..];
+        let first_line = body.split(|&b| b == b'\n').next().unwrap_or(body);
+        let delimiter = detect_delimiter(first_line);
+        if std::str::from_utf8(first_line).is_err() {
+            return Err(Error::input(
+                name,
+                Some(1),
+                None,
+                "the header line is not UTF-8 text",
+            ));
+        }
+        let mut rdr = reader(body, delimiter);
+        let header = rdr.byte_headers().map_err(|e| csv_error(name, &e))?.clone();
+        let headers = header
+            .iter()
+            .enumerate()
+            .map(|(i, h)| {
+                let h = String::from_utf8_lossy(h).trim().to_owned();
+                if h.is_empty() {
+                    format!("column_{}", i + 1)
+                } else {
+                    h
+                }
+            })
+            .collect();
+        Ok(Table {
+            name,
+            body,
+            headers,
+            delimiter,
+            had_bom,
+        })
+    }
+
+    /// Index of the column with exactly this name.
+    pub fn find(&self, column: &str) -> Option<usize> {
+        self.headers.iter().position(|h| h == column)
+    }
+
+    /// Index of the column with this name, ignoring ASCII case.
+    pub fn find_ci(&self, column: &str) -> Option<usize> {
+        self.headers
+            .iter()
+            .position(|h| h.eq_ignore_ascii_case(column))
+    }
+
+    /// Parses the requested columns (header index and cell kind) of every data row.
+    pub fn read(&self, specs: &[(usize, CellKind)]) -> Result<Columns> {
+        let mut out = Columns {
+            values: vec![Vec::new(); specs.len()],
+            empty: vec![0; specs.len()],
+            non_finite: vec![0; specs.len()],
+            ..Columns::default()
+        };
+        let mut rdr = reader(self.body, self.delimiter);
+        let mut rec = csv::ByteRecord::new();
+        loop {
+            match rdr.read_byte_record(&mut rec) {
+                Ok(true) => {}
+                Ok(false) => break,
+                Err(e) => return Err(csv_error(self.name, &e)),
+            }
+            let line = rec.position().map_or(0, |p| p.line());
+            if rec.len() == 1 && rec.get(0).is_some_and(<[u8]>::is_empty) {
+                continue; // a blank line
+            }
+            if rec.len() < self.headers.len() {
+                out.short_rows += 1;
+            }
+            out.lines.push(line);
+            for (k, &(idx, kind)) in specs.iter().enumerate() {
+                let value = match rec.get(idx) {
+                    None => None,
+                    Some([]) => None,
+                    Some(cell) => Some(self.parse_cell(cell, kind, line, idx)?),
+                };
+                let v = match value {
+                    None => {
+                        out.empty[k] += 1;
+                        f64::NAN
+                    }
+                    Some(v) if !v.is_finite() => {
+                        out.non_finite[k] += 1;
+                        f64::NAN
+                    }
+                    Some(v) => v,
+                };
+                out.values[k].push(v);
+            }
+        }
+        Ok(out)
+    }
+
+    fn parse_cell(&self, cell: &[u8], kind: CellKind, line: u64, idx: usize) -> Result<f64> {
+        let parsed = match kind {
+            CellKind::Number => parse_number(cell),
+            CellKind::ClockTime => parse_clock_time(cell),
+            CellKind::Date => parse_date(cell),
+            CellKind::Lenient => Some(parse_number(cell).unwrap_or(f64::NAN)),
+        };
+        parsed.ok_or_else(|| {
+            let mut text = String::from_utf8_lossy(cell).into_owned();
+            if text.chars().count() > 40 {
+                text = text.chars().take(40).collect::<String>() + "…";
+            }
+            let expected = match kind {
+                CellKind::Number => "not a number",
+                CellKind::ClockTime => "not a clock time H:MM:SS",
+                CellKind::Date | CellKind::Lenient => "not a date M/D/YYYY or YYYY-MM-DD",
+            };
+            Error::input(
+                self.name,
+                Some(line),
+                Some(&self.headers[idx]),
+                format!("{expected}: `{text}`"),
+            )
+        })
+    }
+}
+
+fn reader(body: &[u8], delimiter: u8) -> csv::Reader<&[u8]> {
+    csv::ReaderBuilder::new()
+        .delimiter(delimiter)
+        .has_headers(true)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(body)
+}
+
+fn csv_error(name: &str, e: &csv::Error) -> Error {
+    let line = e.position().map(|p| p.line());
+    Error::input(name, line, None, format!("unreadable CSV: {e}"))
+}
+
+/// The separator with the most occurrences in the header line (`,` when there is none).
+fn detect_delimiter(line: &[u8]) -> u8 {
+    let count = |d: u8| line.iter().filter(|&&b| b == d).count();
+    [b',', b';', b'\t']
+        .into_iter()
+        .max_by_key(|&d| (count(d), d == b','))
+        .unwrap_or(b',')
+}
+
+/// Parses a decimal number from ASCII bytes (`f64::from_str` syntax, which includes `nan`/`inf`).
+pub(crate) fn parse_number(cell: &[u8]) -> Option<f64> {
+    std::str::from_utf8(cell).ok()?.parse::<f64>().ok()
+}
+
+/// `H:MM[:SS[.fff]]` with an optional `AM`/`PM` suffix → seconds after midnight.
+pub(crate) fn parse_clock_time(cell: &[u8]) -> Option<f64> {
+    let text = std::str::from_utf8(cell).ok()?.trim();
+    let upper = text.to_ascii_uppercase();
+    let (clock, meridiem) = if let Some(t) = upper.strip_suffix("AM") {
+        (t.trim(), Some(false))
+    } else if let Some(t) = upper.strip_suffix("PM") {
+        (t.trim(), Some(true))
+    } else {
+        (upper.as_str(), None)
+    };
+    let mut parts = clock.split(':');
+    let h: u32 = parts.next()?.trim().parse().ok()?;
+    let m: u32 = parts.next()?.trim().parse().ok()?;
+    let s: f64 = match parts.next() {
+        Some(s) => s.trim().parse().ok()?,
+        None => 0.0,
+    };
+    if parts.next().is_some() || m > 59 || !(0.0..61.0).contains(&s) {
+        return None;
+    }
+    let h = match meridiem {
+        None if h < 24 => h,
+        Some(pm) if (1..=12).contains(&h) => (h % 12) + if pm { 12 } else { 0 },
+        _ => return None,
+    };
+    Some(f64::from(h * 3600 + m * 60) + s)
+}
+
+/// `M/D/YYYY` or `YYYY-MM-DD` → days since 1970-01-01 (proleptic Gregorian).
+pub(crate) fn parse_date(cell: &[u8]) -> Option<f64> {
+    let text = std::str::from_utf8(cell).ok()?.trim();
+    let nums: Vec<i64> = text
+        .split(['/', '-'])
+        .map(|p| p.trim().parse().ok())
+        .collect::<Option<_>>()?;
+    let (y, m, d) = match (nums.as_slice(), text.contains('/')) {
+        ([m, d, y], true) => (*y, *m, *d),
+        ([y, m, d], false) => (*y, *m, *d),
+        _ => return None,
+    };
+    if !(1..=12).contains(&m) || !(1..=31).contains(&d) || !(1900..=2200).contains(&y) {
+        return None;
+    }
+    Some(days_from_civil(y, m, d) as f64)
+}
+
+/// Days from 1970-01-01 to a civil date (H. Hinnant's algorithm).
+fn days_from_civil(y: i64, m: i64, d: i64) -> i64 {
+    let y = if m <= 2 { y - 1 } else { y };
+    let era = y.div_euclid(400);
+    let yoe = y - era * 400;
+    let mp = (m + 9) % 12;
+    let doy = (153 * mp + 2) / 5 + d - 1;
+    let doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+    era * 146_097 + doe - 719_468
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read_all(name: &str, text: &[u8]) -> Result<(Vec<String>, Columns)> {
+        let t = Table::open(name, text)?;
+        let specs: Vec<_> = (0..t.headers.len())
+            .map(|i| (i, CellKind::Number))
+            .collect();
+        let c = t.read(&specs)?;
+        Ok((t.headers.clone(), c))
+    }
+
+    #[test]
+    fn reads_numbers_with_empty_and_nan_cells() {
+        let (h, c) = read_all("a.csv", b"t,x,y\n1,2.5,\n2,nan,-3e2\n").unwrap();
+        assert_eq!(h, ["t", "x", "y"]);
+        assert_eq!(c.rows(), 2);
+        assert_eq!(c.lines, [2, 3]);
+        assert_eq!(c.values[0], [1.0, 2.0]);
+        assert_eq!(c.values[1][0], 2.5);
+        assert!(c.values[1][1].is_nan());
+        assert!(c.values[2][0].is_nan());
+        assert_eq!(c.values[2][1], -300.0);
+        assert_eq!(c.empty, [0, 0, 1]);
+        assert_eq!(c.non_finite, [0, 1, 0]);
+    }
+
+    #[test]
+    fn bom_crlf_spaces_and_semicolons() {
+        let (h, c) =
+            read_all("b.csv", b"\xEF\xBB\xBFtime; alt \r\n0.5; 12\r\n1.0 ;13\r\n").unwrap();
+        assert_eq!(h, ["time", "alt"]);
+        assert_eq!(c.values, [vec![0.5, 1.0], vec![12.0, 13.0]]);
+        assert_eq!(c.lines, [2, 3]);
+        let t = Table::open("b.csv", b"\xEF\xBB\xBFa\tb\n1\t2\n").unwrap();
+        assert!(t.had_bom);
+        assert_eq!(t.delimiter, b'\t');
+    }
+
+    #[test]
+    fn non_numeric_cell_names_file_line_and_column() {
+        let err = read_all("log_BARO.csv", b"TimeUS,Press\n1,101000\n2,abc\n")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(
+            err,
+            "log_BARO.csv, line 3, column `Press`: not a number: `abc`"
+        );
+    }
+
+    #[test]
+    fn only_requested_columns_are_parsed() {
+        let t = Table::open("m.csv", b"mode,t\nLOITER,1\nAUTO,2\n").unwrap();
+        let c = t.read(&[(1, CellKind::Number)]).unwrap();
+        assert_eq!(c.values[0], [1.0, 2.0]);
+        assert!(t.read(&[(0, CellKind::Number)]).is_err());
+    }
+
+    #[test]
+    fn short_rows_and_blank_lines() {
+        let (_, c) = read_all("s.csv", b"a,b,c\n1,2,3\n\n4,5\n").unwrap();
+        assert_eq!(c.rows(), 2);
+        assert_eq!(c.short_rows, 1);
+        assert!(c.values[2][1].is_nan());
+        assert_eq!(c.lines, [2, 4]);
+    }
+
+    #[test]
+    fn empty_binary_and_header_only() {
+        let e = Table::open("e.csv", b"").unwrap_err().to_string();
+        assert!(e.contains("e.csv") && e.contains("empty"), "{e}");
+        assert!(Table::open("e.csv", b" \n\r\n").is_err());
+        let garbage: Vec<u8> = (0..=255u8).cycle().take(3000).collect();
+        let e = Table::open("g.csv", &garbage).unwrap_err().to_string();
+        assert!(e.contains("binary"), "{e}");
+        let (_, c) = read_all("h.csv", b"timestamp,alt\n").unwrap();
+        assert_eq!(c.rows(), 0);
+    }
+
+    #[test]
+    fn clock_times_and_dates() {
+        assert_eq!(
+            parse_clock_time(b"4:44:08 "),
+            Some(4.0 * 3600.0 + 44.0 * 60.0 + 8.0)
+        );
+        assert_eq!(
+            parse_clock_time(b"4:44:08 PM"),
+            Some(16.0 * 3600.0 + 44.0 * 60.0 + 8.0)
+        );
+        assert_eq!(parse_clock_time(b"12:00:00 AM"), Some(0.0));
+        assert_eq!(parse_clock_time(b"23:59:59.5"), Some(86_399.5));
+        assert_eq!(parse_clock_time(b"13:00:00 PM"), None);
+        assert_eq!(parse_clock_time(b"4:61:00"), None);
+        assert_eq!(parse_clock_time(b"abc"), None);
+        assert_eq!(parse_date(b"1/1/1970"), Some(0.0));
+        assert_eq!(parse_date(b"9/17/2018"), Some(17_791.0));
+        assert_eq!(parse_date(b"2018-09-17"), Some(17_791.0));
+        assert_eq!(parse_date(b"17/9/2018"), None);
+    }
+
+    #[test]
+    fn binary_detection() {
+        assert!(looks_binary(b"ULog\x01\x12\x35\x01\x00"));
+        assert!(!looks_binary(b"a,b\r\n1,2\n"));
+    }
+}

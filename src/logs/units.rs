@@ -1,0 +1,377 @@
+//! Units of logged quantities, their conversion to SI, and guessing a unit from data.
+//!
+//! Every reader converts to one unit per quantity before a value leaves it:
+//!
+//! | quantity | SI unit used in the streams | units accepted |
+//! |---|---|---|
+//! | time | s | `s`, `ms`, `us` (µs) |
+//! | length (altitude, accuracy) | m | `m`, `cm`, `mm`, `ft` |
+//! | pressure | Pa | `Pa`, `hPa` (= mbar), `kPa` |
+//! | acceleration (specific force) | m/s² | `m/s2`, `g`, `mg` (milli-g), with g = 9.80665 m/s² |
+//! | temperature | °C | `C`, `cC` (centi-°C, MAVLink), `K` |
+//! | angle | rad | `rad`, `deg`, `cdeg` (centidegrees) |
+//! | dimensionless (fix type, flags) | 1 | `1` |
+//!
+//! When neither the log format nor the [`ColumnMap`](super::ColumnMap) fixes a unit, a few
+//! quantities can be told apart by magnitude alone, because their plausible ranges for a UAV
+//! (below 10 km, so above 25 kPa) do not overlap: see [`guess_pressure_unit`] and
+//! [`guess_accel_unit`].
+
+use crate::atmosphere::G_N;
+use crate::error::{Error, Result};
+use std::fmt;
+
+/// A physical quantity, which decides the SI unit a value is converted to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Quantity {
+    /// Time, converted to s.
+    Time,
+    /// Length (altitude, accuracy), converted to m.
+    Length,
+    /// Pressure, converted to Pa.
+    Pressure,
+    /// Acceleration or specific force, converted to m/s².
+    Acceleration,
+    /// Temperature, converted to °C.
+    Temperature,
+    /// Plane angle, converted to rad.
+    Angle,
+    /// A count, flag or code (fix type): no conversion.
+    Dimensionless,
+}
+
+/// A unit a log column can be in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Unit {
+    /// Seconds.
+    S,
+    /// Milliseconds.
+    Ms,
+    /// Microseconds.
+    Us,
+    /// Metres.
+    M,
+    /// Centimetres.
+    Cm,
+    /// Millimetres.
+    Mm,
+    /// International feet (0.3048 m).
+    Ft,
+    /// Pascals.
+    Pa,
+    /// Hectopascals, the same as millibars.
+    HPa,
+    /// Kilopascals.
+    KPa,
+    /// Metres per second squared.
+    Mps2,
+    /// Standard gravities (9.80665 m/s²).
+    G,
+    /// Milli-g (0.001 × 9.80665 m/s²), MAVLink's `RAW_IMU`/`SCALED_IMU` unit.
+    MilliG,
+    /// Degrees Celsius.
+    DegC,
+    /// Hundredths of a degree Celsius, MAVLink's `SCALED_PRESSURE.temperature` unit.
+    CentiDegC,
+    /// Kelvin.
+    Kelvin,
+    /// Radians.
+    Rad,
+    /// Degrees.
+    Deg,
+    /// Hundredths of a degree.
+    CentiDeg,
+    /// No unit (counts, codes, flags).
+    One,
+}
+
+impl Unit {
+    /// Every unit, for parsing and for listing in messages.
+    pub const ALL: [Unit; 20] = [
+        Unit::S,
+        Unit::Ms,
+        Unit::Us,
+        Unit::M,
+        Unit::Cm,
+        Unit::Mm,
+        Unit::Ft,
+        Unit::Pa,
+        Unit::HPa,
+        Unit::KPa,
+        Unit::Mps2,
+        Unit::G,
+        Unit::MilliG,
+        Unit::DegC,
+        Unit::CentiDegC,
+        Unit::Kelvin,
+        Unit::Rad,
+        Unit::Deg,
+        Unit::CentiDeg,
+        Unit::One,
+    ];
+
+    /// The quantity this unit measures.
+    pub fn quantity(self) -> Quantity {
+        use Unit::*;
+        match self {
+            S | Ms | Us => Quantity::Time,
+            M | Cm | Mm | Ft => Quantity::Length,
+            Pa | HPa | KPa => Quantity::Pressure,
+            Mps2 | G | MilliG => Quantity::Acceleration,
+            DegC | CentiDegC | Kelvin => Quantity::Temperature,
+            Rad | Deg | CentiDeg => Quantity::Angle,
+            One => Quantity::Dimensionless,
+        }
+    }
+
+    /// The SI unit values of this unit's quantity are converted to.
+    pub fn si(self) -> Unit {
+        match self.quantity() {
+            Quantity::Time => Unit::S,
+            Quantity::Length => Unit::M,
+            Quantity::Pressure => Unit::Pa,
+            Quantity::Acceleration => Unit::Mps2,
+            Quantity::Temperature => Unit::DegC,
+            Quantity::Angle => Unit::Rad,
+            Quantity::Dimensionless => Unit::One,
+        }
+    }
+
+    /// `(scale, offset)` such that `si = value · scale + offset`.
+    pub fn to_si_affine(self) -> (f64, f64) {
+        use Unit::*;
+        match self {
+            S | M | Pa | Mps2 | DegC | Rad | One => (1.0, 0.0),
+            Ms => (1e-3, 0.0),
+            Us => (1e-6, 0.0),
+            Cm => (1e-2, 0.0),
+            Mm => (1e-3, 0.0),
+            Ft => (0.3048, 0.0),
+            HPa => (100.0, 0.0),
+            KPa => (1000.0, 0.0),
+            G => (G_N, 0.0),
+            MilliG => (G_N * 1e-3, 0.0),
+            CentiDegC => (0.01, 0.0),
+            Kelvin => (1.0, -273.15),
+            Deg => (std::f64::consts::PI / 180.0, 0.0),
+            CentiDeg => (std::f64::consts::PI / 18_000.0, 0.0),
+        }
+    }
+
+    /// Converts one value to the SI unit of its quantity ([`Unit::si`]).
+    pub fn to_si(self, value: f64) -> f64 {
+        let (scale, offset) = self.to_si_affine();
+        value * scale + offset
+    }
+
+    /// Converts a whole column in place (NaN stays NaN).
+    pub(crate) fn convert_in_place(self, values: &mut [f64]) {
+        let (scale, offset) = self.to_si_affine();
+        if scale != 1.0 || offset != 0.0 {
+            for v in values {
+                *v = *v * scale + offset;
+            }
+        }
+    }
+
+    /// The short symbol used in reports and accepted by [`Unit::parse`].
+    pub fn symbol(self) -> &'static str {
+        use Unit::*;
+        match self {
+            S => "s",
+            Ms => "ms",
+            Us => "us",
+            M => "m",
+            Cm => "cm",
+            Mm => "mm",
+            Ft => "ft",
+            Pa => "Pa",
+            HPa => "hPa",
+            KPa => "kPa",
+            Mps2 => "m/s2",
+            G => "g",
+            MilliG => "mg",
+            DegC => "C",
+            CentiDegC => "cC",
+            Kelvin => "K",
+            Rad => "rad",
+            Deg => "deg",
+            CentiDeg => "cdeg",
+            One => "1",
+        }
+    }
+
+    /// Parses a unit symbol, case-insensitively, with common aliases (`µs`, `usec`, `mbar`,
+    /// `m/s^2`, `mps2`, `millig`, `degC`, `centidegC`, `cdegC`, `degrees`, …).
+    pub fn parse(text: &str) -> Option<Unit> {
+        use Unit::*;
+        let t = text.trim().to_ascii_lowercase().replace('µ', "u");
+        Some(match t.as_str() {
+            "s" | "sec" | "second" | "seconds" => S,
+            "ms" | "msec" | "millisecond" | "milliseconds" => Ms,
+            "us" | "usec" | "microsecond" | "microseconds" => Us,
+            "m" | "meter" | "metre" | "meters" | "metres" => M,
+            "cm" => Cm,
+            "mm" => Mm,
+            "ft" | "feet" | "foot" => Ft,
+            "pa" => Pa,
+            "hpa" | "mbar" | "mb" => HPa,
+            "kpa" => KPa,
+            "m/s2" | "m/s^2" | "mps2" | "m/s/s" | "ms2" | "m_s2" => Mps2,
+            "g" => G,
+            "mg" | "millig" | "milli-g" => MilliG,
+            "c" | "degc" | "°c" | "celsius" => DegC,
+            "cc" | "cdegc" | "centidegc" | "centi-degc" => CentiDegC,
+            "k" | "kelvin" => Kelvin,
+            "rad" | "radian" | "radians" => Rad,
+            "deg" | "degree" | "degrees" | "°" => Deg,
+            "cdeg" | "centideg" | "centidegrees" => CentiDeg,
+            "1" | "none" | "count" => One,
+            _ => return None,
+        })
+    }
+}
+
+impl fmt::Display for Unit {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.symbol())
+    }
+}
+
+impl std::str::FromStr for Unit {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Unit> {
+        Unit::parse(s).ok_or_else(|| {
+            let known: Vec<&str> = Unit::ALL.iter().map(|u| u.symbol()).collect();
+            Error::param(
+                "unit",
+                s,
+                format!("unknown unit; use one of {}", known.join(", ")),
+            )
+        })
+    }
+}
+
+/// The median of the finite values, or `None` when there are none.
+pub(crate) fn median(values: &[f64]) -> Option<f64> {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return None;
+    }
+    let mid = v.len() / 2;
+    let (_, m, _) = v.select_nth_unstable_by(mid, f64::total_cmp);
+    Some(*m)
+}
+
+/// Guesses a pressure unit from a typical (median) value.
+///
+/// The ranges cover pressures from 25 kPa (about 10 km altitude) to 110 kPa and do not overlap:
+/// 25 000–110 000 → Pa, 250–1 100 → hPa, 25–110 → kPa. Anything else gives `None`.
+pub fn guess_pressure_unit(typical: f64) -> Option<Unit> {
+    if (25_000.0..=110_000.0).contains(&typical) {
+        Some(Unit::Pa)
+    } else if (250.0..=1_100.0).contains(&typical) {
+        Some(Unit::HPa)
+    } else if (25.0..=110.0).contains(&typical) {
+        Some(Unit::KPa)
+    } else {
+        None
+    }
+}
+
+/// Guesses an accelerometer unit from the median magnitude of one axis (the vertical one reads
+/// about 1 g at rest): above 100 → milli-g, 0.2–3 → g, otherwise m/s².
+pub fn guess_accel_unit(typical_abs: f64) -> Unit {
+    if typical_abs > 100.0 {
+        Unit::MilliG
+    } else if (0.2..=3.0).contains(&typical_abs) {
+        Unit::G
+    } else {
+        Unit::Mps2
+    }
+}
+
+/// Guesses an angle unit from the largest magnitude in a column: more than 2π → degrees.
+pub fn guess_angle_unit(max_abs: f64) -> Unit {
+    if max_abs > std::f64::consts::TAU + 1e-6 {
+        Unit::Deg
+    } else {
+        Unit::Rad
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn conversions_to_si() {
+        assert_relative_eq!(Unit::HPa.to_si(1013.25), 101_325.0);
+        assert_relative_eq!(Unit::KPa.to_si(101.325), 101_325.0);
+        assert_relative_eq!(Unit::Mm.to_si(247_661.0), 247.661);
+        assert_relative_eq!(Unit::Ft.to_si(1000.0), 304.8);
+        assert_relative_eq!(Unit::Cm.to_si(250.0), 2.5);
+        assert_relative_eq!(Unit::MilliG.to_si(-1000.0), -9.806_65);
+        assert_relative_eq!(Unit::G.to_si(-1.0), -9.806_65);
+        assert_relative_eq!(Unit::CentiDegC.to_si(4167.0), 41.67);
+        assert_relative_eq!(Unit::Kelvin.to_si(300.0), 26.85, epsilon = 1e-9);
+        assert_relative_eq!(Unit::Deg.to_si(180.0), std::f64::consts::PI);
+        assert_relative_eq!(Unit::CentiDeg.to_si(9000.0), std::f64::consts::FRAC_PI_2);
+        assert_relative_eq!(Unit::Us.to_si(717_093_622.0), 717.093_622);
+        assert_relative_eq!(Unit::Ms.to_si(12_540.0), 12.54);
+        assert_eq!(Unit::Mps2.to_si(-9.7), -9.7);
+    }
+
+    #[test]
+    fn column_conversion_keeps_nan() {
+        let mut v = [1.0, f64::NAN, 2.0];
+        Unit::HPa.convert_in_place(&mut v);
+        assert_eq!(v[0], 100.0);
+        assert!(v[1].is_nan());
+        assert_eq!(v[2], 200.0);
+    }
+
+    #[test]
+    fn every_symbol_parses_back_and_aliases_work() {
+        for u in Unit::ALL {
+            assert_eq!(Unit::parse(u.symbol()), Some(u), "{u}");
+            assert_eq!(u.si().quantity(), u.quantity());
+        }
+        assert_eq!(Unit::parse("mbar"), Some(Unit::HPa));
+        assert_eq!(Unit::parse("µs"), Some(Unit::Us));
+        assert_eq!(Unit::parse(" M/S^2 "), Some(Unit::Mps2));
+        assert_eq!(Unit::parse("milli-g"), Some(Unit::MilliG));
+        assert_eq!(Unit::parse("furlong"), None);
+        let err = "furlong".parse::<Unit>().unwrap_err().to_string();
+        assert!(err.contains("furlong") && err.contains("hPa"), "{err}");
+    }
+
+    #[test]
+    fn pressure_unit_by_magnitude() {
+        // The logs: vehicle_air_data (Pa), sensor_baro v1.11 (hPa), SCALED_PRESSURE (hPa).
+        assert_eq!(guess_pressure_unit(100_294.49), Some(Unit::Pa));
+        assert_eq!(guess_pressure_unit(1002.97), Some(Unit::HPa));
+        assert_eq!(guess_pressure_unit(1010.25), Some(Unit::HPa));
+        assert_eq!(guess_pressure_unit(101.3), Some(Unit::KPa));
+        assert_eq!(guess_pressure_unit(0.0), None);
+        assert_eq!(guess_pressure_unit(5_000.0), None);
+        assert_eq!(guess_pressure_unit(2.0e6), None);
+    }
+
+    #[test]
+    fn accel_and_angle_units_by_magnitude() {
+        assert_eq!(guess_accel_unit(991.0), Unit::MilliG);
+        assert_eq!(guess_accel_unit(1.0), Unit::G);
+        assert_eq!(guess_accel_unit(9.69), Unit::Mps2);
+        assert_eq!(guess_angle_unit(3.1), Unit::Rad);
+        assert_eq!(guess_angle_unit(45.0), Unit::Deg);
+    }
+
+    #[test]
+    fn median_ignores_nan() {
+        assert_eq!(median(&[3.0, f64::NAN, 1.0, 2.0]), Some(2.0));
+        assert_eq!(median(&[f64::NAN]), None);
+        assert_eq!(median(&[]), None);
+    }
+}
