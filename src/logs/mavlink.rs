@@ -306,22 +306,15 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Vec<Raw>> {
             Kind::Attitude => out.push(base(Kind::Attitude, &ty, lines, vals)),
             _ if ty == "GLOBAL_POSITION_INT" => {
                 let mut it = vals.into_iter();
-                let mut alt = it.next().unwrap_or_else(|| nan(rows));
+                let alt = it.next().unwrap_or_else(|| nan(rows));
                 let rel = it.next().unwrap_or_else(|| nan(rows));
                 let lat = it.next().unwrap_or_else(|| nan(rows));
                 let lon = it.next().unwrap_or_else(|| nan(rows));
-                let mut no_pos = 0;
-                for i in 0..rows {
-                    if lat[i] == 0.0 && lon[i] == 0.0 && !alt[i].is_nan() {
-                        alt[i] = f64::NAN;
-                        no_pos += 1;
-                    }
-                }
-                if no_pos > 0 {
-                    ctx.note(format!(
-                        "GLOBAL_POSITION_INT.alt: {no_pos} rows with lat = lon = 0 (no global position yet) not used"
-                    ));
-                }
+                let no_pos: Vec<bool> = lat
+                    .iter()
+                    .zip(&lon)
+                    .map(|(a, b)| *a == 0.0 && *b == 0.0)
+                    .collect();
                 out.push(
                     base(
                         Kind::Reference,
@@ -329,7 +322,8 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Vec<Raw>> {
                         lines.clone(),
                         vec![alt],
                     )
-                    .frame(AltFrame::Msl, "mean sea level"),
+                    .frame(AltFrame::Msl, "mean sea level")
+                    .mark(&no_pos, "lat = lon = 0: no global position yet"),
                 );
                 out.push(
                     base(

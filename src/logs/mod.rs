@@ -775,6 +775,8 @@ pub(crate) struct Raw {
     pub datum: String,
     pub axes: AccelAxes,
     pub join: Option<String>,
+    /// Rows a reader already knows to be invalid, with the reason (empty: none).
+    pub marks: Vec<Option<&'static str>>,
 }
 
 impl Raw {
@@ -790,7 +792,21 @@ impl Raw {
             datum: String::new(),
             axes: AccelAxes::Xyz,
             join: None,
+            marks: Vec::new(),
         }
+    }
+
+    /// Marks the rows where `bad` is true as invalid for `reason` (they are dropped and counted).
+    pub fn mark(mut self, bad: &[bool], reason: &'static str) -> Raw {
+        if self.marks.is_empty() {
+            self.marks = vec![None; self.lines.len()];
+        }
+        for (m, &b) in self.marks.iter_mut().zip(bad) {
+            if b && m.is_none() {
+                *m = Some(reason);
+            }
+        }
+        self
     }
 
     pub fn time(mut self, axis: TimeAxis) -> Raw {
@@ -836,6 +852,16 @@ impl Raw {
                 .map(|(l, _)| *l)
                 .collect(),
             values: self.values.iter().map(pick).collect(),
+            marks: if self.marks.is_empty() {
+                Vec::new()
+            } else {
+                self.marks
+                    .iter()
+                    .zip(keep)
+                    .filter(|(_, &k)| k)
+                    .map(|(m, _)| *m)
+                    .collect()
+            },
             ..self.clone()
         }
     }
@@ -1339,6 +1365,10 @@ fn finalize(raw: &Raw, axis: &TimeAxis) -> (Vec<Row>, Vec<Dropped>) {
         let t = axis.t[i];
         if !t.is_finite() {
             drop("no valid time", line, None);
+            continue;
+        }
+        if let Some(Some(reason)) = raw.marks.get(i) {
+            drop(reason, line, None);
             continue;
         }
         let v = [get(0, i), get(1, i), get(2, i)];

@@ -393,18 +393,10 @@ pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<Raw>> {
                 None => ref_alt.iter().map(|&r| r != 0.0 && r.is_finite()).collect(),
             };
             let all_global = global.iter().all(|&g| g);
-            if let Some(i) = svalid {
-                let mut invalid = 0;
-                for (zi, &v) in z.iter_mut().zip(&c.values[i]) {
-                    if v == 0.0 {
-                        *zi = f64::NAN;
-                        invalid += 1;
-                    }
-                }
-                if invalid > 0 {
-                    ctx.note(format!("{invalid} rows with z_valid = 0 not used"));
-                }
-            }
+            let invalid: Vec<bool> = match svalid {
+                Some(i) => c.values[i].iter().map(|&v| v == 0.0).collect(),
+                None => Vec::new(),
+            };
             let (alt, frame, datum): (Vec<f64>, _, _) = if all_global {
                 if let Some(rc) = ctx.col("ref_alt") {
                     ctx.convert(
@@ -431,6 +423,7 @@ pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<Raw>> {
             Raw::new(Kind::Reference, name, c.lines, vec![alt])
                 .time(t)
                 .frame(frame, datum)
+                .mark(&invalid, "z_valid = 0")
         }
         _ => {
             // vehicle_global_position

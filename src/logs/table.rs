@@ -43,6 +43,8 @@ pub(crate) struct Table<'a> {
     pub delimiter: u8,
     /// Whether the file started with a UTF-8 byte-order mark.
     pub had_bom: bool,
+    /// Line number of the header (1 unless blank lines precede it).
+    header_line: u64,
 }
 
 /// The requested columns of a table.
@@ -107,6 +109,7 @@ impl<'a> Table<'a> {
             .iter()
             .position(|b| !b.is_ascii_whitespace())
             .unwrap_or(0);
+        let header_line = 1 + body[..start].iter().filter(|&&b| b == b'\n').count() as u64;
         let body = &body[start..];
         let first_line = body.split(|&b| b == b'\n').next().unwrap_or(body);
         let delimiter = detect_delimiter(first_line);
@@ -138,6 +141,7 @@ impl<'a> Table<'a> {
             headers,
             delimiter,
             had_bom,
+            header_line,
         })
     }
 
@@ -163,13 +167,27 @@ impl<'a> Table<'a> {
         };
         let mut rdr = reader(self.body, self.delimiter);
         let mut rec = csv::ByteRecord::new();
+        // Line numbers from byte offsets: the csv crate's own line count is off by one after
+        // `\r\n` endings and blank lines.
+        let (mut scan, mut line) = (0usize, self.header_line - 1);
         loop {
             match rdr.read_byte_record(&mut rec) {
                 Ok(true) => {}
                 Ok(false) => break,
                 Err(e) => return Err(csv_error(self.name, &e)),
             }
-            let line = rec.position().map_or(0, |p| p.line());
+            let mut at = rec
+                .position()
+                .map_or(scan, |p| usize::try_from(p.byte()).unwrap_or(scan))
+                .min(self.body.len());
+            while at < self.body.len() && matches!(self.body[at], b'\r' | b'\n') {
+                at += 1;
+            }
+            if at > scan {
+                line += self.body[scan..at].iter().filter(|&&b| b == b'\n').count() as u64;
+                scan = at;
+            }
+            let line = line + 1;
             if rec.len() == 1 && rec.get(0).is_some_and(<[u8]>::is_empty) {
                 continue; // a blank line
             }
@@ -379,6 +397,14 @@ mod tests {
         assert_eq!(c.short_rows, 1);
         assert!(c.values[2][1].is_nan());
         assert_eq!(c.lines, [2, 4]);
+        // Blank lines before the header, CRLF, and a quoted cell spanning two lines.
+        let (_, c) = read_all("q.csv", b"\r\n\r\na,b\r\n1,\" 2\r\n\"\r\n\r\n3,4\r\n")
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(c.lines, [4, 7]);
+        let err = read_all("q.csv", b"\n\na,b\r\n1,2\r\n3,zz\r\n")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("line 5") && err.contains("`b`"), "{err}");
     }
 
     #[test]
