@@ -1082,3 +1082,34 @@ fn a_bad_cell_names_file_line_and_column_or_leaves_the_file_out() {
         .any(|w| w.contains("line 10") && w.contains("Press")));
     assert_eq!(log.files[0].format, LogFormat::Unreadable);
 }
+
+/// A 1-hour log with a 200 Hz IMU (720 000 rows of `sensor_combined`). Ignored by default
+/// because a debug build is ~10× slower than release; run it with
+/// `cargo test --release --test logs_read -- --ignored` (budget 1 s), or in debug (budget 10 s).
+#[test]
+#[ignore]
+fn one_hour_of_200_hz_imu_parses_quickly() {
+    use std::fmt::Write;
+    let mut csv = String::from(
+        "timestamp,gyro_rad[0],gyro_rad[1],gyro_rad[2],gyro_integral_dt,accelerometer_timestamp_relative,accelerometer_m_s2[0],accelerometer_m_s2[1],accelerometer_m_s2[2],accelerometer_integral_dt\n",
+    );
+    for i in 0..720_000u64 {
+        let t = 1_000_000 + i * 5000;
+        let z = -9.81 + (i % 97) as f64 * 1e-3;
+        let _ = writeln!(
+            csv,
+            "{t},0.0005026654,-0.0006613289,0.002907477,5000,0,0.20591551,0.29812604,{z:.7},5000"
+        );
+    }
+    let start = std::time::Instant::now();
+    let log = one(
+        "big_sensor_combined_0.csv",
+        csv.as_bytes(),
+        &ColumnMap::new(),
+    );
+    let took = start.elapsed().as_secs_f64();
+    println!("{} MB, 720 000 rows: {took:.3} s", csv.len() / 1_000_000);
+    assert_eq!(log.accel[0].samples.len(), 720_000);
+    let budget = if cfg!(debug_assertions) { 10.0 } else { 1.0 };
+    assert!(took < budget, "{took} s");
+}

@@ -259,7 +259,7 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Vec<Raw>> {
     let mut c = ctx.read_kinds(&specs)?;
     let n = c.rows();
     // --- time
-    let (clock, t) = if date_time.is_some() {
+    let t = if date_time.is_some() {
         let days = std::mem::take(&mut c.values[0]);
         let tod = std::mem::take(&mut c.values[1]);
         let mut offset = 0.0;
@@ -294,9 +294,8 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Vec<Raw>> {
             }
         ));
         ctx.record(time_cols[0], "date (M/D/YYYY)");
-        let axis = ctx.time_axis(Clock::LocalTime, time_cols[1], Unit::S, t.clone());
         ctx.record(time_cols[1], "clock time (H:MM:SS)");
-        (axis.clock.clone(), axis)
+        ctx.time_axis(Clock::LocalTime, time_cols[1], Unit::S, t)
     } else {
         let tc = time_cols[0];
         let name = &table.headers[tc];
@@ -330,10 +329,8 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Vec<Raw>> {
                 others.join(", ")
             ));
         }
-        let axis = ctx.time_axis(clock.clone(), tc, unit, v);
-        (clock, axis)
+        ctx.time_axis(clock, tc, unit, v)
     };
-    let _ = clock;
     // --- the other columns: empty ones reported, the rest listed as not used
     let first_other = time_cols.len() + role_cols.len();
     let mut empty = Vec::new();

@@ -261,13 +261,7 @@ pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<Raw>> {
                 None => vec![1.0; n],
             };
             if let Some(fc) = fixc {
-                ctx.convert(
-                    &mut [],
-                    fc,
-                    "GPS fix type (≥ 3 = fix)",
-                    Unit::One,
-                    UnitSource::Format,
-                );
+                ctx.record(fc, "GPS fix type (≥ 3 = fix)");
             }
             let prio = if topic == "vehicle_gps_position" {
                 inst
@@ -360,13 +354,7 @@ pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<Raw>> {
                 }
             }
             for &i in &idx {
-                ctx.convert(
-                    &mut [],
-                    i,
-                    "attitude quaternion (w, x, y, z)",
-                    Unit::One,
-                    UnitSource::Format,
-                );
+                ctx.record(i, "attitude quaternion (w, x, y, z)");
             }
             Raw::new(Kind::Attitude, name, c.lines, vec![roll, pitch]).time(t)
         }

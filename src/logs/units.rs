@@ -137,39 +137,40 @@ impl Unit {
         }
     }
 
-    /// `(scale, offset)` such that `si = value · scale + offset`.
-    pub fn to_si_affine(self) -> (f64, f64) {
+    /// `(multiplier, divisor, offset)` such that `si = value · multiplier / divisor + offset`.
+    /// Sub-units divide by an exact power of ten, so integer µs, ms and mm convert to the
+    /// correctly rounded SI value (4 900 000 µs is exactly `4.9`).
+    fn factors(self) -> (f64, f64, f64) {
         use Unit::*;
         match self {
-            S | M | Pa | Mps2 | DegC | Rad | One => (1.0, 0.0),
-            Ms => (1e-3, 0.0),
-            Us => (1e-6, 0.0),
-            Cm => (1e-2, 0.0),
-            Mm => (1e-3, 0.0),
-            Ft => (0.3048, 0.0),
-            HPa => (100.0, 0.0),
-            KPa => (1000.0, 0.0),
-            G => (G_N, 0.0),
-            MilliG => (G_N * 1e-3, 0.0),
-            CentiDegC => (0.01, 0.0),
-            Kelvin => (1.0, -273.15),
-            Deg => (std::f64::consts::PI / 180.0, 0.0),
-            CentiDeg => (std::f64::consts::PI / 18_000.0, 0.0),
+            S | M | Pa | Mps2 | DegC | Rad | One => (1.0, 1.0, 0.0),
+            Ms => (1.0, 1e3, 0.0),
+            Us => (1.0, 1e6, 0.0),
+            Cm => (1.0, 1e2, 0.0),
+            Mm => (1.0, 1e3, 0.0),
+            Ft => (0.3048, 1.0, 0.0),
+            HPa => (100.0, 1.0, 0.0),
+            KPa => (1000.0, 1.0, 0.0),
+            G => (G_N, 1.0, 0.0),
+            MilliG => (G_N, 1e3, 0.0),
+            CentiDegC => (1.0, 1e2, 0.0),
+            Kelvin => (1.0, 1.0, -273.15),
+            Deg => (std::f64::consts::PI, 180.0, 0.0),
+            CentiDeg => (std::f64::consts::PI, 18_000.0, 0.0),
         }
     }
 
     /// Converts one value to the SI unit of its quantity ([`Unit::si`]).
     pub fn to_si(self, value: f64) -> f64 {
-        let (scale, offset) = self.to_si_affine();
-        value * scale + offset
+        let (mul, div, offset) = self.factors();
+        value * mul / div + offset
     }
 
     /// Converts a whole column in place (NaN stays NaN).
     pub(crate) fn convert_in_place(self, values: &mut [f64]) {
-        let (scale, offset) = self.to_si_affine();
-        if scale != 1.0 || offset != 0.0 {
+        if self.factors() != (1.0, 1.0, 0.0) {
             for v in values {
-                *v = *v * scale + offset;
+                *v = self.to_si(*v);
             }
         }
     }
@@ -318,7 +319,9 @@ mod tests {
         assert_relative_eq!(Unit::Kelvin.to_si(300.0), 26.85, epsilon = 1e-9);
         assert_relative_eq!(Unit::Deg.to_si(180.0), std::f64::consts::PI);
         assert_relative_eq!(Unit::CentiDeg.to_si(9000.0), std::f64::consts::FRAC_PI_2);
-        assert_relative_eq!(Unit::Us.to_si(717_093_622.0), 717.093_622);
+        assert_eq!(Unit::Us.to_si(717_093_622.0), 717.093_622);
+        assert_eq!(Unit::Us.to_si(4_900_000.0), 4.9);
+        assert_eq!(Unit::Mm.to_si(85_560.0), 85.56);
         assert_relative_eq!(Unit::Ms.to_si(12_540.0), 12.54);
         assert_eq!(Unit::Mps2.to_si(-9.7), -9.7);
     }
