@@ -46,4 +46,13 @@ lint:
 native-test:
 	cargo test
 
-test: setup lint native-test
+# The wasm boundary in a real browser (tests/web.rs), through wasm-pack and chromedriver.
+wasm-test:
+	wasm-pack test --headless --chrome -- --test web
+
+# The real page in headless Chromium (tests/e2e/*.test.mjs, playwright-core). Needs the
+# debug CLI from native-test for the CSV comparison.
+e2e-test: site
+	cd tests/e2e && node --test --test-concurrency=1 .
+
+test: setup lint native-test wasm-test e2e-test

@@ -21,6 +21,7 @@ use plotters_backend::{
 use plotters_canvas::CanvasBackend;
 use serde::Serialize;
 use wasm_bindgen::prelude::*;
+use wasm_bindgen::JsCast;
 
 impl From<Error> for JsValue {
     fn from(e: Error) -> JsValue {
@@ -41,10 +42,46 @@ fn to_js<T: Serialize>(v: &T) -> Result<JsValue, JsValue> {
         .map_err(js_err)
 }
 
+/// Reads a parameter object. serde-wasm-bindgen only looks up the fields a struct declares, so
+/// `deny_unknown_fields` never fires; an unknown key is found by comparing the input's keys with
+/// those of the parsed parameters written back out, and named with its path.
 fn params_from(v: JsValue) -> Result<Params, JsValue> {
-    let p: Params = serde_wasm_bindgen::from_value(v).map_err(|e| Error::Params(e.to_string()))?;
+    let p: Params =
+        serde_wasm_bindgen::from_value(v.clone()).map_err(|e| Error::Params(e.to_string()))?;
+    let known = to_js(&p)?;
+    if let Some(path) = unknown_key(&v, &known, "") {
+        return Err(Error::Params(format!("unknown field `{path}`")).into());
+    }
     p.validate()?;
     Ok(p)
+}
+
+fn unknown_key(input: &JsValue, known: &JsValue, prefix: &str) -> Option<String> {
+    if !input.is_object() || js_sys::Array::is_array(input) || !known.is_object() {
+        return None;
+    }
+    let obj: &js_sys::Object = input.unchecked_ref();
+    for key in js_sys::Object::keys(obj).iter() {
+        let name = key.as_string().unwrap_or_default();
+        let path = if prefix.is_empty() {
+            name.clone()
+        } else {
+            format!("{prefix}.{name}")
+        };
+        if !js_sys::Reflect::has(known, &key).unwrap_or(false) {
+            return Some(path);
+        }
+        let (Ok(a), Ok(b)) = (
+            js_sys::Reflect::get(input, &key),
+            js_sys::Reflect::get(known, &key),
+        ) else {
+            continue;
+        };
+        if let Some(found) = unknown_key(&a, &b, &path) {
+            return Some(found);
+        }
+    }
+    None
 }
 
 /// Installs the panic hook: a panic is logged to the console and shown in the page's
@@ -200,7 +237,6 @@ impl DrawingBackend for MeasuredCanvas {
 }
 
 fn canvas(canvas_id: &str) -> Result<web_sys::HtmlCanvasElement, JsValue> {
-    use wasm_bindgen::JsCast;
     web_sys::window()
         .and_then(|w| w.document())
         .and_then(|d| d.get_element_by_id(canvas_id))
@@ -209,7 +245,6 @@ fn canvas(canvas_id: &str) -> Result<web_sys::HtmlCanvasElement, JsValue> {
 }
 
 fn draw_on(canvas_id: &str, fig: &Figure, scale: f64) -> Result<Frame, JsValue> {
-    use wasm_bindgen::JsCast;
     let el = canvas(canvas_id)?;
     let context = el
         .get_context("2d")?

@@ -74,3 +74,28 @@ fn paper_preset_matches_filterpy() {
 fn irregular_steps_random_walk_bias_and_scale_match_filterpy() {
     check_case("irregular");
 }
+
+/// The committed stream was produced by the native simulator; a changed generator (or platform
+/// difference) shows here first. The browser test `tests/web.rs` compares wasm against the same
+/// file, so together they check that wasm and native give the same numbers for the same seed.
+#[test]
+fn native_simulation_reproduces_the_committed_stream() {
+    let input = read_columns(&std::fs::read_to_string(golden("paper_input.csv")).unwrap());
+    let run = altfuse::simulation::simulate(&Params::default()).unwrap();
+    for (k, s) in run.samples.iter().enumerate() {
+        let got = [
+            s.t,
+            s.gps[0].unwrap(),
+            s.gps[1].unwrap(),
+            s.baro.unwrap(),
+            s.accel.unwrap(),
+        ];
+        for (g, col) in got.iter().zip(["t", "gps1", "gps2", "baro", "accel"]) {
+            let want = input[col][k];
+            assert!(
+                (g - want).abs() <= 1e-9 * want.abs().max(1.0),
+                "row {k} {col}: {g} vs {want}"
+            );
+        }
+    }
+}

@@ -157,8 +157,13 @@ function buildControl(spec) {
 function onNumber(c) {
   const text = c.num.value.trim();
   const v = Number(text);
-  if (text === '' || !Number.isFinite(v)) {
-    markInvalid(c.spec.path, `“${c.num.value}” is not a number`);
+  // A number box holds "" both when empty and when what was typed is not a number (badInput).
+  if (c.num.validity.badInput || (text !== '' && !Number.isFinite(v))) {
+    markInvalid(c.spec.path, 'not a number');
+    return;
+  }
+  if (text === '') {
+    markInvalid(c.spec.path, 'enter a number');
     return;
   }
   if (c.spec.int && !Number.isInteger(v)) {
@@ -237,7 +242,7 @@ function buildGate() {
   };
   cb.addEventListener('change', apply);
   num.addEventListener('change', apply);
-  return el('label', { class: 'check', for: 'gate-on' }, cb, 'innovation gate at', num, 'σ');
+  return el('label', { class: 'check', for: 'gate-on' }, cb, 'innovation gate at', num, 'σ (with the paper’s start at 2001 m it rejects every measurement: set ĥ(0) near 500 m first)');
 }
 
 function refreshControls() {
