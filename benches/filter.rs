@@ -1,5 +1,6 @@
 //! Native benchmarks of the core: the paper's experiment at 10 Hz, 100 Hz and 1 kHz, and its
 //! parts (sensor generation, filter + smoother, figure building). Run with `cargo bench`.
+#![allow(clippy::unwrap_used, missing_docs)]
 
 use altfuse::params::Params;
 use altfuse::plot::figures::{build, SIMULATION_FIGURES};
