@@ -242,7 +242,8 @@ function buildGate() {
   };
   cb.addEventListener('change', apply);
   num.addEventListener('change', apply);
-  return el('label', { class: 'check', for: 'gate-on' }, cb, 'innovation gate at', num, 'σ (with the paper’s start at 2001 m it rejects every measurement: set ĥ(0) near 500 m first)');
+  return el('div', {}, el('label', { class: 'check', for: 'gate-on' }, cb, 'innovation gate at', num, 'σ'),
+    el('p', { class: 'hint', text: 'With the paper’s start at 2001 m a gate rejects every measurement for good: set ĥ(0) near 500 m first.' }));
 }
 
 function refreshControls() {
@@ -306,7 +307,7 @@ function runNow() {
     clearErrors();
     lastSummary = summary;
     renderMetrics(summary.metrics);
-    saveToUrl();
+    scheduleSaveToUrl();
     window.altfuse.lastRedrawMs = performance.now() - started;
     window.altfuse.redraws += 1;
     window.altfuse.lastSummary = summary;
@@ -341,6 +342,12 @@ function renderMetrics(m) {
 }
 
 // ---- URL state ---------------------------------------------------------------------------------
+// history.replaceState is not free; while a slider moves, write the URL once it rests.
+let urlTimer = null;
+function scheduleSaveToUrl() {
+  clearTimeout(urlTimer);
+  urlTimer = setTimeout(saveToUrl, 150);
+}
 function saveToUrl() {
   const now = flatten(params);
   const base = flatten(defaults);

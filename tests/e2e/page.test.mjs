@@ -95,7 +95,7 @@ test('the shared URL restores the parameters', async () => {
   await page.dispatchEvent('#c-scenario-seed', 'change');
   await page.click('#on-gps2');
   await page.selectOption('#fault-kind', 'step');
-  await page.waitForTimeout(100);
+  await page.waitForTimeout(300);
   const url = page.url();
   assert.match(url, /scenario\.seed=42/);
   const want = await page.evaluate(() => window.altfuse.params());
