@@ -10,7 +10,7 @@ export PATH := $(HOME)/.cargo/bin:$(PATH)
 # Page tests and the site build share one target dir; wasm and native builds do not collide.
 WASM_PKG := target/wasm-pkg
 
-.PHONY: serve dist test setup setup-build lint native-test wasm-test e2e-test site
+.PHONY: serve dist test setup setup-build lint native-test wasm-test e2e-test site bench
 
 setup:
 	scripts/setup.sh all
@@ -56,3 +56,19 @@ e2e-test: site
 	cd tests/e2e && node --test --test-concurrency=1 .
 
 test: setup lint native-test wasm-test e2e-test
+
+# Benchmarks (report, never fail): criterion natively, filterpy and numpy baselines on the same
+# streams (installed into a venv here), the page in headless Chromium; writes BENCHMARKS.md.
+BENCH_VENV := target/bench-venv
+bench: setup site
+	cargo build --release
+	mkdir -p target/bench
+	for dt in 0.1 0.01 0.001; do \
+	  echo "{\"scenario\": {\"dt\": $$dt}}" > target/bench/p_$$dt.json; \
+	  target/release/altfuse simulate --params target/bench/p_$$dt.json --out target/bench/stream_$$dt.csv --summary /dev/null; \
+	done
+	test -x $(BENCH_VENV)/bin/python || (python3 -m venv $(BENCH_VENV) && $(BENCH_VENV)/bin/pip install -q numpy filterpy)
+	$(BENCH_VENV)/bin/python bench/baselines.py target/bench/stream_0.1.csv target/bench/stream_0.01.csv target/bench/stream_0.001.csv > target/bench/baselines.json
+	cargo bench --bench filter --bench filter_step -- --warm-up-time 1 --measurement-time 3
+	node tests/e2e/bench_page.mjs target/bench/page.json
+	$(BENCH_VENV)/bin/python bench/report.py

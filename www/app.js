@@ -346,7 +346,7 @@ function renderMetrics(m) {
 let urlTimer = null;
 function scheduleSaveToUrl() {
   clearTimeout(urlTimer);
-  urlTimer = setTimeout(saveToUrl, 150);
+  urlTimer = setTimeout(() => { urlTimer = null; saveToUrl(); }, 150);
 }
 function saveToUrl() {
   const now = flatten(params);
@@ -502,6 +502,8 @@ async function main() {
 
   runNow();
   window.altfuse.params = () => clone(params);
+  // For tests: true when no run and no URL write is pending.
+  window.altfuse.idle = () => !pending && urlTimer === null;
   window.altfuse.figureKinds = figureKinds;
   window.altfuse.ready = true;
   document.body.dataset.ready = '1';

@@ -17,11 +17,14 @@ before(async () => { srv = await serve(); browser = await launch(); });
 after(async () => { await browser?.close(); srv?.close(); });
 
 const metricsText = (page) => page.$eval('#metrics tbody', (t) => t.textContent);
+// Waits until the page has run everything asked of it and written the URL (no fixed sleeps:
+// these machines are sometimes loaded).
+const settled = (page) => page.waitForFunction(() => window.altfuse.idle(), null, { timeout: 30000 });
 
 // Moves a slider as a user does: set its position and fire `input`.
 async function moveSlider(page, id, pos) {
   await page.$eval(id, (el, pos) => { el.value = String(pos); el.dispatchEvent(new Event('input', { bubbles: true })); }, pos);
-  await page.waitForTimeout(50);
+  await settled(page);
 }
 
 test('loads with no console errors and draws the paper figures', async () => {
@@ -73,7 +76,7 @@ test('a typed invalid value shows an error next to the control and keeps the plo
   // A number the core refuses: its message, next to the control that caused it.
   await page.fill('#c-filter-jerkPsd', '-5');
   await page.dispatchEvent('#c-filter-jerkPsd', 'change');
-  await page.waitForTimeout(50);
+  await settled(page);
   err = await page.$eval('#c-filter-jerkPsd-e', (e) => e.textContent);
   assert.match(err, /filter\.jerkPsd/);
   assert.ok(await page.$eval('[data-path="filter.jerkPsd"]', (e) => e.classList.contains('invalid')));
@@ -84,7 +87,7 @@ test('a typed invalid value shows an error next to the control and keeps the plo
   // A valid value clears the error and runs again.
   await page.fill('#c-filter-jerkPsd', '0.001');
   await page.dispatchEvent('#c-filter-jerkPsd', 'change');
-  await page.waitForTimeout(50);
+  await settled(page);
   assert.equal(await page.$eval('[data-path="filter.jerkPsd"]', (e) => e.classList.contains('invalid')), false);
   await context.close();
 });
@@ -95,7 +98,7 @@ test('the shared URL restores the parameters', async () => {
   await page.dispatchEvent('#c-scenario-seed', 'change');
   await page.click('#on-gps2');
   await page.selectOption('#fault-kind', 'step');
-  await page.waitForTimeout(300);
+  await settled(page);
   const url = page.url();
   assert.match(url, /scenario\.seed=42/);
   const want = await page.evaluate(() => window.altfuse.params());
@@ -107,7 +110,7 @@ test('the shared URL restores the parameters', async () => {
   assert.equal(await second.page.inputValue('#fault-kind'), 'step');
   // Reset goes back to the paper's preset and clears the hash.
   await second.page.click('#reset');
-  await second.page.waitForTimeout(100);
+  await settled(second.page);
   assert.equal(new URL(second.page.url()).hash, '');
   await second.context.close();
   await context.close();
@@ -119,7 +122,7 @@ test('the CSV download matches the CLI for the same parameters', async () => {
   await page.dispatchEvent('#c-scenario-seed', 'change');
   await page.fill('#c-scenario-duration', '30');
   await page.dispatchEvent('#c-scenario-duration', 'change');
-  await page.waitForTimeout(100);
+  await settled(page);
   const [download] = await Promise.all([page.waitForEvent('download'), page.click('#download-csv')]);
   const file = await download.path();
   const csv = fs.readFileSync(file, 'utf8');
@@ -157,22 +160,22 @@ test('sensor toggles, faults and the gate change the result', async () => {
   // Start near the truth: from the paper's 2001 m a gate would reject everything for good.
   await page.fill('#c-filter-x0-0', '500');
   await page.dispatchEvent('#c-filter-x0-0', 'change');
-  await page.waitForTimeout(50);
+  await settled(page);
   const base = await rmse();
   await page.fill('#fault-magnitude', '300');
   await page.dispatchEvent('#fault-magnitude', 'change');
   await page.selectOption('#fault-kind', 'step');
-  await page.waitForTimeout(100);
+  await settled(page);
   const faulty = await rmse();
   assert.ok(faulty > 2 * base, `a 300 m step on GPS 1 should hurt: ${faulty} vs ${base}`);
   await page.check('#gate-on');
-  await page.waitForTimeout(100);
+  await settled(page);
   const gated = await rmse();
   assert.ok(gated < faulty / 2, `the 5σ gate should reject the step: ${gated} vs ${faulty}`);
   assert.ok(await page.evaluate(() => window.altfuse.lastSummary.metrics.rejected) > 100);
   await screenshot(page, 'fault-gated');
   await page.uncheck('#on-baro');
-  await page.waitForTimeout(100);
+  await settled(page);
   assert.equal(await page.evaluate(() => window.altfuse.lastSummary.metrics.meanNis.baro), null);
   await context.close();
 });
@@ -218,7 +221,7 @@ test('hovering a plot shows the time and the values under the cursor', async () 
   const { page, context } = await openPage(browser, srv.url);
   const box = await page.$eval('#plot-altitude', (c) => { const r = c.getBoundingClientRect(); return { x: r.x, y: r.y, w: r.width, h: r.height }; });
   await page.mouse.move(box.x + box.w * 0.5, box.y + box.h * 0.5);
-  await page.waitForTimeout(50);
+  await settled(page);
   const tip = await page.$eval('#plot-altitude ~ .tooltip', (t) => ({ shown: t.style.display, text: t.textContent }));
   assert.equal(tip.shown, 'block');
   assert.match(tip.text, /t = \d/);
@@ -234,7 +237,7 @@ test('keyboard: the sliders and number boxes are labelled and work from the keyb
   await page.focus('#c-sensors-baroVar-r');
   await page.keyboard.press('ArrowRight');
   await page.keyboard.press('ArrowRight');
-  await page.waitForTimeout(50);
+  await settled(page);
   assert.notEqual(await metricsText(page), m0);
   await context.close();
 });
