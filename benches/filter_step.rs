@@ -101,12 +101,30 @@ fn bench_step(c: &mut Criterion) {
             qa[i][j] = q[(i, j)];
         }
     }
-    let r = [p.filter.gps_var[0], p.filter.gps_var[1], p.filter.baro_var, p.filter.accel_var];
+    let r = [
+        p.filter.gps_var[0],
+        p.filter.gps_var[1],
+        p.filter.baro_var,
+        p.filter.accel_var,
+    ];
     let zs: Vec<[f64; 4]> = samples
         .iter()
-        .map(|s| [s.gps[0].unwrap(), s.gps[1].unwrap(), s.baro.unwrap(), s.accel.unwrap()])
+        .map(|s| {
+            [
+                s.gps[0].unwrap(),
+                s.gps[1].unwrap(),
+                s.baro.unwrap(),
+                s.accel.unwrap(),
+            ]
+        })
         .collect();
-    let rows = [SensorKind::Gps, SensorKind::Gps, SensorKind::Baro, SensorKind::Accel].map(|k| observation_row(k, 0.0));
+    let rows = [
+        SensorKind::Gps,
+        SensorKind::Gps,
+        SensorKind::Baro,
+        SensorKind::Accel,
+    ]
+    .map(|k| observation_row(k, 0.0));
 
     let general = |zs: &[[f64; 4]]| {
         let mut e = Estimate::new(x0, p0).unwrap();
@@ -131,7 +149,10 @@ fn bench_step(c: &mut Criterion) {
         *fl.estimate()
     };
     let floor = |zs: &[[f64; 4]]| {
-        let mut fl = Floor { x: [2001.0, 1.0, 0.01, 0.0], p: [[0.0; 4]; 4] };
+        let mut fl = Floor {
+            x: [2001.0, 1.0, 0.01, 0.0],
+            p: [[0.0; 4]; 4],
+        };
         for i in 0..4 {
             fl.p[i][i] = 10.0;
         }
@@ -150,7 +171,12 @@ fn bench_step(c: &mut Criterion) {
     let (g, pr, fl) = (general(&zs), production(&zs), floor(&zs));
     for i in 0..4 {
         assert!((g.x[i] - pr.x[i]).abs() <= 1e-9 * g.x[i].abs().max(1.0));
-        assert!((g.x[i] - fl.x[i]).abs() <= 1e-9 * g.x[i].abs().max(1.0), "floor x[{i}] {} vs {}", fl.x[i], g.x[i]);
+        assert!(
+            (g.x[i] - fl.x[i]).abs() <= 1e-9 * g.x[i].abs().max(1.0),
+            "floor x[{i}] {} vs {}",
+            fl.x[i],
+            g.x[i]
+        );
     }
 
     let mut grp = c.benchmark_group("filter_step_100Hz");
