@@ -32,6 +32,9 @@ pub struct Params {
     pub filter: FilterParams,
     /// Barometric reference plane and gravity model.
     pub atmosphere: AtmosphereParams,
+    /// Fusion of real flight logs ([`crate::fusion`]); the noise variances, jerk density and
+    /// bias process come from `filter`.
+    pub fusion: FusionParams,
 }
 
 /// The simulated experiment (`SPEC.md` §6): `h(t) = base + amplitude·sin(ω·t)`.
@@ -286,6 +289,115 @@ pub struct AtmosphereParams {
     pub gravity: GravityModel,
 }
 
+/// How a real flight log is fused ([`crate::fusion::fuse`]). The sensor noise variances, the
+/// jerk density and the bias process are those of `filter`; this section says how the log's
+/// streams become measurements and how outliers are handled.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, rename_all = "camelCase", deny_unknown_fields)]
+pub struct FusionParams {
+    /// Innovation gate on every height measurement (GPS, baro), in standard deviations: a
+    /// measurement with NIS = y²/s > gateSigma² is rejected. `null` = no gating. Default 5.
+    /// (Accelerations are not gated; see `accelLimit`.)
+    pub gate_sigma: Option<f64>,
+    /// Floor under a GPS variance (m²): R = max(gpsAccuracyScale·vAcc², gpsVarFloor), so an
+    /// over-optimistic receiver (RTK reports 7 mm) cannot pin the filter. Default 0.25 (0.5 m).
+    pub gps_var_floor: f64,
+    /// Use the receiver's reported 1σ vertical accuracy (PX4 `epv`, ArduPilot `GPA.VAcc`) for
+    /// the GPS variance when logged; otherwise, and when false, `filter.gpsVar[i]`. Default true.
+    pub use_reported_accuracy: bool,
+    /// Factor on the reported accuracy's square (dimensionless); what `altfuse fuse --fit`
+    /// estimates when the receiver reports its accuracy. Default 1.
+    pub gps_accuracy_scale: f64,
+    /// Re-initialisation time (s): when every height measurement has been rejected for this
+    /// long, the altitude is re-initialised from the next height measurement (v = a = 0 with
+    /// `initVar`, the bias kept), so a poisoned estimate cannot stay captured. Default 5.
+    pub reset_after: f64,
+    /// Run the Rauch–Tung–Striebel smoother after the filter. Default true.
+    pub smooth: bool,
+    /// Length of the take-off window (s): pressure, temperature and GPS altitude are averaged
+    /// over the first `stationarySeconds` from the time both a pressure and a valid GPS fix
+    /// exist, and define the baro reference plane (eq. 10). Default 5.
+    pub stationary_seconds: f64,
+    /// Temperature T_b of the take-off plane (K); `null` = the mean logged baro temperature
+    /// there (a die temperature, as ArduPilot uses), or the ISA temperature at the GPS
+    /// altitude when none is logged. Default null.
+    pub takeoff_temperature: Option<f64>,
+    /// Rate (Hz) the accelerometer is block-averaged down to before fusing: the samples in
+    /// each 1/accelRate bin become one measurement at their mean time with variance
+    /// `filter.accelVar / n` (n averaged). Bounds epochs and memory for 200 Hz IMUs. Default 50.
+    pub accel_rate: f64,
+    /// Add the vibration variance measured from the accelerometer data (exponential average of
+    /// ½(Δa)² between raw samples) to `filter.accelVar` in each averaged measurement's R.
+    /// Default true.
+    pub accel_noise_from_data: bool,
+    /// Remove the mean vertical acceleration over the take-off window (accelerometer bias; the
+    /// vehicle is not accelerating vertically there). Default true.
+    pub accel_bias_from_takeoff: bool,
+    /// Largest credible vertical acceleration |a_up| (m/s²); raw samples beyond it (impact
+    /// spikes, clipping) are dropped before averaging and counted. Default 80 (≈ 8 g).
+    pub accel_limit: f64,
+    /// Initial / reset variances of [h (m²), v ((m/s)²), a ((m/s²)²), b (m²)]. The initial h
+    /// is the first height measurement. Default [100, 25, 25, 25].
+    pub init_var: [f64; 4],
+    /// Largest interval (s) between two reference samples across which the autopilot's estimate
+    /// is interpolated; wider gaps give an empty `h_ref`. Default 5.
+    pub reference_max_gap: f64,
+    /// Most objective evaluations `fit_noise` may spend (Nelder–Mead). Default 400.
+    pub fit_max_evaluations: usize,
+}
+
+impl Default for FusionParams {
+    fn default() -> Self {
+        FusionParams {
+            gate_sigma: Some(5.0),
+            gps_var_floor: 0.25,
+            use_reported_accuracy: true,
+            gps_accuracy_scale: 1.0,
+            reset_after: 5.0,
+            smooth: true,
+            stationary_seconds: 5.0,
+            takeoff_temperature: None,
+            accel_rate: 50.0,
+            accel_noise_from_data: true,
+            accel_bias_from_takeoff: true,
+            accel_limit: 80.0,
+            init_var: [100.0, 25.0, 25.0, 25.0],
+            reference_max_gap: 5.0,
+            fit_max_evaluations: 400,
+        }
+    }
+}
+
+impl FusionParams {
+    /// Checks every field; the error names the first invalid one (`fusion.…`).
+    pub fn validate(&self) -> Result<()> {
+        if let Some(g) = self.gate_sigma {
+            check_positive("fusion.gateSigma", g)?;
+        }
+        check_positive("fusion.gpsVarFloor", self.gps_var_floor)?;
+        check_positive("fusion.gpsAccuracyScale", self.gps_accuracy_scale)?;
+        check_positive("fusion.resetAfter", self.reset_after)?;
+        check_positive("fusion.stationarySeconds", self.stationary_seconds)?;
+        if let Some(t) = self.takeoff_temperature {
+            check_positive("fusion.takeoffTemperature", t)?;
+        }
+        check_positive("fusion.accelRate", self.accel_rate)?;
+        check_positive("fusion.accelLimit", self.accel_limit)?;
+        for (i, v) in self.init_var.iter().enumerate() {
+            check_positive(&format!("fusion.initVar[{i}]"), *v)?;
+        }
+        check_positive("fusion.referenceMaxGap", self.reference_max_gap)?;
+        if self.fit_max_evaluations == 0 {
+            return Err(Error::param(
+                "fusion.fitMaxEvaluations",
+                0,
+                "must be at least 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
 impl Params {
     /// Parses parameter JSON; missing fields take defaults, unknown fields are errors.
     pub fn from_json(text: &str) -> Result<Params> {
@@ -362,6 +474,7 @@ impl Params {
             check_positive("filter.gateSigma", g)?;
         }
         self.atmosphere.reference.validate()?;
+        self.fusion.validate()?;
         Ok(())
     }
 
@@ -424,6 +537,13 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("gpsVariance"), "{e}");
+        let e = Params::from_json(r#"{"fusion": {"gateSigmas": 3}}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("gateSigmas"), "{e}");
+        let p = Params::from_json(r#"{"fusion": {"resetAfter": 2}}"#).unwrap();
+        assert_eq!(p.fusion.reset_after, 2.0);
+        assert_eq!(p.fusion.gate_sigma, Some(5.0));
         let e = Params::from_json(r#"{"scenery": {}}"#)
             .unwrap_err()
             .to_string();
@@ -440,6 +560,12 @@ mod tests {
             (r#"{"filter": {"p0": [10, 10, 0, 10]}}"#, "filter.p0[2]"),
             (r#"{"filter": {"biasTau": 0}}"#, "filter.biasTau"),
             (r#"{"filter": {"gateSigma": -3}}"#, "filter.gateSigma"),
+            (r#"{"fusion": {"accelRate": 0}}"#, "fusion.accelRate"),
+            (
+                r#"{"fusion": {"initVar": [1, 1, -1, 1]}}"#,
+                "fusion.initVar[2]",
+            ),
+            (r#"{"fusion": {"gateSigma": 0}}"#, "fusion.gateSigma"),
             (
                 r#"{"scenario": {"duration": 1e9, "dt": 0.001}}"#,
                 "scenario.duration",
