@@ -301,7 +301,7 @@ pub fn takeoff_plane(log: &FlightLog, params: &Params) -> Option<TakeoffPlane> {
         .unwrap_or_default();
     let pressure = mean(window.iter().filter_map(|s| s.pressure_pa));
     let temp_c = mean(window.iter().filter_map(|s| s.temp_c));
-    let temperature = fp.takeoff_temperature.unwrap_or_else(|| match temp_c {
+    let temperature = fp.takeoff_temperature.unwrap_or(match temp_c {
         Some(c) => c + 273.15,
         None => crate::atmosphere::T0 + BETA * h_b,
     });
@@ -528,7 +528,7 @@ fn prepare(log: &FlightLog, params: &Params) -> Result<Prepared> {
         let mut prev: Option<f64> = None;
         for s in &acc.samples {
             let a_up = a_up_of(&mut j, s) - bias;
-            if !(a_up.abs() <= fp.accel_limit) {
+            if a_up.is_nan() || a_up.abs() > fp.accel_limit {
                 over += 1;
                 continue;
             }
