@@ -6,15 +6,24 @@
 //! altfuse calibrate TABLE.csv
 //! altfuse isa --altitude H
 //! altfuse isa --pressure P [--ref-pressure Pb --ref-temperature Tb --ref-altitude Hb]
+//! altfuse fuse FILE... [--params FILE] [--map column=role[:unit]]... [--no-smooth] [--out FILE] [--fit]
 //! ```
+//!
+//! `fuse` reads flight-log CSVs, fuses them ([`altfuse::fusion::fuse`]) and writes the fused
+//! CSV (columns `t,h,v,a,b,p_hh,h_smooth,p_hh_smooth,h_rel,h_ref`) to `--out` or stdout; what
+//! was recognised and the fusion summary go to stderr. With `--fit` the noise is fitted first
+//! ([`altfuse::fusion::fit_noise`]), the CSV is the fusion with the fitted parameters, and the
+//! fitted parameter JSON goes to stdout when `--out` is given (stdout is then free), else to
+//! stderr (stdout carries the CSV).
 //!
 //! Errors print one line on stderr and exit with status 1 (2 for bad command-line usage).
 
 use altfuse::atmosphere::{self, ReferencePlane};
 use altfuse::compensation::{self, CalibrationRow};
 use altfuse::error::{Error, Result};
+use altfuse::logs::{self, ColumnMap, InputFile};
 use altfuse::params::Params;
-use altfuse::{export, simulation};
+use altfuse::{export, fusion, simulation};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -86,6 +95,27 @@ enum Command {
         /// Reference-plane altitude H_b (m).
         #[arg(long, requires = "pressure")]
         ref_altitude: Option<f64>,
+    },
+    /// Fuse real flight-log CSVs (PX4 ulog2csv, ArduPilot/MAVLink mavlogdump, generic tables).
+    Fuse {
+        /// The log files (every CSV of one flight; binary logs and READMEs are skipped).
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Parameter JSON (missing fields take defaults; see the `fusion` section).
+        #[arg(long)]
+        params: Option<PathBuf>,
+        /// Column override `column=role[:unit]`, e.g. `press=baro_pressure:hPa` (repeatable).
+        #[arg(long = "map")]
+        map: Vec<String>,
+        /// Skip the RTS smoother (h_smooth, p_hh_smooth empty).
+        #[arg(long)]
+        no_smooth: bool,
+        /// Where to write the fused CSV (default stdout).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Fit the noise parameters by maximum likelihood first and print them as JSON.
+        #[arg(long)]
+        fit: bool,
     },
 }
 
@@ -183,6 +213,65 @@ fn read_calibration(path: &Path) -> Result<Vec<CalibrationRow>> {
     Ok(rows)
 }
 
+fn fuse_command(
+    files: &[PathBuf],
+    params: Option<&Path>,
+    map: &[String],
+    no_smooth: bool,
+    out: Option<&Path>,
+    fit: bool,
+) -> Result<()> {
+    let mut p = load_params(params)?;
+    if no_smooth {
+        p.fusion.smooth = false;
+    }
+    p.validate()?;
+    let map = ColumnMap::parse(&map.join(","))?;
+    let data: Vec<(String, Vec<u8>)> = files
+        .iter()
+        .map(|f| {
+            let name = f
+                .file_name()
+                .map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into());
+            read_file(f).map(|b| (name, b))
+        })
+        .collect::<Result<_>>()?;
+    let inputs: Vec<InputFile> = data
+        .iter()
+        .map(|(n, b)| InputFile { name: n, bytes: b })
+        .collect();
+    let log = logs::read_logs(&inputs, &map)?;
+    eprint!("{}", log.report());
+    if fit {
+        let r = fusion::fit_noise(&log, &p)?;
+        eprintln!(
+            "fit: log-likelihood {:.3} -> {:.3} ({} iterations, {} evaluations) over {}",
+            r.log_likelihood_before,
+            r.log_likelihood_after,
+            r.iterations,
+            r.evaluations,
+            r.fitted.join(", ")
+        );
+        let text = r.params.to_json() + "\n";
+        if out.is_some() {
+            write_out(None, text.as_bytes())?;
+        } else {
+            eprint!("{text}");
+        }
+        p = r.params;
+    }
+    let track = fusion::fuse(&log, &p)?;
+    for w in &track.warnings {
+        if !log.warnings.contains(w) {
+            eprintln!("warning: {w}");
+        }
+    }
+    eprint!("{}", track.summary);
+    let mut buf = Vec::new();
+    fusion::write_fused_csv(&track, &mut buf)?;
+    write_out(out, &buf)
+}
+
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Params {
@@ -250,6 +339,21 @@ fn run(cli: Cli) -> Result<()> {
             });
             write_out(None, json(&v).as_bytes())
         }
+        Command::Fuse {
+            files,
+            params,
+            map,
+            no_smooth,
+            out,
+            fit,
+        } => fuse_command(
+            &files,
+            params.as_deref(),
+            &map,
+            no_smooth,
+            out.as_deref(),
+            fit,
+        ),
     }
 }
 
