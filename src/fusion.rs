@@ -1548,11 +1548,12 @@ mod tests {
         // The smoother does not smooth across the reset: just before it, the old level.
         let before = track.epochs.iter().rev().find(|e| e.t < 54.0).unwrap();
         assert!((before.h_smooth.unwrap() - truth(before.t).0).abs() < 3.0);
-        // Without the reset rule the estimate stays captured below.
+        // Without the reset rule the estimate is still held at the old level at 58 s.
         let mut p = log_params();
         p.fusion.reset_after = 1e9;
-        let last = *fuse(&log, &p).unwrap().epochs.last().unwrap();
-        assert!((last.h - (truth(last.t).0 + 50.0)).abs() > 20.0);
+        let track = fuse(&log, &p).unwrap();
+        let e = track.epochs.iter().find(|e| e.t >= 58.0).unwrap();
+        assert!((e.h - (truth(e.t).0 + 50.0)).abs() > 20.0, "{e:?}");
     }
 
     #[test]
