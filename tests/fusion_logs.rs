@@ -1,0 +1,211 @@
+//! Every real flight log in `../shared/flightlogs/` through [`altfuse::fusion::fuse`]: finite
+//! output everywhere; on the logs with the autopilot's own estimate, the smoothed altitude
+//! stays close to it once a constant datum offset is removed; the noise fit raises the
+//! likelihood; the same flight in other units fuses to the same result.
+//!
+//! When the folder is missing the tests print a note and pass.
+#![allow(clippy::unwrap_used, clippy::expect_used)]
+
+use altfuse::fusion::{fit_noise, fuse, FusedTrack};
+use altfuse::logs::{read_logs, ColumnMap, FlightLog, InputFile, Role, Unit};
+use altfuse::params::Params;
+use std::path::{Path, PathBuf};
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/flightlogs");
+
+fn folder(name: &str) -> Option<Vec<(String, Vec<u8>)>> {
+    let dir = Path::new(ROOT).join(name);
+    if !dir.is_dir() {
+        eprintln!("note: {} not found, test skipped", dir.display());
+        return None;
+    }
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    paths.sort();
+    Some(
+        paths
+            .iter()
+            .map(|p| {
+                (
+                    p.file_name().unwrap().to_string_lossy().into_owned(),
+                    std::fs::read(p).unwrap(),
+                )
+            })
+            .collect(),
+    )
+}
+
+fn read(data: &[(String, Vec<u8>)], map: &ColumnMap) -> FlightLog {
+    let inputs: Vec<InputFile> = data
+        .iter()
+        .map(|(n, b)| InputFile { name: n, bytes: b })
+        .collect();
+    read_logs(&inputs, map).unwrap()
+}
+
+fn assert_finite(name: &str, track: &FusedTrack) {
+    assert!(!track.epochs.is_empty(), "{name}: no epochs");
+    for e in &track.epochs {
+        let vals = [e.t, e.h, e.v, e.a, e.b, e.p_hh, e.h_rel];
+        assert!(vals.iter().all(|v| v.is_finite()), "{name}: {e:?}");
+        assert!(e.h_smooth.unwrap().is_finite() && e.p_hh_smooth.unwrap() >= 0.0);
+        assert!(e.h_ref.map_or(true, f64::is_finite));
+    }
+    assert!(track.summary.log_likelihood.is_finite());
+}
+
+/// RMS of smoothed − reference after removing their mean difference, and the count.
+fn rms_vs_reference(track: &FusedTrack) -> (f64, usize) {
+    let d: Vec<f64> = track
+        .epochs
+        .iter()
+        .filter_map(|e| e.h_ref.map(|r| e.h_smooth.unwrap() - r))
+        .collect();
+    let m = d.iter().sum::<f64>() / d.len() as f64;
+    let rms = (d.iter().map(|x| (x - m).powi(2)).sum::<f64>() / d.len() as f64).sqrt();
+    (rms, d.len())
+}
+
+#[test]
+fn every_log_fuses_to_finite_output() {
+    let Ok(entries) = std::fs::read_dir(ROOT) else {
+        eprintln!("note: {ROOT} not found, test skipped");
+        return;
+    };
+    let mut names: Vec<String> = entries
+        .map(|e| e.unwrap())
+        .filter(|e| e.path().is_dir())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert!(names.len() >= 8, "{names:?}");
+    for name in names {
+        let data = folder(&name).unwrap();
+        let log = read(&data, &ColumnMap::new());
+        let track = fuse(&log, &Params::default()).unwrap();
+        println!("{name}\n{}", track.summary);
+        assert_finite(&name, &track);
+    }
+}
+
+/// (folder, RMS bound in m) for the logs whose autopilot estimate is available. The bounds are
+/// about twice what the default parameters reach (printed).
+const REFERENCE_LOGS: [(&str, f64); 4] = [
+    ("ap_copter344rc1_pixhawk1_log0036", 1.5),
+    ("ap_copter346_pixhawk1_log0039", 1.5),
+    ("ap_copter364_fmuv5_forum42329", 2.5),
+    ("px4_cubeorange_vtol_ground_pyulog", 1.0),
+];
+
+#[test]
+fn smoothed_altitude_follows_the_autopilot_estimate() {
+    for (name, bound) in REFERENCE_LOGS {
+        let Some(data) = folder(name) else { return };
+        let log = read(&data, &ColumnMap::new());
+        let track = fuse(&log, &Params::default()).unwrap();
+        let (rms, n) = rms_vs_reference(&track);
+        println!(
+            "{name}: RMS vs {} = {rms:.3} m over {n} epochs (bound {bound} m)",
+            track.summary.reference.as_deref().unwrap_or("?")
+        );
+        assert!(n > 400, "{name}: only {n} epochs with a reference");
+        assert!(rms < bound, "{name}: RMS {rms:.3} m ≥ {bound} m");
+        // The frame is the GPS frame: the reference is within metres of the fused altitude.
+        let offset = track
+            .epochs
+            .iter()
+            .filter_map(|e| e.h_ref.map(|r| e.h_smooth.unwrap() - r))
+            .sum::<f64>()
+            / n as f64;
+        assert!(offset.abs() < 5.0, "{name}: datum offset {offset}");
+    }
+}
+
+#[test]
+fn fit_raises_the_likelihood_on_real_logs() {
+    for name in [
+        "ap_copter346_pixhawk1_log0039",
+        "ap_copter364_fmuv5_forum42329",
+        "px4_cubeorange_vtol_ground_pyulog",
+    ] {
+        let Some(data) = folder(name) else { return };
+        let log = read(&data, &ColumnMap::new());
+        let p = Params::default();
+        let fit = fit_noise(&log, &p).unwrap();
+        println!(
+            "{name}: log-likelihood {:.1} -> {:.1} ({} iterations) over {:?}",
+            fit.log_likelihood_before, fit.log_likelihood_after, fit.iterations, fit.fitted
+        );
+        assert!(
+            fit.log_likelihood_after > fit.log_likelihood_before + 10.0,
+            "{name}: {} -> {}",
+            fit.log_likelihood_before,
+            fit.log_likelihood_after
+        );
+        // The before value is the default filter's likelihood on the same decisions.
+        let base = fuse(&log, &p).unwrap().summary.log_likelihood;
+        assert!((base - fit.log_likelihood_before).abs() <= 1e-6 * base.abs());
+        fit.params.validate().unwrap();
+        assert_finite(name, &fuse(&log, &fit.params).unwrap());
+    }
+}
+
+/// Rewrites column `col` of a CSV with `f`, keeping every other byte.
+fn rewrite(csv: &[u8], col: &str, f: impl Fn(f64) -> f64) -> Vec<u8> {
+    let text = std::str::from_utf8(csv).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let i = header.split(',').position(|h| h == col).unwrap();
+    let mut out = String::from(header);
+    out.push('\n');
+    for line in lines {
+        let cells: Vec<String> = line
+            .split(',')
+            .enumerate()
+            .map(|(k, c)| match (k == i, c.parse::<f64>()) {
+                (true, Ok(v)) => f(v).to_string(),
+                _ => c.to_owned(),
+            })
+            .collect();
+        out.push_str(&cells.join(","));
+        out.push('\n');
+    }
+    out.into_bytes()
+}
+
+#[test]
+fn same_flight_in_other_units_fuses_the_same() {
+    let name = "px4_cubeorange_vtol_ground_pyulog";
+    let Some(data) = folder(name) else { return };
+    let base = fuse(&read(&data, &ColumnMap::new()), &Params::default()).unwrap();
+    // Pressure in hPa instead of Pa, GPS altitude in m instead of mm.
+    let changed: Vec<(String, Vec<u8>)> = data
+        .iter()
+        .map(|(n, b)| {
+            let b = if n.ends_with("vehicle_air_data_0.csv") {
+                rewrite(b, "baro_pressure_pa", |p| p / 100.0)
+            } else if n.ends_with("vehicle_gps_position_0.csv") {
+                rewrite(b, "alt", |mm| mm / 1000.0)
+            } else {
+                b.clone()
+            };
+            (n.clone(), b)
+        })
+        .collect();
+    let map = ColumnMap::new()
+        .with("baro_pressure_pa", Role::BaroPressure, Some(Unit::HPa))
+        .with("alt", Role::GpsAlt, Some(Unit::M));
+    let other = fuse(&read(&changed, &map), &Params::default()).unwrap();
+    // Without the map the reader would take the rewritten values in Pa and mm: different.
+    let wrong = fuse(&read(&changed, &ColumnMap::new()), &Params::default());
+    assert!(wrong.map_or(true, |w| (w.epochs[10].h - base.epochs[10].h).abs() > 1.0));
+    assert_eq!(base.epochs.len(), other.epochs.len());
+    for (a, b) in base.epochs.iter().zip(&other.epochs) {
+        assert!((a.t - b.t).abs() < 1e-9);
+        assert!((a.h - b.h).abs() < 1e-6, "{a:?} vs {b:?}");
+        assert!((a.h_smooth.unwrap() - b.h_smooth.unwrap()).abs() < 1e-6);
+        assert!((a.h_rel - b.h_rel).abs() < 1e-6);
+    }
+}
