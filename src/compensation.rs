@@ -176,6 +176,7 @@ mod tests {
     }
 
     #[test]
+    #[allow(clippy::needless_range_loop)] // indexes two matrices alike
     fn fit_recovers_known_coefficients() {
         let f = fit(&table(0.0)).unwrap();
         for i in 0..3 {

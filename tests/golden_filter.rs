@@ -31,6 +31,7 @@ fn check_case(name: &str) {
         .collect();
     let out = run_filter(&params, &samples).unwrap();
     assert_eq!(out.filtered.len(), want["h"].len());
+    #[allow(clippy::needless_range_loop)] // indexes output and golden columns alike
     for k in 0..samples.len() {
         let (f, s) = (&out.filtered[k], &out.smoothed[k]);
         for (j, col) in ["h", "v", "a", "b"].iter().enumerate() {
