@@ -431,3 +431,216 @@ impl Dashboard {
         self.mc = None;
     }
 }
+
+/// The flight-log panel: the uploaded files, parsed once and kept here; every slider move only
+/// re-runs the fusion and redraws.
+#[wasm_bindgen]
+pub struct LogSession {
+    files: Vec<(String, Vec<u8>)>,
+    log: Option<crate::logs::FlightLog>,
+    track: Option<crate::fusion::FusedTrack>,
+    params: Params,
+    canvases: Vec<String>,
+    frames: Vec<Option<Frame>>,
+    window: Option<(f64, f64)>,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct LogReport<'a> {
+    report: String,
+    files: Vec<FileLine>,
+    warnings: &'a [String],
+    gps: usize,
+    baro: usize,
+    accel: usize,
+    reference: usize,
+    attitude: bool,
+}
+
+/// One recognised file, for the page's list.
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct FileLine {
+    name: String,
+    format: String,
+    topic: Option<String>,
+    rows: usize,
+    streams: Vec<String>,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct FuseReport<'a> {
+    summary: &'a crate::fusion::FusionSummary,
+    sensors: &'a [crate::fusion::SensorSummary],
+    warnings: &'a [String],
+    window: (f64, f64),
+    full: (f64, f64),
+    fuse_ms: f64,
+    draw_ms: f64,
+}
+
+#[wasm_bindgen]
+impl LogSession {
+    /// A session drawing the three log figures (altitude, height, innovations) on these canvases.
+    #[wasm_bindgen(constructor)]
+    pub fn new(canvases: Vec<String>) -> Result<LogSession, JsValue> {
+        if canvases.len() != crate::plot::log_figures::LOG_FIGURES.len() {
+            return Err(js_err("LogSession needs 3 canvas ids"));
+        }
+        Ok(LogSession {
+            files: Vec::new(),
+            log: None,
+            track: None,
+            params: Params::default(),
+            frames: vec![None; canvases.len()],
+            canvases,
+            window: None,
+        })
+    }
+
+    /// Adds one file's bytes (read in the browser; nothing is uploaded).
+    #[wasm_bindgen(js_name = addFile)]
+    pub fn add_file(&mut self, name: String, bytes: Vec<u8>) {
+        self.files.push((name, bytes));
+    }
+
+    /// Forgets every file.
+    pub fn clear(&mut self) {
+        self.files.clear();
+        self.log = None;
+        self.track = None;
+        self.window = None;
+    }
+
+    /// Reads the added files with the column map `map` (`column=role[:unit], …`, may be empty)
+    /// and returns what was recognised. On error the previously read log stays.
+    pub fn read(&mut self, map: &str) -> Result<JsValue, JsValue> {
+        let map = crate::logs::ColumnMap::parse(map)?;
+        let inputs: Vec<crate::logs::InputFile> = self
+            .files
+            .iter()
+            .map(|(n, b)| crate::logs::InputFile { name: n, bytes: b })
+            .collect();
+        let log = crate::logs::read_logs(&inputs, &map)?;
+        self.track = None;
+        self.window = None;
+        let out = to_js(&LogReport {
+            report: log.report(),
+            files: log
+                .files
+                .iter()
+                .map(|f| FileLine {
+                    name: f.name.clone(),
+                    format: format!("{:?}", f.format),
+                    topic: f.topic.clone(),
+                    rows: f.rows,
+                    streams: f.streams.clone(),
+                })
+                .collect(),
+            warnings: &log.warnings,
+            gps: log.gps.len(),
+            baro: log.baro.len(),
+            accel: log.accel.len(),
+            reference: log.reference.len(),
+            attitude: log.attitude.is_some(),
+        });
+        self.log = Some(log);
+        out
+    }
+
+    /// Fuses the read log with `params` and redraws; returns the fusion summary. On error the
+    /// last good track and plots stay.
+    pub fn fuse(&mut self, params: JsValue, scale: f64) -> Result<JsValue, JsValue> {
+        let p = params_from(params)?;
+        let log = self
+            .log
+            .as_ref()
+            .ok_or_else(|| js_err("no flight log has been read yet"))?;
+        let t0 = now_ms();
+        let track = crate::fusion::fuse(log, &p)?;
+        let t1 = now_ms();
+        self.track = Some(track);
+        self.params = p;
+        self.redraw(scale)?;
+        let t2 = now_ms();
+        let track = self.track.as_ref().ok_or_else(|| js_err("no track"))?;
+        let full = crate::plot::log_figures::full_range(track);
+        to_js(&FuseReport {
+            summary: &track.summary,
+            sensors: &track.sensors,
+            warnings: &track.warnings,
+            window: self.window.unwrap_or(full),
+            full,
+            fuse_ms: t1 - t0,
+            draw_ms: t2 - t1,
+        })
+    }
+
+    /// Shows the time window [t0, t1] (s); `t1 <= t0` shows the whole log.
+    #[wasm_bindgen(js_name = setWindow)]
+    pub fn set_window(&mut self, t0: f64, t1: f64, scale: f64) -> Result<(), JsValue> {
+        self.window = (t1 > t0 && t0.is_finite() && t1.is_finite()).then_some((t0, t1));
+        self.redraw(scale)
+    }
+
+    /// The time under pixel column `px` of figure `index` (for drag-to-zoom), or null.
+    #[wasm_bindgen(js_name = timeAt)]
+    pub fn time_at(&self, index: usize, px: f64) -> Option<f64> {
+        self.frames.get(index)?.as_ref()?.x_at(px)
+    }
+
+    /// Redraws the current track (after a resize or a window change).
+    pub fn redraw(&mut self, scale: f64) -> Result<(), JsValue> {
+        let (Some(log), Some(track)) = (&self.log, &self.track) else {
+            return Ok(());
+        };
+        let range = self
+            .window
+            .unwrap_or_else(|| crate::plot::log_figures::full_range(track));
+        let gate = self.params.fusion.gate_sigma;
+        for (i, kind) in crate::plot::log_figures::LOG_FIGURES.iter().enumerate() {
+            let id = &self.canvases[i];
+            let fig =
+                crate::plot::log_figures::build(*kind, log, track, range, canvas_width(id), gate);
+            self.frames[i] = Some(draw_on(id, &fig, scale)?);
+        }
+        Ok(())
+    }
+
+    /// Tooltip data at pixel column `px` of figure `index`, or null.
+    pub fn hover(&self, index: usize, px: f64) -> Result<JsValue, JsValue> {
+        let (Some(track), Some(t)) = (&self.track, self.time_at(index, px)) else {
+            return Ok(JsValue::NULL);
+        };
+        let i = crate::plot::log_figures::nearest(track, t);
+        to_js(&Hover {
+            t: track.epochs[i].t,
+            rows: crate::plot::log_figures::values_at(track, i),
+        })
+    }
+
+    /// The fused track as CSV (same columns as `altfuse fuse`).
+    pub fn csv(&self) -> Result<String, JsValue> {
+        let track = self
+            .track
+            .as_ref()
+            .ok_or_else(|| js_err("nothing has been fused yet"))?;
+        let mut buf = Vec::new();
+        crate::fusion::write_fused_csv(track, &mut buf)?;
+        String::from_utf8(buf).map_err(js_err)
+    }
+
+    /// Fits the noise to the read log by maximising the innovation likelihood, starting from
+    /// `params`; returns `{params, fitted, logLikelihoodBefore, logLikelihoodAfter, iterations}`.
+    pub fn fit(&self, params: JsValue) -> Result<JsValue, JsValue> {
+        let p = params_from(params)?;
+        let log = self
+            .log
+            .as_ref()
+            .ok_or_else(|| js_err("no flight log has been read yet"))?;
+        let fit = crate::fusion::fit_noise(log, &p)?;
+        to_js(&fit)
+    }
+}

@@ -1,7 +1,7 @@
 // altfuse dashboard: DOM, events and files only. Every number is computed in Rust (pkg/altfuse.js);
 // each interaction makes one call into WebAssembly, and every call sits in a try/catch that shows
 // the error next to the control that caused it, leaving the last good plots on screen.
-import init, { Dashboard, defaultParams, normalizeParams } from './pkg/altfuse.js';
+import init, { Dashboard, LogSession, defaultParams, normalizeParams } from './pkg/altfuse.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -302,6 +302,7 @@ function runNow() {
   pending = false;
   const started = pendingInputAt ?? performance.now();
   pendingInputAt = null;
+  if (mode === 'log') { runLog(started); return; }
   try {
     const summary = dash.update(params, dpr());
     clearErrors();
@@ -382,7 +383,7 @@ function loadFromUrl() {
 // ---- figures -----------------------------------------------------------------------------------
 const FIG_NAMES = { variance: 'fig3-error-variance', altitude: 'fig4-altitude', error: 'fig5-error', measurements: 'fig6-measurements', bias: 'baro-bias' };
 
-function buildFigure(container, id, name, hoverIndex) {
+function buildFigure(container, id, name, hoverIndex, logIndex = null) {
   const canvas = el('canvas', { id, role: 'img', 'aria-label': name.replaceAll('-', ' ') });
   const save = el('button', { type: 'button', text: 'save PNG', 'aria-label': `save ${name} as PNG` });
   save.addEventListener('click', () => canvas.toBlob((b) => b && download(b, `altfuse-${name}.png`)));
@@ -390,10 +391,11 @@ function buildFigure(container, id, name, hoverIndex) {
   const guide = el('div', { class: 'guide' });
   const fig = el('div', { class: 'fig' }, el('div', { class: 'fig-head' }, save), canvas, guide, tip);
   container.append(fig);
-  if (hoverIndex !== null) {
+  if (hoverIndex !== null || logIndex !== null) {
     canvas.addEventListener('mousemove', (e) => {
       let h = null;
-      try { h = dash.hover(hoverIndex, e.offsetX * (canvas.width / canvas.clientWidth)); } catch (err) { h = null; }
+      const px = e.offsetX * (canvas.width / canvas.clientWidth);
+      try { h = logIndex !== null ? (logs ? logs.hover(logIndex, px) : null) : dash.hover(hoverIndex, px); } catch (err) { h = null; }
       if (!h) { tip.style.display = 'none'; guide.style.display = 'none'; return; }
       tip.replaceChildren(el('div', { text: `t = ${fmt(h.t)} s` }), ...h.rows.map(([l, v, u]) => el('div', { text: `${l}: ${fmt(v)} ${v === null ? '' : u}` })));
       tip.style.display = 'block';
@@ -463,6 +465,134 @@ function startMonteCarlo() {
   setTimeout(step, 0);
 }
 
+// ---- flight logs -------------------------------------------------------------------------------
+let mode = 'sim';
+let logs = null;       // LogSession (the parsed log stays in Rust)
+let logLoaded = false;
+
+function setMode(m) {
+  mode = m;
+  document.body.classList.toggle('mode-log', m === 'log');
+  $('tab-sim').setAttribute('aria-selected', String(m === 'sim'));
+  $('tab-log').setAttribute('aria-selected', String(m === 'log'));
+  $('panel-sim').hidden = m !== 'sim';
+  $('panel-log').hidden = m !== 'log';
+  if (m === 'log' && linked) { linked = false; $('link-noise').checked = false; syncLinked(); }
+  sizeCanvases();
+  if (m === 'sim' || logLoaded) requestRun();
+}
+
+function logStatus(msg, isError = false) {
+  const st = $('log-status');
+  st.textContent = msg;
+  st.classList.toggle('error', isError);
+}
+
+async function loadFiles(fileList) {
+  const files = [...fileList];
+  if (!files.length) return;
+  logStatus(`reading ${files.length} file(s)…`);
+  await new Promise((r) => setTimeout(r, 0)); // let the status paint
+  const fresh = new LogSession(['plot-log-altitude', 'plot-log-height', 'plot-log-innovations']);
+  try {
+    for (const f of files) fresh.addFile(f.name, new Uint8Array(await f.arrayBuffer()));
+    readInto(fresh);
+  } catch (e) {
+    fresh.free();
+    logStatus(`Could not read the log: ${e.message}`, true);
+  }
+}
+
+// Reads the session's files; only on success does it replace the log on screen.
+function readInto(session) {
+  const rep = session.read($('log-map').value.trim());
+  if (logs && logs !== session) logs.free();
+  logs = session;
+  logLoaded = true;
+  $('log-report').textContent = rep.report;
+  $('log-report').hidden = false;
+  $('log-tools').hidden = false;
+  $('log-zoom-hint').hidden = false;
+  logStatus(`${rep.files.length} file(s): ${rep.gps} GPS, ${rep.baro} baro, ${rep.accel} accelerometer, ${rep.reference} autopilot estimate(s)${rep.attitude ? ', attitude' : ''}` + (rep.warnings.length ? ` · ${rep.warnings.length} warning(s), see the report` : ''));
+  sizeCanvases();
+  runLog(performance.now());
+}
+
+function logParams() {
+  const p = clone(params);
+  p.fusion = p.fusion || {};
+  const v = Number($('log-gate').value);
+  p.fusion.gateSigma = $('log-gate-on').checked ? v : null;
+  return p;
+}
+
+function runLog(started) {
+  if (!logs || !logLoaded) return;
+  try {
+    const r = logs.fuse(logParams(), dpr());
+    clearErrors();
+    const s = r.summary;
+    const sensors = r.sensors.map((x) => `${x.name}: ${x.accepted}/${x.measurements} used${x.rejected ? `, ${x.rejected} gated` : ''}`).join(' · ');
+    logStatus(`${s.epochs} epochs · log-likelihood ${fmt(s.logLikelihood)} · resets ${s.resets} · ${sensors}` + (r.warnings.length ? ` · ${r.warnings.join(' · ')}` : ''));
+    window.altfuse.lastLog = r;
+    window.altfuse.lastRedrawMs = performance.now() - started;
+    window.altfuse.redraws += 1;
+  } catch (e) {
+    const path = errorPath(e);
+    if (path && controls.has(path)) markInvalid(path, e.message); else logStatus(e.message, true);
+    window.altfuse.errors += 1;
+  }
+}
+
+function buildLogPanel() {
+  const figs = $('log-figures');
+  ['altitude', 'height', 'innovations'].forEach((k, i) => {
+    const canvas = buildFigure(figs, `plot-log-${k}`, `log-${k}`, null, i);
+    let dragFrom = null;
+    canvas.addEventListener('mousedown', (e) => { dragFrom = e.offsetX * (canvas.width / canvas.clientWidth); });
+    canvas.addEventListener('mouseup', (e) => {
+      if (dragFrom === null || !logs) return;
+      const from = dragFrom;
+      const to = e.offsetX * (canvas.width / canvas.clientWidth);
+      dragFrom = null;
+      if (Math.abs(to - from) < 5) return; // a click, not a drag
+      const a = logs.timeAt(i, Math.min(from, to));
+      const b = logs.timeAt(i, Math.max(from, to));
+      if (a == null || b == null || b <= a) return;
+      try { logs.setWindow(a, b, dpr()); } catch (err) { logStatus(err.message, true); }
+    });
+    canvas.addEventListener('dblclick', () => { if (logs) try { logs.setWindow(0, 0, dpr()); } catch (err) { logStatus(err.message, true); } });
+  });
+  $('tab-sim').addEventListener('click', () => setMode('sim'));
+  $('tab-log').addEventListener('click', () => setMode('log'));
+  $('log-files').addEventListener('change', (e) => loadFiles(e.target.files));
+  const drop = $('drop');
+  drop.addEventListener('dragover', (e) => { e.preventDefault(); drop.classList.add('over'); });
+  drop.addEventListener('dragleave', () => drop.classList.remove('over'));
+  drop.addEventListener('drop', (e) => { e.preventDefault(); drop.classList.remove('over'); loadFiles(e.dataTransfer.files); });
+  $('log-reread').addEventListener('click', () => { if (logs) try { readInto(logs); } catch (e) { logStatus(`Could not read the log: ${e.message}`, true); } });
+  $('log-gate-on').addEventListener('change', () => runLog(performance.now()));
+  $('log-gate').addEventListener('change', () => runLog(performance.now()));
+  $('log-csv').addEventListener('click', () => { try { download(new Blob([logs.csv()], { type: 'text/csv' }), 'altfuse-fused.csv'); } catch (e) { logStatus(e.message, true); } });
+  $('log-fit').addEventListener('click', async () => {
+    if (!logs) return;
+    $('log-fit-status').textContent = 'fitting…';
+    await new Promise((r) => setTimeout(r, 0));
+    try {
+      const f = logs.fit(logParams());
+      params = f.params;
+      if (params.fusion) { $('log-gate-on').checked = params.fusion.gateSigma !== null; if (params.fusion.gateSigma !== null) $('log-gate').value = String(params.fusion.gateSigma); }
+      refreshControls();
+      if (linked) { linked = false; $('link-noise').checked = false; syncLinked(); }
+      $('log-fit-status').textContent = `fitted ${f.fitted.join(', ')}: log-likelihood ${fmt(f.logLikelihoodBefore)} → ${fmt(f.logLikelihoodAfter)} (${f.iterations} iterations); the sliders now hold the fit`;
+      window.altfuse.lastFit = f;
+      runLog(performance.now());
+    } catch (e) {
+      $('log-fit-status').textContent = `fit failed: ${e.message}`;
+    }
+  });
+}
+
 // ---- start -------------------------------------------------------------------------------------
 async function main() {
   window.altfuse = { ready: false, redraws: 0, errors: 0, lastRedrawMs: null };
@@ -495,10 +625,11 @@ async function main() {
   $('mc-start').addEventListener('click', startMonteCarlo);
   $('mc-cancel').addEventListener('click', () => { mcCancelled = true; });
   window.addEventListener('hashchange', () => { params = loadFromUrl(); refreshControls(); requestRun(); });
+  buildLogPanel();
   new ResizeObserver(() => {
     sizeCanvases();
-    try { dash.redraw(dpr()); } catch (e) { showGlobalError(e.message); }
-  }).observe(figs);
+    try { dash.redraw(dpr()); if (logs) logs.redraw(dpr()); } catch (e) { showGlobalError(e.message); }
+  }).observe($('results'));
 
   runNow();
   window.altfuse.params = () => clone(params);

@@ -9,6 +9,7 @@
 
 pub mod decimate;
 pub mod figures;
+pub mod log_figures;
 
 pub use decimate::decimate;
 

@@ -1,0 +1,335 @@
+//! The flight-log panel's figures: raw GPS and baro altitudes with the fused track (filter ±2σ,
+//! smoother) and the autopilot's own estimate; height above take-off; and every height
+//! measurement's normalised innovation y/√s against the gate.
+
+use super::figures::palette;
+use super::{auto_range, decimate, Band, Figure, Line, Rgb};
+use crate::fusion::FusedTrack;
+use crate::logs::FlightLog;
+use crate::model::SensorKind;
+use serde::{Deserialize, Serialize};
+
+/// Which log figure.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum LogFigure {
+    /// Raw GPS and baro altitudes, the fused altitude (filter ±2σ, smoother), the autopilot's.
+    Altitude,
+    /// Height above the take-off plane: fused and the autopilot's.
+    Height,
+    /// Normalised innovations of the height sensors against the gate.
+    Innovations,
+}
+
+/// The log panel's figures, in page order.
+pub const LOG_FIGURES: [LogFigure; 3] = [
+    LogFigure::Altitude,
+    LogFigure::Height,
+    LogFigure::Innovations,
+];
+
+const SENSOR_COLORS: [Rgb; 6] = [
+    palette::GPS1,
+    palette::GPS2,
+    palette::BARO,
+    (140, 86, 75),
+    (227, 119, 194),
+    (188, 189, 34),
+];
+
+fn line(label: String, color: Rgb, width: f64, alpha: f64, segments: Vec<Vec<(f64, f64)>>) -> Line {
+    Line {
+        label,
+        color,
+        width,
+        alpha,
+        segments,
+    }
+}
+
+/// The whole time span of the fused track.
+pub fn full_range(track: &FusedTrack) -> (f64, f64) {
+    match (track.epochs.first(), track.epochs.last()) {
+        (Some(a), Some(b)) if b.t > a.t => (a.t, b.t),
+        (Some(a), _) => (a.t, a.t + 1.0),
+        _ => (0.0, 1.0),
+    }
+}
+
+/// Builds figure `kind` over the time window `x_range` for a plot `columns` pixels wide.
+/// `gate` is the innovation gate in standard deviations (drawn on the innovation figure).
+pub fn build(
+    kind: LogFigure,
+    log: &FlightLog,
+    track: &FusedTrack,
+    x_range: (f64, f64),
+    columns: usize,
+    gate: Option<f64>,
+) -> Figure {
+    let e = &track.epochs;
+    let n = e.len();
+    let t = |i: usize| e[i].t;
+    let series = |y: &dyn Fn(usize) -> Option<f64>| decimate(n, t, y, x_range, columns);
+    let mut fig = Figure {
+        title: String::new(),
+        x_label: "time (s)".into(),
+        y_label: "m".into(),
+        log_y: false,
+        x_range,
+        y_range: (0.0, 1.0),
+        bands: vec![],
+        lines: vec![],
+        rules: vec![],
+    };
+    let plane = track.summary.takeoff.as_ref();
+    match kind {
+        LogFigure::Altitude => {
+            fig.title =
+                "Altitude: raw sensors, fused (filter ±2σ, smoother) and the autopilot's".into();
+            fig.y_label = "altitude (m, GPS frame)".into();
+            for (i, g) in log.gps.iter().enumerate() {
+                let s = &g.samples;
+                let segs = decimate(
+                    s.len(),
+                    |k| s[k].t,
+                    |k| s[k].fix_ok.then_some(s[k].alt),
+                    x_range,
+                    columns,
+                );
+                fig.lines.push(line(
+                    format!("GPS {}", g.name),
+                    SENSOR_COLORS[i % 6],
+                    1.0,
+                    0.6,
+                    segs,
+                ));
+            }
+            for (i, b) in log.baro.iter().enumerate() {
+                let s = &b.samples;
+                let alt = |k: usize| -> Option<f64> {
+                    let tp = plane?;
+                    match (s[k].pressure_pa, tp.baro_alt_offset) {
+                        (Some(p), _) => tp.plane.altitude(p).ok(),
+                        (None, Some(off)) => s[k].alt_m.map(|a| a + off),
+                        _ => None,
+                    }
+                };
+                let segs = decimate(s.len(), |k| s[k].t, alt, x_range, columns);
+                fig.lines.push(line(
+                    format!("baro {}", b.name),
+                    SENSOR_COLORS[(log.gps.len() + i) % 6],
+                    1.0,
+                    0.5,
+                    segs,
+                ));
+            }
+            let lo = decimate(
+                n,
+                t,
+                |i| Some(e[i].h - 2.0 * e[i].p_hh.sqrt()),
+                x_range,
+                columns,
+            )
+            .concat();
+            let hi = decimate(
+                n,
+                t,
+                |i| Some(e[i].h + 2.0 * e[i].p_hh.sqrt()),
+                x_range,
+                columns,
+            )
+            .concat();
+            if lo.len() == hi.len() {
+                let points = lo.iter().zip(&hi).map(|(a, b)| (a.0, a.1, b.1)).collect();
+                fig.bands.push(Band {
+                    label: "filter ±2σ".into(),
+                    color: palette::ESTIMATE,
+                    points,
+                });
+            }
+            fig.lines.push(line(
+                "filter".into(),
+                palette::ESTIMATE,
+                2.0,
+                1.0,
+                series(&|i| Some(e[i].h)),
+            ));
+            fig.lines.push(line(
+                "smoother".into(),
+                palette::SMOOTHED,
+                2.0,
+                1.0,
+                series(&|i| e[i].h_smooth),
+            ));
+            if e.iter().any(|x| x.h_ref.is_some()) {
+                fig.lines.push(line(
+                    "autopilot's estimate".into(),
+                    palette::TRUTH,
+                    1.5,
+                    0.9,
+                    series(&|i| e[i].h_ref),
+                ));
+            }
+        }
+        LogFigure::Height => {
+            fig.title = "Height above take-off".into();
+            fig.y_label = "height (m)".into();
+            fig.lines.push(line(
+                "fused".into(),
+                palette::SMOOTHED,
+                2.0,
+                1.0,
+                series(&|i| Some(e[i].h_rel)),
+            ));
+            if let Some(tp) = plane {
+                let hb = tp.plane.altitude;
+                if e.iter().any(|x| x.h_ref.is_some()) {
+                    fig.lines.push(line(
+                        "autopilot's estimate".into(),
+                        palette::TRUTH,
+                        1.5,
+                        0.9,
+                        series(&|i| e[i].h_ref.map(|r| r - hb)),
+                    ));
+                }
+            }
+            fig.rules.push((0.0, palette::BOUND, "take-off".into()));
+        }
+        LogFigure::Innovations => {
+            fig.title = "Height innovations y/√s against the gate".into();
+            fig.y_label = "standard deviations".into();
+            let inn = &track.innovations;
+            for (si, sensor) in track.sensors.iter().enumerate() {
+                if !matches!(sensor.kind, SensorKind::Gps | SensorKind::Baro) {
+                    continue;
+                }
+                let idx: Vec<usize> = (0..inn.len()).filter(|&k| inn[k].sensor == si).collect();
+                let segs = decimate(
+                    idx.len(),
+                    |k| inn[idx[k]].t,
+                    |k| Some(inn[idx[k]].y / inn[idx[k]].s.sqrt()),
+                    x_range,
+                    columns,
+                );
+                fig.lines.push(line(
+                    sensor.name.clone(),
+                    SENSOR_COLORS[si % 6],
+                    1.0,
+                    0.8,
+                    segs,
+                ));
+            }
+            if let Some(g) = gate {
+                fig.rules.push((g, palette::BARO, format!("gate ±{g}σ")));
+                fig.rules.push((-g, palette::BARO, String::new()));
+            }
+        }
+    }
+    fig.y_range = auto_range(&fig, f64::NEG_INFINITY);
+    if kind == LogFigure::Innovations {
+        // Keep the gate in view but do not let one huge outlier flatten everything else.
+        let g = gate.unwrap_or(5.0);
+        fig.y_range = (fig.y_range.0.max(-4.0 * g), fig.y_range.1.min(4.0 * g));
+    }
+    fig
+}
+
+/// The index of the epoch nearest to time `t`.
+pub fn nearest(track: &FusedTrack, t: f64) -> usize {
+    let e = &track.epochs;
+    match e.binary_search_by(|p| p.t.total_cmp(&t)) {
+        Ok(i) => i,
+        Err(0) => 0,
+        Err(i) if i >= e.len() => e.len().saturating_sub(1),
+        Err(i) => {
+            if (e[i].t - t).abs() < (t - e[i - 1].t).abs() {
+                i
+            } else {
+                i - 1
+            }
+        }
+    }
+}
+
+/// Tooltip rows (label, value, unit) at epoch `i`.
+pub fn values_at(track: &FusedTrack, i: usize) -> Vec<(String, Option<f64>, &'static str)> {
+    let Some(e) = track.epochs.get(i) else {
+        return vec![];
+    };
+    vec![
+        ("filter".into(), Some(e.h), "m"),
+        ("2σ".into(), Some(2.0 * e.p_hh.sqrt()), "m"),
+        ("smoother".into(), e.h_smooth, "m"),
+        ("autopilot".into(), e.h_ref, "m"),
+        ("above take-off".into(), Some(e.h_rel), "m"),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::logs::{read_logs, ColumnMap, InputFile};
+    use crate::params::Params;
+
+    #[test]
+    fn log_figures_draw_on_a_real_log() {
+        let dir = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../shared/flightlogs/ap_copter346_pixhawk1_log0039"
+        );
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            eprintln!("skipped: {dir} not found");
+            return;
+        };
+        let files: Vec<(String, Vec<u8>)> = entries
+            .flatten()
+            .filter(|e| e.path().extension().is_some_and(|x| x == "csv"))
+            .map(|e| {
+                (
+                    e.file_name().to_string_lossy().into_owned(),
+                    std::fs::read(e.path()).unwrap(),
+                )
+            })
+            .collect();
+        let inputs: Vec<InputFile> = files
+            .iter()
+            .map(|(n, b)| InputFile { name: n, bytes: b })
+            .collect();
+        let log = read_logs(&inputs, &ColumnMap::default()).unwrap();
+        let track = crate::fusion::fuse(&log, &Params::default()).unwrap();
+        let range = full_range(&track);
+        for kind in LOG_FIGURES {
+            let fig = build(kind, &log, &track, range, 800, Some(5.0));
+            assert!(
+                fig.lines.iter().any(|l| !l.segments.is_empty()),
+                "{kind:?} has no data"
+            );
+            let points: usize = fig
+                .lines
+                .iter()
+                .map(|l| l.segments.iter().map(Vec::len).sum::<usize>())
+                .sum();
+            assert!(points <= fig.lines.len() * 4 * 800);
+            let svg = super::super::to_svg(&fig, 800, 300).unwrap();
+            assert!(svg.len() > 1000);
+        }
+        // A zoomed window keeps only its own points.
+        let mid = (range.0 + range.1) / 2.0;
+        let fig = build(
+            LogFigure::Altitude,
+            &log,
+            &track,
+            (mid, mid + 5.0),
+            800,
+            None,
+        );
+        assert!(fig
+            .lines
+            .iter()
+            .flat_map(|l| l.segments.iter().flatten())
+            .all(|p| p.0 >= mid && p.0 <= mid + 5.0));
+        let i = nearest(&track, mid);
+        assert!((track.epochs[i].t - mid).abs() < 1.0);
+        assert_eq!(values_at(&track, i)[0].1, Some(track.epochs[i].h));
+    }
+}
