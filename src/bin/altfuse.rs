@@ -241,6 +241,9 @@ fn fuse_command(
         .map(|(n, b)| InputFile { name: n, bytes: b })
         .collect();
     let log = logs::read_logs(&inputs, &map)?;
+    // The log owns its samples: the file bytes are not needed any more.
+    drop(inputs);
+    drop(data);
     eprint!("{}", log.report());
     if fit {
         let r = fusion::fit_noise(&log, &p)?;
@@ -267,9 +270,17 @@ fn fuse_command(
         }
     }
     eprint!("{}", track.summary);
-    let mut buf = Vec::new();
-    fusion::write_fused_csv(&track, &mut buf)?;
-    write_out(out, &buf)
+    drop(log);
+    // Streamed: a 1-hour log's CSV is not held in memory a second time.
+    let name = out.map_or("<stdout>".to_string(), |p| p.display().to_string());
+    let cannot = |e: std::io::Error| Error::input(&name, None, None, format!("cannot write: {e}"));
+    match out {
+        Some(p) => {
+            let f = std::fs::File::create(p).map_err(cannot)?;
+            fusion::write_fused_csv(&track, std::io::BufWriter::new(f))
+        }
+        None => fusion::write_fused_csv(&track, std::io::BufWriter::new(std::io::stdout().lock())),
+    }
 }
 
 fn run(cli: Cli) -> Result<()> {
