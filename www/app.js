@@ -36,7 +36,7 @@ const NOISE = [
   ['biasTau', 'Baro bias time constant τb', 's', 1, 1e4],
 ];
 const GROUPS = [
-  { title: 'Scenario', controls: [
+  { title: 'Scenario', id: 'grp-scenario', controls: [
     { path: 'scenario.dt', label: 'Sample interval T', unit: 's', min: 0.001, max: 1, log: true, rate: true },
     { path: 'scenario.duration', label: 'Duration', unit: 's', min: 10, max: 1000, log: false, step: 1 },
     { path: 'scenario.seed', label: 'Random seed', unit: '', min: 1, max: 100000, log: false, int: true, newSeed: true },
@@ -49,13 +49,13 @@ const GROUPS = [
     ...NOISE.map(([k, label, unit, min, max]) => ({ path: `filter.${k}`, label, unit, min, max, log: true, linked: true })),
     { path: 'filter.jerkPsd', label: 'Jerk spectral density qa', unit: 'm²/s⁵', min: 1e-8, max: 1e2, log: true },
   ], extra: 'filter' },
-  { title: 'Initial covariance P(0)', controls: [
+  { title: 'Initial covariance P(0)', id: 'grp-p0', controls: [
     { path: 'filter.p0.0', label: 'P(0) altitude', unit: 'm²', min: 1e-4, max: 1e6, log: true },
     { path: 'filter.p0.1', label: 'P(0) velocity', unit: '(m/s)²', min: 1e-4, max: 1e6, log: true },
     { path: 'filter.p0.2', label: 'P(0) acceleration', unit: '(m/s²)²', min: 1e-4, max: 1e6, log: true },
     { path: 'filter.p0.3', label: 'P(0) baro bias', unit: 'm²', min: 1e-4, max: 1e6, log: true },
   ] },
-  { title: 'Initial state X̂(0)', controls: [
+  { title: 'Initial state X̂(0)', id: 'grp-x0', controls: [
     { path: 'filter.x0.0', label: 'altitude ĥ(0)', unit: 'm', min: -1000, max: 3000, log: false, step: 1 },
     { path: 'filter.x0.1', label: 'velocity v̂(0)', unit: 'm/s', min: -20, max: 20, log: false, step: 0.01 },
     { path: 'filter.x0.2', label: 'acceleration â(0)', unit: 'm/s²', min: -2, max: 2, log: false, step: 0.001 },
@@ -116,7 +116,7 @@ function buildControls() {
     if (g.extra === 'filter') {
       const cb = el('input', { type: 'checkbox', id: 'link-noise', checked: '' });
       cb.addEventListener('change', () => { linked = cb.checked; syncLinked(); requestRun(); });
-      fs.append(el('label', { class: 'check', for: 'link-noise' }, cb, 'filter assumes the true noise'));
+      fs.append(el('label', { class: 'check sim-only', for: 'link-noise' }, cb, 'filter assumes the true noise'));
     }
     for (const spec of g.controls) fs.append(buildControl(spec));
     if (g.extra === 'sensors') fs.append(buildSensorExtras());
@@ -242,7 +242,7 @@ function buildGate() {
   };
   cb.addEventListener('change', apply);
   num.addEventListener('change', apply);
-  return el('div', {}, el('label', { class: 'check', for: 'gate-on' }, cb, 'innovation gate at', num, 'σ'),
+  return el('div', { class: 'sim-only' }, el('label', { class: 'check', for: 'gate-on' }, cb, 'innovation gate at', num, 'σ'),
     el('p', { class: 'hint', text: 'With the paper’s start at 2001 m a gate rejects every measurement for good: set ĥ(0) near 500 m first.' }));
 }
 

@@ -74,9 +74,71 @@ pub fn decimate(
     segments
 }
 
+/// Reduces a band (lower and upper edge at each x) to two points per pixel column, each with
+/// the column's lowest lower edge and highest upper edge, so the drawn band covers every sample.
+/// Missing or non-finite edges are skipped; points outside `x_range` are dropped.
+pub fn decimate_band(
+    n: usize,
+    x: impl Fn(usize) -> f64,
+    edges: impl Fn(usize) -> Option<(f64, f64)>,
+    x_range: (f64, f64),
+    columns: usize,
+) -> Vec<(f64, f64, f64)> {
+    let columns = columns.max(1);
+    let (x0, x1) = x_range;
+    let width = (x1 - x0).max(f64::MIN_POSITIVE);
+    let mut out: Vec<(f64, f64, f64)> = Vec::new();
+    let mut col: Option<(i64, f64, f64, f64, f64)> = None; // column, first x, last x, lo, hi
+    let flush = |out: &mut Vec<(f64, f64, f64)>, c: (i64, f64, f64, f64, f64)| {
+        out.push((c.1, c.3, c.4));
+        if c.2 > c.1 {
+            out.push((c.2, c.3, c.4));
+        }
+    };
+    for i in 0..n {
+        let xi = x(i);
+        if !(xi >= x0 && xi <= x1) {
+            continue;
+        }
+        let Some((lo, hi)) = edges(i).filter(|(a, b)| a.is_finite() && b.is_finite()) else {
+            continue;
+        };
+        let k = (((xi - x0) / width) * columns as f64).floor() as i64;
+        match &mut col {
+            Some(c) if c.0 == k => {
+                c.2 = xi;
+                c.3 = c.3.min(lo);
+                c.4 = c.4.max(hi);
+            }
+            _ => {
+                if let Some(c) = col.take() {
+                    flush(&mut out, c);
+                }
+                col = Some((k, xi, xi, lo, hi));
+            }
+        }
+    }
+    if let Some(c) = col.take() {
+        flush(&mut out, c);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn band_covers_every_sample_in_two_points_per_column() {
+        let n = 100_000;
+        let edges = |i: usize| Some((-(i as f64 % 7.0) - 1.0, (i as f64 % 11.0) + 1.0));
+        let b = decimate_band(n, |i| i as f64, edges, (0.0, n as f64), 100);
+        assert!(b.len() <= 200);
+        assert!(b.iter().all(|p| p.1 == -7.0 && p.2 == 11.0));
+        assert!(b.windows(2).all(|w| w[0].0 <= w[1].0));
+        let zoom = decimate_band(n, |i| i as f64, edges, (10.0, 20.0), 100);
+        assert!(zoom.iter().all(|p| p.0 >= 10.0 && p.0 <= 20.0) && !zoom.is_empty());
+    }
 
     #[test]
     fn short_series_pass_through_unchanged() {

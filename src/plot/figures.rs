@@ -2,7 +2,7 @@
 //! Fig. 4 (true and estimated altitude), Fig. 5 (estimation error with its ±2σ band) and Fig. 6
 //! (measured altitude before and after filtering), plus the baro bias and the Monte-Carlo plots.
 
-use super::{auto_range, decimate, Band, Figure, Line, Rgb};
+use super::{auto_range, decimate, decimate_band, Band, Figure, Line, Rgb};
 use crate::montecarlo::MonteCarlo;
 use crate::simulation::Run;
 use serde::{Deserialize, Serialize};
@@ -74,25 +74,16 @@ pub fn build(kind: FigureKind, run: &Run, columns: usize) -> Figure {
     let t = |i: usize| s[i].t;
     let series = |y: &dyn Fn(usize) -> Option<f64>| decimate(n, t, y, x_range, columns);
     let band =
-        |label: &str, color: Rgb, mid: &dyn Fn(usize) -> f64, half: &dyn Fn(usize) -> f64| {
-            // Decimate lower and upper through the same columns: min of lower, max of upper.
-            let lo = decimate(n, t, |i| Some(mid(i) - half(i)), x_range, columns).concat();
-            let hi = decimate(n, t, |i| Some(mid(i) + half(i)), x_range, columns).concat();
-            let points = if lo.len() == hi.len() {
-                lo.iter().zip(&hi).map(|(a, b)| (a.0, a.1, b.1)).collect()
-            } else {
-                // Different extrema positions: fall back to a per-sample band sampled per column.
-                let step = (n / columns.max(1)).max(1);
-                (0..n)
-                    .step_by(step)
-                    .map(|i| (t(i), mid(i) - half(i), mid(i) + half(i)))
-                    .collect()
-            };
-            Band {
-                label: label.into(),
-                color,
-                points,
-            }
+        |label: &str, color: Rgb, mid: &dyn Fn(usize) -> f64, half: &dyn Fn(usize) -> f64| Band {
+            label: label.into(),
+            color,
+            points: decimate_band(
+                n,
+                t,
+                |i| Some((mid(i) - half(i), mid(i) + half(i))),
+                x_range,
+                columns,
+            ),
         };
     let settle = run.params.scenario.settle.min(x_range.1 * 0.5);
     let mut fig = Figure {
@@ -312,17 +303,13 @@ pub fn monte_carlo_error(mc: &MonteCarlo, columns: usize) -> Figure {
     );
     let tt = |i: usize| t[i];
     let (mean, sd, rmse, sigma) = (mc.mean_error(), mc.sd_error(), mc.rmse(), mc.mean_sigma());
-    let lo = decimate(n, tt, |i| Some(mean[i] - 2.0 * sd[i]), x_range, columns).concat();
-    let hi = decimate(n, tt, |i| Some(mean[i] + 2.0 * sd[i]), x_range, columns).concat();
-    let points = if lo.len() == hi.len() {
-        lo.iter().zip(&hi).map(|(a, b)| (a.0, a.1, b.1)).collect()
-    } else {
-        let step = (n / columns.max(1)).max(1);
-        (0..n)
-            .step_by(step)
-            .map(|i| (t[i], mean[i] - 2.0 * sd[i], mean[i] + 2.0 * sd[i]))
-            .collect()
-    };
+    let points = decimate_band(
+        n,
+        tt,
+        |i| Some((mean[i] - 2.0 * sd[i], mean[i] + 2.0 * sd[i])),
+        x_range,
+        columns,
+    );
     let mut fig = Figure {
         title: format!(
             "Monte Carlo, {} runs — altitude error across runs",

@@ -3,7 +3,7 @@
 //! measurement's normalised innovation y/√s against the gate.
 
 use super::figures::palette;
-use super::{auto_range, decimate, Band, Figure, Line, Rgb};
+use super::{auto_range, decimate, decimate_band, Band, Figure, Line, Rgb};
 use crate::fusion::FusedTrack;
 use crate::logs::FlightLog;
 use crate::model::SensorKind;
@@ -44,6 +44,15 @@ fn line(label: String, color: Rgb, width: f64, alpha: f64, segments: Vec<Vec<(f6
         width,
         alpha,
         segments,
+    }
+}
+
+/// `name`, prefixed with `kind` unless it already says what it is (`GPS2`, `BARO`, `sensor_baro_0`).
+fn labelled(kind: &str, name: &str) -> String {
+    if name.to_lowercase().contains(&kind.to_lowercase()) {
+        name.to_string()
+    } else {
+        format!("{kind} {name}")
     }
 }
 
@@ -97,7 +106,7 @@ pub fn build(
                     columns,
                 );
                 fig.lines.push(line(
-                    format!("GPS {}", g.name),
+                    labelled("GPS", &g.name),
                     SENSOR_COLORS[i % 6],
                     1.0,
                     0.6,
@@ -116,37 +125,26 @@ pub fn build(
                 };
                 let segs = decimate(s.len(), |k| s[k].t, alt, x_range, columns);
                 fig.lines.push(line(
-                    format!("baro {}", b.name),
+                    labelled("baro", &b.name),
                     SENSOR_COLORS[(log.gps.len() + i) % 6],
                     1.0,
                     0.5,
                     segs,
                 ));
             }
-            let lo = decimate(
+            let two_sigma = |i: usize| 2.0 * e[i].p_hh.sqrt();
+            let points = decimate_band(
                 n,
                 t,
-                |i| Some(e[i].h - 2.0 * e[i].p_hh.sqrt()),
+                |i| Some((e[i].h - two_sigma(i), e[i].h + two_sigma(i))),
                 x_range,
                 columns,
-            )
-            .concat();
-            let hi = decimate(
-                n,
-                t,
-                |i| Some(e[i].h + 2.0 * e[i].p_hh.sqrt()),
-                x_range,
-                columns,
-            )
-            .concat();
-            if lo.len() == hi.len() {
-                let points = lo.iter().zip(&hi).map(|(a, b)| (a.0, a.1, b.1)).collect();
-                fig.bands.push(Band {
-                    label: "filter ±2σ".into(),
-                    color: palette::ESTIMATE,
-                    points,
-                });
-            }
+            );
+            fig.bands.push(Band {
+                label: "filter ±2σ".into(),
+                color: palette::ESTIMATE,
+                points,
+            });
             fig.lines.push(line(
                 "filter".into(),
                 palette::ESTIMATE,

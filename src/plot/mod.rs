@@ -11,7 +11,7 @@ pub mod decimate;
 pub mod figures;
 pub mod log_figures;
 
-pub use decimate::decimate;
+pub use decimate::{decimate, decimate_band};
 
 use crate::error::{Error, Result};
 use plotters::coord::Shift;
@@ -240,13 +240,14 @@ fn draw_legend<DB: DrawingBackend>(
     corner: (i32, i32),
     s: f64,
 ) -> Result<()> {
+    let entries: Vec<&(&str, LegendMark)> = entries.iter().filter(|(l, _)| !l.is_empty()).collect();
     if entries.is_empty() {
         return Ok(());
     }
     let px = |v: f64| (v * s).round() as i32;
     let font = ("sans-serif", 12.0 * s).into_font();
     let mut text_w = 0;
-    for (label, _) in entries {
+    for (label, _) in &entries {
         let (w, _) = area
             .estimate_text_size(label, &TextStyle::from(font.clone()))
             .map_err(plot_err)?;
