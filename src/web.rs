@@ -467,6 +467,23 @@ struct FileLine {
     topic: Option<String>,
     rows: usize,
     streams: Vec<String>,
+    /// Every header of a generic table (for the column-mapping panel); empty otherwise.
+    headers: Vec<String>,
+    /// Columns used: (header, role keyword or description, unit symbol).
+    columns: Vec<(String, String, String)>,
+}
+
+/// The header names of a CSV's first line (BOM, quotes and spaces trimmed).
+fn header_names(bytes: &[u8]) -> Vec<String> {
+    let line = bytes.split(|b| *b == b'\n').next().unwrap_or_default();
+    let text = String::from_utf8_lossy(line);
+    text.trim_start_matches('\u{feff}')
+        .trim_end_matches('\r')
+        .split(',')
+        .map(|h| h.trim().trim_matches('"').to_string())
+        .filter(|h| !h.is_empty())
+        .take(500)
+        .collect()
 }
 
 #[derive(Serialize)]
@@ -531,12 +548,36 @@ impl LogSession {
             files: log
                 .files
                 .iter()
-                .map(|f| FileLine {
-                    name: f.name.clone(),
-                    format: format!("{:?}", f.format),
-                    topic: f.topic.clone(),
-                    rows: f.rows,
-                    streams: f.streams.clone(),
+                .map(|f| {
+                    let generic = matches!(f.format, crate::logs::LogFormat::Generic);
+                    let headers = if generic {
+                        self.files
+                            .iter()
+                            .find(|(n, _)| *n == f.name)
+                            .map(|(_, b)| header_names(b))
+                            .unwrap_or_default()
+                    } else {
+                        Vec::new()
+                    };
+                    FileLine {
+                        name: f.name.clone(),
+                        format: format!("{:?}", f.format),
+                        topic: f.topic.clone(),
+                        rows: f.rows,
+                        streams: f.streams.clone(),
+                        headers,
+                        columns: f
+                            .columns
+                            .iter()
+                            .map(|c| {
+                                (
+                                    c.column.clone(),
+                                    c.used_as.clone(),
+                                    c.unit.symbol().to_string(),
+                                )
+                            })
+                            .collect(),
+                    }
                 })
                 .collect(),
             warnings: &log.warnings,

@@ -469,6 +469,7 @@ function startMonteCarlo() {
 let mode = 'sim';
 let logs = null;       // LogSession (the parsed log stays in Rust)
 let logLoaded = false;
+let recognised = '';   // what the reader found, kept above the fusion summary
 
 function setMode(m) {
   mode = m;
@@ -504,8 +505,9 @@ async function loadFiles(fileList) {
 }
 
 // Reads the session's files; only on success does it replace the log on screen.
-function readInto(session) {
+function readInto(session, rebuildMapping = true) {
   const rep = session.read($('log-map').value.trim());
+  if (rebuildMapping) buildMapping(rep);
   if (logs && logs !== session) logs.free();
   logs = session;
   logLoaded = true;
@@ -513,9 +515,57 @@ function readInto(session) {
   $('log-report').hidden = false;
   $('log-tools').hidden = false;
   $('log-zoom-hint').hidden = false;
-  logStatus(`${rep.files.length} file(s): ${rep.gps} GPS, ${rep.baro} baro, ${rep.accel} accelerometer, ${rep.reference} autopilot estimate(s)${rep.attitude ? ', attitude' : ''}` + (rep.warnings.length ? ` · ${rep.warnings.length} warning(s), see the report` : ''));
+  recognised = `${rep.files.length} file(s): ${rep.gps} GPS, ${rep.baro} baro, ${rep.accel} accelerometer, ${rep.reference} autopilot estimate(s)${rep.attitude ? ', attitude' : ''}` + (rep.warnings.length ? ` · ${rep.warnings.length} warning(s), see the report` : '');
+  logStatus(recognised);
   sizeCanvases();
   runLog(performance.now());
+}
+
+// The column-mapping panel: one row per column of each generic table, with a role list and a unit
+// list; the choices become the `column=role:unit` map (the same text the CLI takes with --map).
+const ROLES = ['time', 'gps_alt', 'gps_vacc', 'gps_fix', 'baro_pressure', 'baro_alt', 'temperature',
+  'accel_x', 'accel_y', 'accel_z', 'reference', 'reference_down', 'roll', 'pitch', 'ignore'];
+const UNITS = ['s', 'ms', 'us', 'm', 'cm', 'mm', 'ft', 'Pa', 'hPa', 'kPa', 'm/s2', 'g', 'mg', 'degC', 'cdegC', 'K', 'rad', 'deg', 'cdeg'];
+
+function buildMapping(rep) {
+  const generic = rep.files.filter((f) => f.format === 'Generic' && f.headers.length);
+  const body = $('log-mapping-body');
+  body.replaceChildren();
+  $('log-mapping').hidden = generic.length === 0;
+  for (const f of generic) {
+    const used = new Map(f.columns.map(([col, usedAs, unit]) => [col, { role: usedAs.split(' ')[0], unit }]));
+    const table = el('table', { 'aria-label': `columns of ${f.name}` });
+    table.append(el('caption', { text: f.name }));
+    table.append(el('tr', {}, el('th', { text: 'column' }), el('th', { text: 'role' }), el('th', { text: 'unit' })));
+    for (const h of f.headers) {
+      const u = used.get(h);
+      const role = el('select', { 'aria-label': `role of column ${h}`, 'data-col': h, 'data-initial': u && ROLES.includes(u.role) ? u.role : '' });
+      role.append(el('option', { value: '', text: u ? `${u.role} (as read)` : 'not used' }));
+      for (const r of ROLES) role.append(el('option', { value: r, text: r }));
+      const unit = el('select', { 'aria-label': `unit of column ${h}`, 'data-col': h });
+      unit.append(el('option', { value: '', text: u ? `${u.unit} (as read)` : 'auto' }));
+      for (const x of UNITS) unit.append(el('option', { value: x, text: x }));
+      role.addEventListener('change', applyMapping);
+      unit.addEventListener('change', applyMapping);
+      table.append(el('tr', {}, el('td', { text: h }), el('td', {}, role), el('td', {}, unit)));
+    }
+    body.append(table);
+  }
+}
+
+function applyMapping() {
+  const rows = [...$('log-mapping-body').querySelectorAll('tr')].filter((tr) => tr.querySelector('select'));
+  const parts = [];
+  for (const tr of rows) {
+    const [role, unit] = tr.querySelectorAll('select');
+    const col = role.dataset.col;
+    const r = role.value || role.dataset.initial;
+    if (!role.value && !unit.value) continue; // untouched: the reader's own guess stands
+    if (!r) continue;                          // a unit without a role has nothing to apply to
+    parts.push(unit.value ? `${col}=${r}:${unit.value}` : `${col}=${r}`);
+  }
+  $('log-map').value = parts.join(', ');
+  if (logs) try { readInto(logs, false); } catch (e) { logStatus(`Could not read the log with this mapping: ${e.message}`, true); }
 }
 
 function logParams() {
@@ -533,7 +583,7 @@ function runLog(started) {
     clearErrors();
     const s = r.summary;
     const sensors = r.sensors.map((x) => `${x.name}: ${x.accepted}/${x.measurements} used${x.rejected ? `, ${x.rejected} gated` : ''}`).join(' · ');
-    logStatus(`${s.epochs} epochs · log-likelihood ${fmt(s.logLikelihood)} · resets ${s.resets} · ${sensors}` + (r.warnings.length ? ` · ${r.warnings.join(' · ')}` : ''));
+    logStatus(`${recognised} — fused: ${s.epochs} epochs · log-likelihood ${fmt(s.logLikelihood)} · resets ${s.resets} · ${sensors}` + (r.warnings.length ? ` · ${r.warnings.join(' · ')}` : ''));
     window.altfuse.lastLog = r;
     window.altfuse.lastRedrawMs = performance.now() - started;
     window.altfuse.redraws += 1;

@@ -86,3 +86,24 @@ test('a file that is not a log gives a message and keeps the loaded log', { skip
   assert.equal(await canvasHash(page, 'plot-log-altitude'), h, 'the previous log was lost');
   await context.close();
 });
+
+test('the column-mapping panel changes how a generic table is read', { skip: !fs.existsSync(LOGS) && 'shared flight logs not found' }, async () => {
+  const { page, context, errors } = await openPage(browser, srv.url);
+  await page.click('#tab-log');
+  const redraws = await page.evaluate(() => window.altfuse.redraws);
+  await page.setInputFiles('#log-files', csvs('ap_plane_f3a_kd0aij_merged_csv'));
+  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+  assert.equal(await page.isHidden('#log-mapping'), false);
+  await page.click('#log-mapping summary');
+  const before = await page.$eval('#log-status', (e) => e.textContent);
+  assert.match(before, /1 GPS/);
+  // Declare the GPS altitude column unused: the table then has no GPS, and the map says so.
+  const sel = await page.$('select[aria-label="role of column altitude_gps"]');
+  assert.ok(sel, 'no row for altitude_gps');
+  await sel.selectOption('ignore');
+  await page.waitForFunction(() => /0 GPS/.test(document.getElementById('log-status').textContent) || document.getElementById('log-status').classList.contains('error'), null, { timeout: 30000 });
+  assert.equal(await page.inputValue('#log-map'), 'altitude_gps=ignore');
+  await screenshot(page, 'log-mapping');
+  assert.deepEqual(errors, []);
+  await context.close();
+});
