@@ -67,8 +67,13 @@ bench: setup site
 	  echo "{\"scenario\": {\"dt\": $$dt}}" > target/bench/p_$$dt.json; \
 	  target/release/altfuse simulate --params target/bench/p_$$dt.json --out target/bench/stream_$$dt.csv --summary /dev/null; \
 	done
-	test -x $(BENCH_VENV)/bin/python || (python3 -m venv $(BENCH_VENV) && $(BENCH_VENV)/bin/pip install -q numpy filterpy)
+	test -x $(BENCH_VENV)/bin/python || (python3 -m venv $(BENCH_VENV) && $(BENCH_VENV)/bin/pip install -q numpy filterpy pandas)
 	$(BENCH_VENV)/bin/python bench/baselines.py target/bench/stream_0.1.csv target/bench/stream_0.01.csv target/bench/stream_0.001.csv > target/bench/baselines.json
+	cargo build --release --example synth_log --example fuse_timing
+	test -f target/bench/synth/synth_sensor_combined_0.csv || target/release/examples/synth_log target/bench/synth 3600
+	$(BENCH_VENV)/bin/python bench/ingest_native.py "largest shared log (PX4 hexa)" ../shared/flightlogs/px4_hexa_log376_flight_toothsmile > target/bench/ingest_native.jsonl
+	$(BENCH_VENV)/bin/python bench/ingest_native.py "synthetic 1-hour PX4 log, 200 Hz IMU" target/bench/synth >> target/bench/ingest_native.jsonl
+	$(BENCH_VENV)/bin/python bench/baselines_logs.py target/bench/synth > target/bench/baselines_logs.json
 	cargo bench --bench filter --bench filter_step -- --warm-up-time 1 --measurement-time 3
-	node tests/e2e/bench_page.mjs target/bench/page.json
+	SYNTH_DIR=$(CURDIR)/target/bench/synth node tests/e2e/bench_page.mjs target/bench/page.json
 	$(BENCH_VENV)/bin/python bench/report.py

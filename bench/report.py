@@ -97,6 +97,29 @@ def main():
         res = {r["rate"]: r for r in page["results"]}
         if "10 Hz" in res and "1 kHz" in res:
             w(f"\nDrawing at 1 kHz costs {res['1 kHz']['drawMedianMs'] / res['10 Hz']['drawMedianMs']:.1f}× drawing at 10 Hz for 100× the samples: the plots are reduced to ≤ 4 points per pixel column first, and what still grows is that reduction's pass over the samples.\n")
+    nat = [json.loads(l) for l in (OUT / "ingest_native.jsonl").read_text().splitlines()] if (OUT / "ingest_native.jsonl").exists() else []
+    pbase = json.loads((OUT / "baselines_logs.json").read_text()) if (OUT / "baselines_logs.json").exists() else None
+    if nat or (page and page.get("ingest")):
+        w("## 5. Log ingest: parse + fuse + smooth\n")
+        w("| log | size | where | parse (s) | fuse + smooth (s) | MB/s | peak memory | ÷ file size |")
+        w("|---|---|---|---|---|---|---|---|")
+        for n in nat:
+            w(f"| {n['label']} | {n['bytes'] / 1e6:.1f} MB | native | {n['parse_s']:.3f} | {n['fuse_s']:.3f} | {n['mb_per_s']:.0f} | {n['peak_rss_bytes'] / 1e6:.0f} MB RSS | {n['peak_rss_bytes'] / n['bytes']:.1f}× |")
+        for i in (page or {}).get("ingest", []):
+            parse = (i["parseFuseDrawMs"] - (i["fuseMs"] or 0) - (i["drawMs"] or 0)) / 1000
+            w(f"| {i['label']} | {i['bytes'] / 1e6:.1f} MB | Chromium (file read {i['readFilesMs'] / 1000:.2f} s + draw {(i['drawMs'] or 0) / 1000:.2f} s) | {parse:.3f} | {(i['fuseMs'] or 0) / 1000:.3f} | {i['mbPerS']:.0f} | {i['wasmMemoryBytes'] / 1e6:.0f} MB wasm memory | {i['wasmMemoryBytes'] / i['bytes']:.1f}× |")
+        if pbase:
+            syn = next((n for n in nat if "1-hour" in n["label"]), None)
+            ratio = f" altfuse is **{pbase['total_s'] / (syn['parse_s'] + syn['fuse_s']):.0f}×** faster end to end" if syn else ""
+            w(f"\nBaseline on the synthetic hour: pandas `read_csv` {pbase['parse_s']:.2f} s + filterpy over the {pbase['measurements']} measurements {pbase['filter_s']:.1f} s = {pbase['total_s']:.1f} s ({pbase['mb_per_s']:.1f} MB/s, {pbase['peak_rss_bytes'] / 1e6:.0f} MB RSS, filter only, no smoother);{ratio}. pandas' C parser alone is faster than altfuse's reader, which also detects units, validates every cell and reports what it dropped; altfuse block-averages the 200 Hz IMU to 50 Hz (fewer updates).\n")
+    if page and page.get("mc"):
+        mc = page["mc"]
+        w("## 6. Monte Carlo and noise fitting (Chromium)\n")
+        w(f"- Monte Carlo, paper preset at 10 Hz: {mc['runs']} runs in {mc['ms'] / 1000:.2f} s = **{mc['runs'] / mc['ms'] * 1000:.0f} runs/s**, in frame-sized slices with the page responsive.")
+        if page.get("fit"):
+            f = page["fit"]
+            w(f"- Fitting the noise to the {f['log']} log: {f['ms'] / 1000:.2f} s ({f['evaluations']} filter runs); log-likelihood {f['before']:.0f} → {f['after']:.0f}.\n")
+    if page:
         s = page["size"]
         w("## 7. Size\n")
         w(f"Release `.wasm`: {s['wasmBytes'] / 1024:.0f} KiB raw, {s['wasmGzipBytes'] / 1024:.0f} KiB gzip; the whole page (HTML, CSS, JS, wasm): {s['pageGzipBytes'] / 1024:.0f} KiB gzip (target < 500 KB).\n")

@@ -456,12 +456,15 @@ function startMonteCarlo() {
     else finish(`${s.runs} runs: RMSE after settle ${fmt(s.meanRmseAfterSettle)} ± ${fmt(s.sdRmseAfterSettle)} m · average NEES ${fmt(s.meanNeesAfterSettle)} (95 % bounds ${fmt(s.neesLower)}–${fmt(s.neesUpper)}), inside ${fmt(100 * s.fractionInside)} % of the time`);
   };
   const finish = (msg) => {
+    window.altfuse.lastMc = { runs: Number($('mc-runs').value), ms: performance.now() - window.altfuse.mcStartedAt };
     $('mc-status').textContent = msg;
     $('mc-start').disabled = false;
     $('mc-cancel').disabled = true;
     window.altfuse.mcDone = true;
   };
   window.altfuse.mcDone = false;
+  const mcStarted = performance.now();
+  window.altfuse.mcStartedAt = mcStarted;
   setTimeout(step, 0);
 }
 
@@ -496,8 +499,14 @@ async function loadFiles(fileList) {
   await new Promise((r) => setTimeout(r, 0)); // let the status paint
   const fresh = new LogSession(['plot-log-altitude', 'plot-log-height', 'plot-log-innovations']);
   try {
-    for (const f of files) fresh.addFile(f.name, new Uint8Array(await f.arrayBuffer()));
+    const t0 = performance.now();
+    let bytes = 0;
+    for (const f of files) { const b = new Uint8Array(await f.arrayBuffer()); bytes += b.length; fresh.addFile(f.name, b); }
+    const t1 = performance.now();
     readInto(fresh);
+    const t2 = performance.now();
+    const r = window.altfuse.lastLog;
+    window.altfuse.lastLoad = { bytes, readFilesMs: t1 - t0, parseFuseDrawMs: t2 - t1, fuseMs: r ? r.fuseMs : null, drawMs: r ? r.drawMs : null, wasmMemoryBytes: window.altfuse.wasmMemoryBytes() };
   } catch (e) {
     fresh.free();
     logStatus(`Could not read the log: ${e.message}`, true);
@@ -629,7 +638,9 @@ function buildLogPanel() {
     $('log-fit-status').textContent = 'fitting…';
     await new Promise((r) => setTimeout(r, 0));
     try {
+      const tf = performance.now();
       const f = logs.fit(logParams());
+      f.fitMs = performance.now() - tf;
       params = f.params;
       if (params.fusion) { $('log-gate-on').checked = params.fusion.gateSigma !== null; if (params.fusion.gateSigma !== null) $('log-gate').value = String(params.fusion.gateSigma); }
       refreshControls();
@@ -646,7 +657,8 @@ function buildLogPanel() {
 // ---- start -------------------------------------------------------------------------------------
 async function main() {
   window.altfuse = { ready: false, redraws: 0, errors: 0, lastRedrawMs: null };
-  await init();
+  const wasm = await init();
+  window.altfuse.wasmMemoryBytes = () => wasm.memory.buffer.byteLength;
   defaults = defaultParams();
   buildControls();
   const figs = $('figures');

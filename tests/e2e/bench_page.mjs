@@ -38,6 +38,38 @@ for (const [label, dt] of [['10 Hz', '0.1'], ['100 Hz', '0.01'], ['1 kHz', '0.00
   results.push({ rate: label, samples: n, medianMs: quantile(total, 0.5), p95Ms: quantile(total, 0.95),
     simulateMedianMs: quantile(sim, 0.5), drawMedianMs: quantile(draw, 0.5) });
 }
+// Monte Carlo: 100 runs of the paper preset (10 Hz).
+await page.fill('#c-scenario-dt', '0.1');
+await page.dispatchEvent('#c-scenario-dt', 'change');
+await page.fill('#mc-runs', '100');
+await page.click('#mc-start');
+await page.waitForFunction(() => window.altfuse.mcDone, null, { timeout: 300000 });
+const mc = await page.evaluate(() => window.altfuse.lastMc);
+
+// Log ingest in the browser: read the files, parse, fuse, smooth, draw; and the fit.
+const logsDir = path.resolve(DIST, '../../shared/flightlogs');
+const ingest = [];
+const sets = [['largest shared log (PX4 hexa)', path.join(logsDir, 'px4_hexa_log376_flight_toothsmile')]];
+if (process.env.SYNTH_DIR) sets.push(['synthetic 1-hour PX4 log, 200 Hz IMU', process.env.SYNTH_DIR]);
+let fit = null;
+for (const [label, dir] of sets) {
+  if (!fs.existsSync(dir)) continue;
+  const files = fs.readdirSync(dir).filter((f) => f.endsWith('.csv')).map((f) => path.join(dir, f));
+  const { page: lp, context: lc } = await openPage(browser, srv.url);
+  await lp.click('#tab-log');
+  const before = await lp.evaluate(() => window.altfuse.redraws);
+  await lp.setInputFiles('#log-files', files);
+  await lp.waitForFunction((n) => window.altfuse.redraws > n && window.altfuse.lastLoad, before, { timeout: 300000 });
+  const load = await lp.evaluate(() => window.altfuse.lastLoad);
+  ingest.push({ label, ...load, mbPerS: load.bytes / 1e6 / ((load.readFilesMs + load.parseFuseDrawMs) / 1000) });
+  if (!fit) {
+    await lp.click('#log-fit');
+    await lp.waitForFunction(() => window.altfuse.lastFit, null, { timeout: 300000 });
+    fit = await lp.evaluate(() => { const f = window.altfuse.lastFit; return { log: 'PX4 hexa', ms: f.fitMs, evaluations: f.evaluations, before: f.logLikelihoodBefore, after: f.logLikelihoodAfter }; });
+  }
+  await lc.close();
+}
+
 const wasm = fs.readFileSync(path.join(DIST, 'pkg/altfuse_bg.wasm'));
 const page_files = ['index.html', 'app.js', 'style.css', 'pkg/altfuse.js', 'pkg/altfuse_bg.wasm'];
 const gz = (f) => zlib.gzipSync(fs.readFileSync(path.join(DIST, f)), { level: 9 }).length;
@@ -45,9 +77,12 @@ const size = { wasmBytes: wasm.length, wasmGzipBytes: gz('pkg/altfuse_bg.wasm'),
 await browser.close();
 srv.close();
 
-const out = { date: new Date().toISOString(), chromium: '/usr/bin/chromium', moves: MOVES, results, size };
+const out = { date: new Date().toISOString(), chromium: '/usr/bin/chromium', moves: MOVES, results, size, mc, ingest, fit };
 if (process.argv[2]) fs.writeFileSync(process.argv[2], JSON.stringify(out, null, 2));
 console.log('| rate | samples | input→redraw median (ms) | p95 (ms) | simulate median (ms) | draw median (ms) |');
 console.log('|---|---|---|---|---|---|');
 for (const r of results) console.log(`| ${r.rate} | ${r.samples} | ${r.medianMs.toFixed(1)} | ${r.p95Ms.toFixed(1)} | ${r.simulateMedianMs.toFixed(1)} | ${r.drawMedianMs.toFixed(1)} |`);
+console.log(`Monte Carlo: ${mc.runs} runs in ${mc.ms.toFixed(0)} ms (${(mc.runs / mc.ms * 1000).toFixed(1)} runs/s)`);
+for (const i of ingest) console.log(`ingest ${i.label}: ${(i.bytes / 1e6).toFixed(1)} MB, read ${i.readFilesMs.toFixed(0)} ms + parse/fuse/draw ${i.parseFuseDrawMs.toFixed(0)} ms (fuse ${i.fuseMs?.toFixed(0)} ms) = ${i.mbPerS.toFixed(1)} MB/s, wasm memory ${(i.wasmMemoryBytes / 1e6).toFixed(0)} MB`);
+if (fit) console.log(`fit on ${fit.log}: ${fit.ms.toFixed(0)} ms, ${fit.evaluations} evaluations, log-likelihood ${fit.before.toFixed(0)} → ${fit.after.toFixed(0)}`);
 console.log(`wasm ${size.wasmBytes} B (${size.wasmGzipBytes} B gzip); whole page ${size.pageGzipBytes} B gzip`);
