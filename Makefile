@@ -67,7 +67,8 @@ bench: setup site
 	  echo "{\"scenario\": {\"dt\": $$dt}}" > target/bench/p_$$dt.json; \
 	  target/release/altfuse simulate --params target/bench/p_$$dt.json --out target/bench/stream_$$dt.csv --summary /dev/null; \
 	done
-	test -x $(BENCH_VENV)/bin/python || (python3 -m venv $(BENCH_VENV) && $(BENCH_VENV)/bin/pip install -q numpy filterpy pandas)
+	test -x $(BENCH_VENV)/bin/python || python3 -m venv $(BENCH_VENV)
+	$(BENCH_VENV)/bin/pip install -q numpy filterpy pandas
 	$(BENCH_VENV)/bin/python bench/baselines.py target/bench/stream_0.1.csv target/bench/stream_0.01.csv target/bench/stream_0.001.csv > target/bench/baselines.json
 	cargo build --release --example synth_log --example fuse_timing
 	test -f target/bench/synth/synth_sensor_combined_0.csv || target/release/examples/synth_log target/bench/synth 3600

@@ -94,6 +94,9 @@ def main():
         w("|---|---|---|---|---|---|")
         for r in page["results"]:
             w(f"| {r['rate']} | {r['samples']} | {r['medianMs']:.1f} | {r['p95Ms']:.1f} | {r['simulateMedianMs']:.1f} | {r['drawMedianMs']:.1f} |")
+        if page.get("logSlider"):
+            ls = page["logSlider"]
+            w(f"\nLog panel ({ls['log']}): a filter slider re-fuses, smooths and redraws the loaded log in {ls['medianMs']:.1f} ms median, {ls['p95Ms']:.1f} ms p95.")
         res = {r["rate"]: r for r in page["results"]}
         if "10 Hz" in res and "1 kHz" in res:
             w(f"\nDrawing at 1 kHz costs {res['1 kHz']['drawMedianMs'] / res['10 Hz']['drawMedianMs']:.1f}× drawing at 10 Hz for 100× the samples: the plots are reduced to ≤ 4 points per pixel column first, and what still grows is that reduction's pass over the samples.\n")

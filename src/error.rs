@@ -42,6 +42,9 @@ pub enum Error {
     /// The parameter JSON could not be read.
     #[error("parameters: {0}")]
     Params(String),
+    /// A flight log holds no height measurement at all (the fusion names the files).
+    #[error("nothing to fuse: {0}")]
+    NothingToFuse(String),
     /// A plot could not be drawn (backend failure or an empty range).
     #[error("plot: {0}")]
     Plot(String),

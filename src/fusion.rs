@@ -828,10 +828,9 @@ fn filter_pass(
         }
     }
     if filter.is_none() {
-        return Err(Error::param(
-            "flight log",
-            "no height measurement",
-            "has no GPS fix and no usable barometer sample: there is nothing to fuse",
+        return Err(Error::NothingToFuse(
+            "it has no GPS fix and no usable barometer sample, so there is no height to fuse"
+                .into(),
         ));
     }
     Ok(Pass {
@@ -956,7 +955,7 @@ fn reference_on(
 pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
     params.validate()?;
     let prep = prepare(log, params)?;
-    let pass = filter_pass(&prep, params, None, true)?;
+    let pass = filter_pass(&prep, params, None, true).map_err(|e| name_the_files(e, log))?;
     let model = params.process_model()?;
     let smoothed = if params.fusion.smooth {
         Some(smooth(&pass.stored, &model)?)
@@ -1056,6 +1055,23 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
 // ---------------------------------------------------------------------------------------------
 // Maximum-likelihood noise fit
 // ---------------------------------------------------------------------------------------------
+
+/// Turns "nothing to fuse" into an input error naming the files that were read, so the user
+/// knows which upload it is about.
+fn name_the_files(e: Error, log: &FlightLog) -> Error {
+    match e {
+        Error::NothingToFuse(why) => {
+            let names: Vec<&str> = log.files.iter().map(|f| f.name.as_str()).collect();
+            Error::input(
+                names.join(", "),
+                None,
+                None,
+                format!("nothing to fuse: {why}"),
+            )
+        }
+        other => other,
+    }
+}
 
 /// The result of [`fit_noise`].
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -52,6 +52,7 @@ const ingest = [];
 const sets = [['largest shared log (PX4 hexa)', path.join(logsDir, 'px4_hexa_log376_flight_toothsmile')]];
 if (process.env.SYNTH_DIR) sets.push(['synthetic 1-hour PX4 log, 200 Hz IMU', process.env.SYNTH_DIR]);
 let fit = null;
+let logSlider = null;
 for (const [label, dir] of sets) {
   if (!fs.existsSync(dir)) continue;
   const files = fs.readdirSync(dir).filter((f) => f.endsWith('.csv')).map((f) => path.join(dir, f));
@@ -63,6 +64,20 @@ for (const [label, dir] of sets) {
   const load = await lp.evaluate(() => window.altfuse.lastLoad);
   ingest.push({ label, ...load, mbPerS: load.bytes / 1e6 / ((load.readFilesMs + load.parseFuseDrawMs) / 1000) });
   if (!fit) {
+    // Log panel: 50 filter-slider moves re-fusing the loaded log.
+    const moves = await lp.evaluate(async (m) => {
+      const el = document.getElementById('c-filter-jerkPsd-r');
+      const out = [];
+      for (let i = 0; i < m; i++) {
+        await new Promise((r) => setTimeout(r, 20));
+        el.value = String(300 + (i % 2) * 200 + i);
+        const t0 = performance.now();
+        el.dispatchEvent(new Event('input', { bubbles: true }));
+        out.push(performance.now() - t0);
+      }
+      return out;
+    }, MOVES);
+    logSlider = { log: label, medianMs: quantile(moves, 0.5), p95Ms: quantile(moves, 0.95) };
     await lp.click('#log-fit');
     await lp.waitForFunction(() => window.altfuse.lastFit, null, { timeout: 300000 });
     fit = await lp.evaluate(() => { const f = window.altfuse.lastFit; return { log: 'PX4 hexa', ms: f.fitMs, evaluations: f.evaluations, before: f.logLikelihoodBefore, after: f.logLikelihoodAfter }; });
@@ -77,12 +92,13 @@ const size = { wasmBytes: wasm.length, wasmGzipBytes: gz('pkg/altfuse_bg.wasm'),
 await browser.close();
 srv.close();
 
-const out = { date: new Date().toISOString(), chromium: '/usr/bin/chromium', moves: MOVES, results, size, mc, ingest, fit };
+const out = { date: new Date().toISOString(), chromium: '/usr/bin/chromium', moves: MOVES, results, size, mc, ingest, fit, logSlider };
 if (process.argv[2]) fs.writeFileSync(process.argv[2], JSON.stringify(out, null, 2));
 console.log('| rate | samples | input→redraw median (ms) | p95 (ms) | simulate median (ms) | draw median (ms) |');
 console.log('|---|---|---|---|---|---|');
 for (const r of results) console.log(`| ${r.rate} | ${r.samples} | ${r.medianMs.toFixed(1)} | ${r.p95Ms.toFixed(1)} | ${r.simulateMedianMs.toFixed(1)} | ${r.drawMedianMs.toFixed(1)} |`);
 console.log(`Monte Carlo: ${mc.runs} runs in ${mc.ms.toFixed(0)} ms (${(mc.runs / mc.ms * 1000).toFixed(1)} runs/s)`);
 for (const i of ingest) console.log(`ingest ${i.label}: ${(i.bytes / 1e6).toFixed(1)} MB, read ${i.readFilesMs.toFixed(0)} ms + parse/fuse/draw ${i.parseFuseDrawMs.toFixed(0)} ms (fuse ${i.fuseMs?.toFixed(0)} ms) = ${i.mbPerS.toFixed(1)} MB/s, wasm memory ${(i.wasmMemoryBytes / 1e6).toFixed(0)} MB`);
+if (logSlider) console.log(`log panel (${logSlider.log}): slider → re-fused and redrawn, median ${logSlider.medianMs.toFixed(1)} ms, p95 ${logSlider.p95Ms.toFixed(1)} ms`);
 if (fit) console.log(`fit on ${fit.log}: ${fit.ms.toFixed(0)} ms, ${fit.evaluations} evaluations, log-likelihood ${fit.before.toFixed(0)} → ${fit.after.toFixed(0)}`);
 console.log(`wasm ${size.wasmBytes} B (${size.wasmGzipBytes} B gzip); whole page ${size.pageGzipBytes} B gzip`);
