@@ -1,6 +1,5 @@
-#![cfg(not(target_arch = "wasm32"))]
 //! The `altfuse` command-line tool, run as a user runs it.
-
+#![cfg(not(target_arch = "wasm32"))]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod common;

@@ -1,6 +1,5 @@
-#![cfg(not(target_arch = "wasm32"))]
 //! `altfuse fuse` run as a user runs it: on a real log folder, and on bad input.
-
+#![cfg(not(target_arch = "wasm32"))]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use std::path::{Path, PathBuf};

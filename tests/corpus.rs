@@ -1,8 +1,8 @@
-#![cfg(not(target_arch = "wasm32"))]
 //! The malformed-input corpus (`tests/corpus/bad/`, made by `tests/corpus/make_corpus.py`): every
 //! file goes through the log readers and the fusion, and through `altfuse fuse`. Whatever the
 //! file, the outcome is a fused track with finite numbers or an error that names the file; never
 //! a panic, a hang or a NaN.
+#![cfg(not(target_arch = "wasm32"))]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use altfuse::fusion::fuse;

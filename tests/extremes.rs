@@ -1,8 +1,8 @@
-#![cfg(not(target_arch = "wasm32"))]
 //! Parameters at the ends of every slider and beyond (issue 6): variances from 1e-12 to 1e12,
 //! dt from 1 ms to 10 s, P(0) from 1e-12 to 1e12. The run either gives finite outputs with a
 //! positive variance everywhere, or is refused with an error naming what is wrong; never NaN,
 //! never a panic.
+#![cfg(not(target_arch = "wasm32"))]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use altfuse::params::Params;

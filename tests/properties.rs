@@ -1,6 +1,5 @@
-#![cfg(not(target_arch = "wasm32"))]
 //! Property tests: invariants over the whole parameter range of the dashboard's sliders.
-
+#![cfg(not(target_arch = "wasm32"))]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use altfuse::atmosphere::{self, ReferencePlane};

@@ -194,3 +194,89 @@ fn same_seed_gives_the_native_numbers() {
     let h = altfuse::web::simulate_altitude(params_js(&Params::default())).unwrap();
     assert!((h[2000] - run.output.filtered[2000].x[0]).abs() < 1e-12);
 }
+
+/// The malformed-input corpus (tests/corpus/bad) through the wasm entry point a page uses:
+/// `LogSession.read` then `fuse`. Each file either fuses or throws a JS Error whose message
+/// names the file; nothing panics (a panic would abort the whole test module).
+#[wasm_bindgen_test]
+fn malformed_corpus_through_the_wasm_log_session() {
+    macro_rules! corpus {
+        ($($f:literal),* $(,)?) => { [$(($f, &include_bytes!(concat!("corpus/bad/", $f))[..])),*] };
+    }
+    let files = corpus![
+        "01_empty.csv",
+        "02_header_only.csv",
+        "03_binary_garbage.csv",
+        "04_ulog_given_as_csv.csv",
+        "05_dataflash.bin",
+        "06_utf8_bom.csv",
+        "07_utf16.csv",
+        "08_semicolons.csv",
+        "09_decimal_commas.csv",
+        "10_quoted_fields.csv",
+        "11_nan_inf_huge.csv",
+        "12_no_altitude_columns.csv",
+        "13_duplicated_columns.csv",
+        "14_time_backwards.csv",
+        "15_time_repeats.csv",
+        "16_time_jumps_hours.csv",
+        "17_truncated_last_line.csv",
+        "18_very_long_line.csv",
+        "19_thousands_of_columns.csv",
+        "20_mixed_line_endings.csv",
+        "21_no_height_sensor_px4_sensor_combined_0.csv",
+        "22_gps_never_fixes_vehicle_gps_position_0.csv",
+        "23_px4_text_in_number_vehicle_air_data_0.csv",
+        "24_only_time_column.csv",
+        "25_negative_pressure.csv",
+        "26_html_in_header.csv",
+        "27_whitespace_only.csv",
+        "28_single_row.csv",
+        "29_tab_separated.csv",
+        "30_readme_given.md",
+        "31_ragged_rows.csv",
+        "32_all_empty_cells.csv",
+    ];
+    make_canvases();
+    let doc = web_sys::window().unwrap().document().unwrap();
+    let log_ids = ["t-log-a", "t-log-h", "t-log-i"];
+    for id in log_ids {
+        if doc.get_element_by_id(id).is_none() {
+            let c: web_sys::HtmlCanvasElement =
+                doc.create_element("canvas").unwrap().dyn_into().unwrap();
+            c.set_id(id);
+            c.set_width(400);
+            c.set_height(200);
+            doc.body().unwrap().append_child(&c).unwrap();
+        }
+    }
+    let (mut fused, mut refused) = (0, 0);
+    for (name, bytes) in files {
+        let mut s =
+            altfuse::web::LogSession::new(log_ids.iter().map(|s| s.to_string()).collect()).unwrap();
+        s.add_file(name.to_string(), bytes.to_vec());
+        let result = s
+            .read("")
+            .and_then(|_| s.fuse(params_js(&Params::default()), 1.0));
+        match result {
+            Ok(_) => fused += 1,
+            Err(e) => {
+                let msg: String = e
+                    .dyn_into::<js_sys::Error>()
+                    .expect("a JS Error")
+                    .message()
+                    .into();
+                assert!(
+                    msg.contains(name),
+                    "{name}: the message does not name the file: {msg}"
+                );
+                refused += 1;
+            }
+        }
+    }
+    assert_eq!(fused + refused, 32);
+    assert!(
+        fused >= 10 && refused >= 10,
+        "fused {fused}, refused {refused}"
+    );
+}

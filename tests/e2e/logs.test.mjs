@@ -107,3 +107,19 @@ test('the column-mapping panel changes how a generic table is read', { skip: !fs
   assert.deepEqual(errors, []);
   await context.close();
 });
+
+test('a header with HTML or script in it is shown as text, never run', async () => {
+  const { page, context, errors } = await openPage(browser, srv.url);
+  let dialogs = 0;
+  page.on('dialog', async (d) => { dialogs += 1; await d.dismiss(); });
+  await page.click('#tab-log');
+  await page.setInputFiles('#log-files', path.join(ROOT, 'tests/corpus/bad/26_html_in_header.csv'));
+  await page.waitForFunction(() => document.getElementById('log-status').textContent.length > 0 && !/reading/.test(document.getElementById('log-status').textContent), null, { timeout: 30000 });
+  const status = await page.$eval('#log-status', (e) => e.textContent);
+  assert.match(status, /<script>alert\(1\)<\/script>/, 'the header names are shown as they are');
+  assert.equal(await page.$$eval('#panel-log script, #panel-log img', (els) => els.length), 0, 'markup from the file became elements');
+  await page.waitForTimeout(200);
+  assert.equal(dialogs, 0, 'script from the file ran');
+  assert.deepEqual(errors, []);
+  await context.close();
+});
