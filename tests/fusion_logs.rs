@@ -6,36 +6,15 @@
 //! When the folder is missing the tests print a note and pass.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use altfuse::fusion::{fit_noise, fuse, FusedTrack};
 use altfuse::logs::{read_logs, ColumnMap, FlightLog, InputFile, Role, Unit};
 use altfuse::params::Params;
-use std::path::{Path, PathBuf};
 
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/flightlogs");
+const ROOT: &str = common::LOGS;
 
-fn folder(name: &str) -> Option<Vec<(String, Vec<u8>)>> {
-    let dir = Path::new(ROOT).join(name);
-    if !dir.is_dir() {
-        eprintln!("note: {} not found, test skipped", dir.display());
-        return None;
-    }
-    let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    paths.sort();
-    Some(
-        paths
-            .iter()
-            .map(|p| {
-                (
-                    p.file_name().unwrap().to_string_lossy().into_owned(),
-                    std::fs::read(p).unwrap(),
-                )
-            })
-            .collect(),
-    )
-}
+use common::log_folder as folder;
 
 fn read(data: &[(String, Vec<u8>)], map: &ColumnMap) -> FlightLog {
     let inputs: Vec<InputFile> = data

@@ -5,38 +5,17 @@
 //! pass (CI has it at that relative path).
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+mod common;
+
 use altfuse::logs::{
     read_logs, AccelAxes, AltFrame, Clock, ColumnMap, FlightLog, InputFile, LogFormat, Role,
     StreamStats, Unit, UnitSource,
 };
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/flightlogs");
+const ROOT: &str = common::LOGS;
 
-/// All files of a log folder, sorted by name, or `None` (with a note) when absent.
-fn folder(name: &str) -> Option<Vec<(String, Vec<u8>)>> {
-    let dir = Path::new(ROOT).join(name);
-    if !dir.is_dir() {
-        eprintln!("note: {} not found, test skipped", dir.display());
-        return None;
-    }
-    let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .collect();
-    paths.sort();
-    Some(
-        paths
-            .iter()
-            .map(|p| {
-                (
-                    p.file_name().unwrap().to_string_lossy().into_owned(),
-                    std::fs::read(p).unwrap(),
-                )
-            })
-            .collect(),
-    )
-}
+use common::log_folder as folder;
 
 fn inputs(data: &[(String, Vec<u8>)]) -> Vec<InputFile<'_>> {
     data.iter()

@@ -236,19 +236,7 @@ pub fn build(kind: FigureKind, run: &Run, columns: usize) -> Figure {
 
 /// The index of the sample nearest to time `t`.
 pub fn nearest(run: &Run, t: f64) -> usize {
-    let s = &run.samples;
-    match s.binary_search_by(|p| p.t.total_cmp(&t)) {
-        Ok(i) => i,
-        Err(0) => 0,
-        Err(i) if i >= s.len() => s.len().saturating_sub(1),
-        Err(i) => {
-            if (s[i].t - t).abs() < (t - s[i - 1].t).abs() {
-                i
-            } else {
-                i - 1
-            }
-        }
-    }
+    super::nearest_index(run.samples.len(), |i| run.samples[i].t, t)
 }
 
 /// The values figure `kind` shows at sample `i`, as (label, value, unit) rows for a tooltip.

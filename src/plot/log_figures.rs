@@ -234,19 +234,7 @@ pub fn build(
 
 /// The index of the epoch nearest to time `t`.
 pub fn nearest(track: &FusedTrack, t: f64) -> usize {
-    let e = &track.epochs;
-    match e.binary_search_by(|p| p.t.total_cmp(&t)) {
-        Ok(i) => i,
-        Err(0) => 0,
-        Err(i) if i >= e.len() => e.len().saturating_sub(1),
-        Err(i) => {
-            if (e[i].t - t).abs() < (t - e[i - 1].t).abs() {
-                i
-            } else {
-                i - 1
-            }
-        }
-    }
+    super::nearest_index(track.epochs.len(), |i| track.epochs[i].t, t)
 }
 
 /// Tooltip rows (label, value, unit) at epoch `i`.

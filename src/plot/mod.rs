@@ -95,6 +95,30 @@ impl Frame {
     }
 }
 
+/// The index in `0..len` whose time `t_of(i)` (increasing) is nearest to `t`; 0 when `len` is 0.
+pub fn nearest_index(len: usize, t_of: impl Fn(usize) -> f64, t: f64) -> usize {
+    if len == 0 {
+        return 0;
+    }
+    // First index with t_of(i) >= t.
+    let (mut lo, mut hi) = (0, len);
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if t_of(mid) < t {
+            lo = mid + 1;
+        } else {
+            hi = mid;
+        }
+    }
+    if lo == 0 {
+        0
+    } else if lo == len || (t - t_of(lo - 1)) <= (t_of(lo) - t) {
+        lo - 1
+    } else {
+        lo
+    }
+}
+
 /// Drawing style: `scale` is the device-pixel ratio (fonts and strokes grow with it).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Style {

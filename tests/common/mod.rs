@@ -33,3 +33,31 @@ pub fn read_columns(text: &str) -> HashMap<String, Vec<f64>> {
     }
     cols
 }
+
+/// The shared flight logs beside the checkout (`../shared/flightlogs`).
+pub const LOGS: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../shared/flightlogs");
+
+/// All files of a log folder, sorted by name, or `None` (with a note) when absent.
+pub fn log_folder(name: &str) -> Option<Vec<(String, Vec<u8>)>> {
+    let dir = std::path::Path::new(LOGS).join(name);
+    if !dir.is_dir() {
+        eprintln!("note: {} not found, test skipped", dir.display());
+        return None;
+    }
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("dir")
+        .map(|e| e.expect("entry").path())
+        .collect();
+    paths.sort();
+    Some(
+        paths
+            .iter()
+            .map(|p| {
+                (
+                    p.file_name().expect("name").to_string_lossy().into_owned(),
+                    std::fs::read(p).expect("read"),
+                )
+            })
+            .collect(),
+    )
+}
