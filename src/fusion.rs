@@ -161,6 +161,19 @@ pub struct TakeoffPlane {
     pub baro_alt_offset: Option<f64>,
 }
 
+impl TakeoffPlane {
+    /// The altitude (m, GPS frame) the fusion takes from one baro sample: its logged altitude
+    /// plus the offset when the plane was set from logged altitudes, else its pressure against
+    /// the plane (eq. 10); `None` when the sample has neither.
+    pub fn baro_altitude(&self, s: &crate::logs::BaroSample) -> Option<f64> {
+        match (s.pressure_pa, self.baro_alt_offset, s.alt_m) {
+            (Some(p), None, _) => self.plane.altitude(p).ok(),
+            (_, Some(off), Some(alt)) => Some(alt + off),
+            _ => None,
+        }
+    }
+}
+
 /// Totals of a fusion run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "camelCase")]
@@ -430,12 +443,7 @@ fn prepare(log: &FlightLog, params: &Params) -> Result<Prepared> {
         } else {
             let mut bad = 0usize;
             for s in &b.samples {
-                let z = match (s.pressure_pa, tk.baro_alt_offset, s.alt_m) {
-                    (Some(p), None, _) => tk.plane.altitude(p).ok(),
-                    (_, Some(off), Some(alt)) => Some(alt + off),
-                    _ => None,
-                };
-                match z {
+                match tk.baro_altitude(s) {
                     Some(z) => events.push(Event {
                         t: s.t,
                         z,

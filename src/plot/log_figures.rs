@@ -115,14 +115,8 @@ pub fn build(
             }
             for (i, b) in log.baro.iter().enumerate() {
                 let s = &b.samples;
-                let alt = |k: usize| -> Option<f64> {
-                    let tp = plane?;
-                    match (s[k].pressure_pa, tp.baro_alt_offset) {
-                        (Some(p), _) => tp.plane.altitude(p).ok(),
-                        (None, Some(off)) => s[k].alt_m.map(|a| a + off),
-                        _ => None,
-                    }
-                };
+                // The same conversion the fusion used, so the plot shows what was fused.
+                let alt = |k: usize| plane?.baro_altitude(&s[k]);
                 let segs = decimate(s.len(), |k| s[k].t, alt, x_range, columns);
                 fig.lines.push(line(
                     labelled("baro", &b.name),
