@@ -44,12 +44,33 @@ fn io_err(e: impl std::fmt::Display) -> Error {
     Error::input("output", None, None, format!("could not write: {e}"))
 }
 
-/// Writes `run` as CSV (an empty cell where a sensor gave no reading) with [`SIMULATION_COLUMNS`], one row per sample.
-pub fn write_simulation_csv<W: Write>(run: &Run, out: W) -> Result<()> {
+/// Writes a header and rows of numbers as CSV: an empty cell where a value is `None`, numbers in
+/// Rust's shortest round-trip form. Every CSV altfuse writes goes through here.
+pub fn write_rows<W: Write, const N: usize>(
+    out: W,
+    columns: &[&str; N],
+    rows: impl IntoIterator<Item = [Option<f64>; N]>,
+) -> Result<()> {
     let mut w = csv::Writer::from_writer(out);
-    w.write_record(SIMULATION_COLUMNS).map_err(io_err)?;
-    let mut row: Vec<String> = Vec::with_capacity(SIMULATION_COLUMNS.len());
-    for (i, s) in run.samples.iter().enumerate() {
+    w.write_record(columns).map_err(io_err)?;
+    let mut row: Vec<String> = Vec::with_capacity(N);
+    for values in rows {
+        row.clear();
+        row.extend(
+            values
+                .iter()
+                .map(|v| v.map_or_else(String::new, |v| v.to_string())),
+        );
+        w.write_record(&row).map_err(io_err)?;
+    }
+    w.flush().map_err(io_err)?;
+    Ok(())
+}
+
+/// Writes `run` as CSV (an empty cell where a sensor gave no reading) with
+/// [`SIMULATION_COLUMNS`], one row per sample.
+pub fn write_simulation_csv<W: Write>(run: &Run, out: W) -> Result<()> {
+    let rows = run.samples.iter().enumerate().map(|(i, s)| {
         let f = &run.output.filtered[i];
         let sm = &run.output.smoothed[i];
         let inn = &run.output.innovations[i];
@@ -63,17 +84,9 @@ pub fn write_simulation_csv<W: Write>(run: &Run, out: W) -> Result<()> {
             Some(sm.x[0]), Some(sm.x[1]), Some(sm.x[2]), Some(sm.x[3]), Some(sm.var[0]),
             nis(0), nis(1), nis(2), nis(3),
         ];
-        row.clear();
-        // A missing reading is an empty cell.
-        row.extend(
-            values
-                .iter()
-                .map(|v| v.map_or_else(String::new, |v| v.to_string())),
-        );
-        w.write_record(&row).map_err(io_err)?;
-    }
-    w.flush().map_err(io_err)?;
-    Ok(())
+        values
+    });
+    write_rows(out, &SIMULATION_COLUMNS, rows)
 }
 
 /// The CSV of `run` as a string.

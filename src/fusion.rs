@@ -1319,32 +1319,18 @@ pub const FUSED_COLUMNS: [&str; 10] = [
     "h_ref",
 ];
 
-fn io_err(e: impl fmt::Display) -> Error {
-    Error::input("output", None, None, format!("could not write: {e}"))
-}
-
 /// Writes `track` as CSV with [`FUSED_COLUMNS`], one row per epoch, an empty cell where a value
 /// is `None`; numbers in Rust's shortest round-trip form.
 pub fn write_fused_csv<W: Write>(track: &FusedTrack, out: W) -> Result<()> {
-    let mut w = csv::Writer::from_writer(out);
-    w.write_record(FUSED_COLUMNS).map_err(io_err)?;
-    let mut row: Vec<String> = Vec::with_capacity(FUSED_COLUMNS.len());
-    for e in &track.epochs {
+    let rows = track.epochs.iter().map(|e| {
         #[rustfmt::skip]
         let values: [Option<f64>; FUSED_COLUMNS.len()] = [
             Some(e.t), Some(e.h), Some(e.v), Some(e.a), Some(e.b), Some(e.p_hh),
             e.h_smooth, e.p_hh_smooth, Some(e.h_rel), e.h_ref,
         ];
-        row.clear();
-        row.extend(
-            values
-                .iter()
-                .map(|v| v.map_or_else(String::new, |v| v.to_string())),
-        );
-        w.write_record(&row).map_err(io_err)?;
-    }
-    w.flush().map_err(io_err)?;
-    Ok(())
+        values
+    });
+    crate::export::write_rows(out, &FUSED_COLUMNS, rows)
 }
 
 #[cfg(test)]
