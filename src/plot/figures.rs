@@ -86,17 +86,7 @@ pub fn build(kind: FigureKind, run: &Run, columns: usize) -> Figure {
             ),
         };
     let settle = run.params.scenario.settle.min(x_range.1 * 0.5);
-    let mut fig = Figure {
-        title: String::new(),
-        x_label: "time (s)".into(),
-        y_label: String::new(),
-        log_y: false,
-        x_range,
-        y_range: (0.0, 1.0),
-        bands: vec![],
-        lines: vec![],
-        rules: vec![],
-    };
+    let mut fig = Figure::over_time(x_range, "");
     let mut focus = f64::NEG_INFINITY;
     match kind {
         FigureKind::Variance => {

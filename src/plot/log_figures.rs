@@ -79,17 +79,7 @@ pub fn build(
     let n = e.len();
     let t = |i: usize| e[i].t;
     let series = |y: &dyn Fn(usize) -> Option<f64>| decimate(n, t, y, x_range, columns);
-    let mut fig = Figure {
-        title: String::new(),
-        x_label: "time (s)".into(),
-        y_label: "m".into(),
-        log_y: false,
-        x_range,
-        y_range: (0.0, 1.0),
-        bands: vec![],
-        lines: vec![],
-        rules: vec![],
-    };
+    let mut fig = Figure::over_time(x_range, "m");
     let plane = track.summary.takeoff.as_ref();
     match kind {
         LogFigure::Altitude => {

@@ -70,6 +70,24 @@ pub struct Figure {
     pub rules: Vec<(f64, Rgb, String)>,
 }
 
+impl Figure {
+    /// An empty figure over time (s) on `x_range`, to be filled in; the y range is set last,
+    /// from the data ([`auto_range`]).
+    pub fn over_time(x_range: (f64, f64), y_label: &str) -> Figure {
+        Figure {
+            title: String::new(),
+            x_label: "time (s)".into(),
+            y_label: y_label.into(),
+            log_y: false,
+            x_range,
+            y_range: (0.0, 1.0),
+            bands: vec![],
+            lines: vec![],
+            rules: vec![],
+        }
+    }
+}
+
 /// Where the plotting area of a drawn figure ended up, for mapping the cursor back to data.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 #[serde(rename_all = "camelCase")]
