@@ -61,7 +61,6 @@ use crate::kalman::Estimate;
 use crate::logs::{AccelAxes, AltFrame, FlightLog};
 use crate::model::{AltitudeFilter, Mat4, Measurement, ProcessModel, SensorKind, State, NX};
 use crate::params::Params;
-use nalgebra::Cholesky;
 use serde::Serialize;
 use std::fmt;
 use std::io::Write;
@@ -866,23 +865,18 @@ fn smooth(stored: &[Stored], model: &ProcessModel) -> Result<Vec<(f64, f64)>> {
         if s1.new_segment || s1.dt <= 0.0 {
             next = post;
         } else {
-            let f = model.f(s1.dt);
+            let (phi, q) = (model.bias.discrete(s1.dt).0, model.q(s1.dt));
             let mut prior = post;
-            crate::model::predict_structured(&mut prior, s1.dt, f[(3, 3)], &model.q(s1.dt))?;
-            let chol = Cholesky::new(prior.p).ok_or_else(|| {
-                Error::NotPositiveDefinite(format!(
-                    "the predicted covariance at t = {} s in smoothing",
-                    s1.t
-                ))
-            })?;
-            let c = chol.solve(&(f * post.p)).transpose();
-            let x = post.x + c * (next.x - prior.x);
-            let mut p = post.p + c * (next.p - prior.p) * c.transpose();
-            crate::kalman::symmetrize(&mut p);
-            if !(x.sum() + p.sum()).is_finite() {
-                return Err(Error::NonFinite("the smoothed state".into()));
-            }
-            next = Estimate { x, p };
+            crate::model::predict_structured(&mut prior, s1.dt, phi, &q)?;
+            next = crate::model::smooth_step(&post, &prior, &next, s1.dt, phi).map_err(
+                |e| match e {
+                    Error::NotPositiveDefinite(_) => Error::NotPositiveDefinite(format!(
+                        "the predicted covariance at t = {} s in smoothing",
+                        s1.t
+                    )),
+                    other => other,
+                },
+            )?;
         }
         out[k] = (next.x[0], next.p[(0, 0)]);
     }

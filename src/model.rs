@@ -150,6 +150,116 @@ pub fn predict_structured(est: &mut Estimate<NX>, dt: f64, phi: f64, q: &Mat4) -
     }
 }
 
+/// The lower-triangular Cholesky factor L of a symmetric 4×4 matrix (`P = L Lᵀ`), or None when
+/// P is not positive definite (or not finite).
+pub fn cholesky(p: &Mat4) -> Option<Mat4> {
+    let mut l = Mat4::zeros();
+    for j in 0..NX {
+        let mut d = p[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        if !(d > 0.0 && d.is_finite()) {
+            return None;
+        }
+        let djj = d.sqrt();
+        l[(j, j)] = djj;
+        for i in (j + 1)..NX {
+            let mut v = p[(i, j)];
+            for k in 0..j {
+                v -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = v / djj;
+        }
+    }
+    Some(l)
+}
+
+/// `eᵀ P⁻¹ e` from the Cholesky factor L of P: `|L⁻¹ e|²`, one forward substitution.
+pub fn quadratic_form_inv(l: &Mat4, e: &State) -> f64 {
+    let mut y = [0.0; NX];
+    let mut sum = 0.0;
+    for i in 0..NX {
+        let mut v = e[i];
+        for k in 0..i {
+            v -= l[(i, k)] * y[k];
+        }
+        y[i] = v / l[(i, i)];
+        sum += y[i] * y[i];
+    }
+    sum
+}
+
+/// One backward step of the Rauch–Tung–Striebel smoother for this model's F (see
+/// [`predict_structured`]): from the posterior `post` at epoch k, the prediction `prior` into
+/// epoch k+1 over `dt` (bias factor `phi`) and the smoothed estimate `next` at k+1, returns the
+/// smoothed estimate at k:
+///
+/// `C = P F' (P⁻)⁻¹`, `x̂ˢ = x̂ + C (x̂ˢ₊ − x̂⁻)`, `Pˢ = P + C (Pˢ₊ − P⁻) C'`.
+///
+/// Written out for 4×4: `F P` by row operations (F's fixed pattern), `C'` by a Cholesky
+/// factorisation of the symmetric P⁻ and two triangular solves, and only the upper triangle of
+/// the symmetric `Pˢ`. The result equals [`crate::kalman::rts_smooth`] to rounding (tested).
+pub fn smooth_step(
+    post: &Estimate<NX>,
+    prior: &Estimate<NX>,
+    next: &Estimate<NX>,
+    dt: f64,
+    phi: f64,
+) -> Result<Estimate<NX>> {
+    let h2 = 0.5 * dt * dt;
+    // A = F·P (rows 0, 1 and 3 change; row 2 is F's identity row).
+    let mut a = post.p;
+    for j in 0..NX {
+        a[(0, j)] += dt * a[(1, j)] + h2 * a[(2, j)];
+        a[(1, j)] += dt * a[(2, j)];
+        a[(3, j)] *= phi;
+    }
+    let l = cholesky(&prior.p).ok_or_else(|| {
+        Error::NotPositiveDefinite("the predicted covariance in smoothing".into())
+    })?;
+    // Cᵀ = (P⁻)⁻¹ F P (P and P⁻ are symmetric): solve L Y = A, then Lᵀ X = Y, column by column;
+    // c[(i, j)] = X[(j, i)].
+    let mut c = Mat4::zeros();
+    for col in 0..NX {
+        let mut y = [0.0; NX];
+        for i in 0..NX {
+            let mut v = a[(i, col)];
+            for k in 0..i {
+                v -= l[(i, k)] * y[k];
+            }
+            y[i] = v / l[(i, i)];
+        }
+        for i in (0..NX).rev() {
+            let mut v = y[i];
+            for k in (i + 1)..NX {
+                v -= l[(k, i)] * c[(col, k)];
+            }
+            c[(col, i)] = v / l[(i, i)];
+        }
+    }
+    let x = post.x + c * (next.x - prior.x);
+    // Pˢ = P + C D Cᵀ with D = Pˢ₊ − P⁻ symmetric: E = C D, then the upper triangle of E Cᵀ.
+    let e = c * (next.p - prior.p);
+    let mut p = post.p;
+    for i in 0..NX {
+        for j in i..NX {
+            let mut v = 0.0;
+            for k in 0..NX {
+                v += e[(i, k)] * c[(j, k)];
+            }
+            let v = post.p[(i, j)] + v;
+            p[(i, j)] = v;
+            p[(j, i)] = v;
+        }
+    }
+    if (x.sum() + p.sum()).is_finite() {
+        Ok(Estimate { x, p })
+    } else {
+        Err(Error::NonFinite("the smoothed state".into()))
+    }
+}
+
 /// The kinds of measurement the filter fuses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "camelCase")]
@@ -185,6 +295,77 @@ pub fn observation_row(kind: SensorKind, baro_scale: f64) -> State {
     }
 }
 
+/// [`observation_row`] as its (at most two) non-zero entries: `h = c·e_a + d·e_b`.
+fn sparse_row(kind: SensorKind, baro_scale: f64) -> [(usize, f64); 2] {
+    match kind {
+        SensorKind::Gps => [(0, 1.0), (0, 0.0)],
+        SensorKind::Baro => [(0, 1.0 + baro_scale), (3, 1.0)],
+        SensorKind::Accel => [(2, 1.0), (2, 0.0)],
+        SensorKind::Climb => [(1, 1.0), (1, 0.0)],
+    }
+}
+
+/// [`Estimate::update`] for an observation row with at most two non-zero entries
+/// `[(a, c), (b, d)]`: the same Joseph-form update (same checks, gate and symmetrisation), with
+/// the products `P h` and `B h` reduced to the two columns that h selects. The skipped terms
+/// are products with zero, so the result is the general update's.
+pub fn update_sparse(
+    est: &mut Estimate<NX>,
+    z: f64,
+    [(a, c), (b, d)]: [(usize, f64); 2],
+    r: f64,
+    gate: Option<f64>,
+) -> Result<Innovation> {
+    if !z.is_finite() {
+        return Err(Error::NonFinite(format!("a measurement ({z})")));
+    }
+    if !(r.is_finite() && r > 0.0) {
+        return Err(Error::param(
+            "measurement variance",
+            r,
+            "must be finite and > 0",
+        ));
+    }
+    let p = &est.p;
+    let ph = State::from_fn(|i, _| c * p[(i, a)] + d * p[(i, b)]);
+    let s = c * ph[a] + d * ph[b] + r;
+    if !(s.is_finite() && s > 0.0) {
+        return Err(Error::NotPositiveDefinite(format!(
+            "innovation variance s = {s} is not positive"
+        )));
+    }
+    let y = z - (c * est.x[a] + d * est.x[b]);
+    let nis = y * y / s;
+    if let Some(g) = gate {
+        if nis > g * g {
+            return Ok(Innovation {
+                y,
+                s,
+                nis,
+                accepted: false,
+            });
+        }
+    }
+    let k = ph / s;
+    est.x += k * y;
+    // Joseph form as two rank-1 corrections (see `Estimate::update`): B = P − k(Ph)ᵀ,
+    // P⁺ = B − (Bh)kᵀ + r·kkᵀ.
+    let bm = est.p - k * ph.transpose();
+    let bh = State::from_fn(|i, _| c * bm[(i, a)] + d * bm[(i, b)]);
+    est.p = bm - bh * k.transpose() + k * (k.transpose() * r);
+    crate::kalman::symmetrize(&mut est.p);
+    if (est.x.sum() + est.p.sum()).is_finite() {
+        Ok(Innovation {
+            y,
+            s,
+            nis,
+            accepted: true,
+        })
+    } else {
+        Err(Error::NonFinite("the updated state".into()))
+    }
+}
+
 /// The running altitude filter: predicts to each measurement time, fuses scalar updates.
 #[derive(Debug, Clone)]
 pub struct AltitudeFilter {
@@ -193,7 +374,28 @@ pub struct AltitudeFilter {
     gate: Option<f64>,
     est: Estimate<NX>,
     t: Option<f64>,
-    cache: Option<(f64, Mat4, Mat4)>,
+    cache: StepCache,
+}
+
+/// The transition of the last time step (the bias factor φ and Q), reused while the steps agree
+/// to 1e-9 relative: uniform sampling gives steps that differ only in their last bits
+/// (k·T − (k−1)·T), and they share one model. The filter and the smoother each keep one, so
+/// both see the same φ for the same sequence of steps.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StepCache(Option<(f64, f64, Mat4)>);
+
+impl StepCache {
+    /// `(φ, Q)` for a step of `dt` seconds under `model`.
+    pub fn get(&mut self, model: &ProcessModel, dt: f64) -> (f64, Mat4) {
+        match self.0 {
+            Some((cdt, phi, q)) if (dt - cdt).abs() <= 1e-9 * cdt => (phi, q),
+            _ => {
+                let (phi, q) = (model.bias.discrete(dt).0, model.q(dt));
+                self.0 = Some((dt, phi, q));
+                (phi, q)
+            }
+        }
+    }
 }
 
 impl AltitudeFilter {
@@ -224,7 +426,7 @@ impl AltitudeFilter {
             gate,
             est: Estimate::new(x0, p0)?,
             t: None,
-            cache: None,
+            cache: StepCache::default(),
         })
     }
 
@@ -265,17 +467,8 @@ impl AltitudeFilter {
             ));
         }
         if dt > 0.0 {
-            // Uniform sampling gives steps that differ only in their last bits (k·T − (k−1)·T);
-            // they share one cached model.
-            let (f, q) = match self.cache {
-                Some((cdt, f, q)) if (dt - cdt).abs() <= 1e-9 * cdt => (f, q),
-                _ => {
-                    let fq = (self.model.f(dt), self.model.q(dt));
-                    self.cache = Some((dt, fq.0, fq.1));
-                    fq
-                }
-            };
-            predict_structured(&mut self.est, dt, f[(3, 3)], &q)?;
+            let (phi, q) = self.cache.get(&self.model, dt);
+            predict_structured(&mut self.est, dt, phi, &q)?;
         }
         self.t = Some(t);
         Ok(dt)
@@ -283,14 +476,13 @@ impl AltitudeFilter {
 
     /// Fuses one scalar measurement at the current time.
     pub fn fuse(&mut self, m: &Measurement) -> Result<Innovation> {
-        let h = observation_row(m.kind, self.baro_scale);
-        self.est.update(m.z, &h, m.r, self.gate)
+        self.fuse_gated(m, self.gate)
     }
 
     /// Fuses one measurement with an explicit gate, overriding the filter's own.
     pub fn fuse_gated(&mut self, m: &Measurement, gate: Option<f64>) -> Result<Innovation> {
-        let h = observation_row(m.kind, self.baro_scale);
-        self.est.update(m.z, &h, m.r, gate)
+        let row = sparse_row(m.kind, self.baro_scale);
+        update_sparse(&mut self.est, m.z, row, m.r, gate)
     }
 }
 
@@ -369,6 +561,115 @@ mod tests {
             predict_structured(&mut fast, dt, m.f(dt)[(3, 3)], &m.q(dt)).unwrap();
             assert_relative_eq!(fast.x, general.x, max_relative = 1e-13);
             assert_relative_eq!(fast.p, general.p, max_relative = 1e-12, epsilon = 1e-12);
+        }
+    }
+
+    #[test]
+    fn sparse_update_equals_the_general_one_for_every_sensor() {
+        #[rustfmt::skip]
+        let p = Mat4::new(
+            9.0, 1.0, 0.2, 0.5,
+            1.0, 4.0, 0.3, -0.1,
+            0.2, 0.3, 1.0, 0.05,
+            0.5, -0.1, 0.05, 16.0,
+        );
+        let x = State::new(100.0, -2.0, 0.3, 4.0);
+        for kind in [
+            SensorKind::Gps,
+            SensorKind::Baro,
+            SensorKind::Accel,
+            SensorKind::Climb,
+        ] {
+            for gate in [None, Some(3.0), Some(0.01)] {
+                let mut general = Estimate::new(x, p).unwrap();
+                let gi = general
+                    .update(97.5, &observation_row(kind, 0.02), 2.0, gate)
+                    .unwrap();
+                let mut sparse = Estimate::new(x, p).unwrap();
+                let si =
+                    update_sparse(&mut sparse, 97.5, sparse_row(kind, 0.02), 2.0, gate).unwrap();
+                assert_eq!(si.accepted, gi.accepted, "{kind:?} {gate:?}");
+                assert_relative_eq!(si.nis, gi.nis, max_relative = 1e-14);
+                assert_relative_eq!(sparse.x, general.x, max_relative = 1e-14);
+                assert_relative_eq!(sparse.p, general.p, max_relative = 1e-13, epsilon = 1e-13);
+            }
+        }
+        let mut e = Estimate::new(x, p).unwrap();
+        assert!(update_sparse(
+            &mut e,
+            f64::NAN,
+            sparse_row(SensorKind::Gps, 0.0),
+            1.0,
+            None
+        )
+        .is_err());
+        assert!(update_sparse(&mut e, 1.0, sparse_row(SensorKind::Gps, 0.0), 0.0, None).is_err());
+    }
+
+    #[test]
+    fn cholesky_and_quadratic_form_match_nalgebra() {
+        #[rustfmt::skip]
+        let p = Mat4::new(
+            9.0, 1.0, 0.2, 0.5,
+            1.0, 4.0, 0.3, -0.1,
+            0.2, 0.3, 1.0, 0.05,
+            0.5, -0.1, 0.05, 16.0,
+        );
+        let l = cholesky(&p).unwrap();
+        assert_relative_eq!(l * l.transpose(), p, max_relative = 1e-14);
+        assert_relative_eq!(
+            l,
+            nalgebra::Cholesky::new(p).unwrap().l(),
+            max_relative = 1e-14
+        );
+        let e = State::new(1.0, -2.0, 0.5, 3.0);
+        let direct = e.dot(&(p.try_inverse().unwrap() * e));
+        assert_relative_eq!(quadratic_form_inv(&l, &e), direct, max_relative = 1e-13);
+        let mut singular = p;
+        singular[(3, 3)] = 0.0;
+        singular[(0, 3)] = 0.0;
+        singular[(3, 0)] = 0.0;
+        singular[(1, 3)] = 0.0;
+        singular[(3, 1)] = 0.0;
+        singular[(2, 3)] = 0.0;
+        singular[(3, 2)] = 0.0;
+        assert!(cholesky(&singular).is_none());
+        assert!(cholesky(&(p * f64::NAN)).is_none());
+    }
+
+    #[test]
+    fn structured_smoother_step_equals_the_general_rts() {
+        // Two epochs through the textbook smoother (kalman::rts_smooth with the full F) and
+        // through smooth_step: the same smoothed first epoch.
+        let m = model();
+        #[rustfmt::skip]
+        let p = Mat4::new(
+            9.0, 1.0, 0.2, 0.5,
+            1.0, 4.0, 0.3, -0.1,
+            0.2, 0.3, 1.0, 0.05,
+            0.5, -0.1, 0.05, 16.0,
+        );
+        let post0 = Estimate::new(State::new(100.0, -2.0, 0.3, 4.0), p).unwrap();
+        for dt in [1e-3, 0.1, 2.5] {
+            let mut prior1 = post0;
+            prior1.predict(&m.f(dt), &m.q(dt)).unwrap();
+            let mut post1 = prior1;
+            post1
+                .update(97.0, &State::new(1.0, 0.0, 0.0, 0.0), 4.0, None)
+                .unwrap();
+            post1
+                .update(0.2, &State::new(0.0, 0.0, 1.0, 0.0), 0.01, None)
+                .unwrap();
+            let general =
+                crate::kalman::rts_smooth(&[post0, prior1], &[post0, post1], |_| m.f(dt)).unwrap();
+            let phi = m.f(dt)[(3, 3)];
+            let fast = smooth_step(&post0, &prior1, &post1, dt, phi).unwrap();
+            assert_relative_eq!(fast.x, general[0].x, max_relative = 1e-12);
+            assert_relative_eq!(fast.p, general[0].p, max_relative = 1e-10, epsilon = 1e-12);
+            assert!(
+                (fast.p[(0, 0)] - post0.p[(0, 0)]).abs() > 1e-6,
+                "smoothing changed nothing"
+            );
         }
     }
 

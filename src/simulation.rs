@@ -11,8 +11,10 @@
 
 use crate::atmosphere::GravityModel;
 use crate::error::{Error, Result};
-use crate::kalman::{rts_smooth, Estimate, Innovation};
-use crate::model::{AltitudeFilter, Measurement, SensorKind, NX};
+use crate::kalman::{Estimate, Innovation};
+use crate::model::{
+    smooth_step, AltitudeFilter, Measurement, ProcessModel, SensorKind, StepCache, NX,
+};
 use crate::params::Params;
 use crate::sensors::{Accelerometer, Barometer, Gps, Noise};
 use serde::Serialize;
@@ -272,22 +274,55 @@ pub fn run_filter(p: &Params, samples: &[Sample]) -> Result<FilterRun> {
         nees.push(normalised_error(&post, &s.truth)?);
         posts.push(post);
     }
-    let smoothed = rts_smooth(&priors, &posts, |k| model.f(dts[k]))?;
+    let smoothed = smooth(&model, &priors, &posts, &dts)?;
     Ok(FilterRun {
         filtered: posts.iter().map(Summary::from).collect(),
-        smoothed: smoothed.iter().map(Summary::from).collect(),
+        smoothed,
         innovations,
         nees,
     })
 }
 
+/// The RTS smoother over the run, backwards from the last epoch ([`smooth_step`]); `dts[k]` is
+/// the step into epoch `k` (0 at the first epoch and for repeated times, where the smoothed
+/// estimate carries over unchanged).
+fn smooth(
+    model: &ProcessModel,
+    priors: &[Estimate<NX>],
+    posts: &[Estimate<NX>],
+    dts: &[f64],
+) -> Result<Vec<Summary>> {
+    let n = posts.len();
+    let mut out = vec![
+        Summary {
+            x: [0.0; 4],
+            var: [0.0; 4]
+        };
+        n
+    ];
+    let Some(mut next) = posts.last().copied() else {
+        return Ok(out);
+    };
+    out[n - 1] = Summary::from(&next);
+    let mut cache = StepCache::default();
+    for k in (0..n - 1).rev() {
+        let dt = dts[k + 1];
+        if dt > 0.0 {
+            let (phi, _) = cache.get(model, dt);
+            next = smooth_step(&posts[k], &priors[k + 1], &next, dt, phi)?;
+        }
+        out[k] = Summary::from(&next);
+    }
+    Ok(out)
+}
+
 /// `eᵀP⁻¹e` with `e = x̂ − truth`.
 fn normalised_error(est: &Estimate<NX>, truth: &[f64; 4]) -> Result<f64> {
     let e = est.x - crate::model::State::from(*truth);
-    let chol = nalgebra::Cholesky::new(est.p).ok_or_else(|| {
+    let l = crate::model::cholesky(&est.p).ok_or_else(|| {
         Error::NotPositiveDefinite("the filter covariance (computing NEES)".into())
     })?;
-    Ok(e.dot(&chol.solve(&e)))
+    Ok(crate::model::quadratic_form_inv(&l, &e))
 }
 
 /// RMSE over the samples where `err` has a value; None if it never has.
