@@ -1,9 +1,153 @@
-//! Reducing a long series to what a plot can show: per pixel column, the first, minimum,
-//! maximum and last point (in time order), so spikes survive and the line's shape is kept.
+//! Reducing a long series to what a plot can show: per pixel column, the minimum and maximum
+//! (in time order), so spikes survive and the cost of drawing follows the plot's width, not the
+//! number of samples.
+//!
+//! [`Columns`] splits a time axis into pixel columns once; every series drawn over that axis
+//! ([`Columns::line`], [`Columns::band`]) then reuses the split, so a figure with several
+//! series over the same samples assigns each sample to its column only once.
 
-/// Reduces the points `(x(i), y(i))`, `i = 0..n` (x increasing), to at most four per column of
-/// `columns` equal columns across `x_range`. Missing values (`None`) break the line into
-/// segments. Points outside `x_range` are dropped.
+/// The samples `0..n` of one time axis grouped by pixel column: runs of consecutive samples
+/// that fall in the same column of `columns` equal columns across `x_range`. Samples outside
+/// `x_range` (or at a non-finite time) belong to no run.
+pub struct Columns<X: Fn(usize) -> f64> {
+    x: X,
+    runs: Vec<(usize, usize)>,
+}
+
+impl<X: Fn(usize) -> f64> Columns<X> {
+    /// Groups the samples `0..n` at times `x(i)` (normally increasing; any order works, at the
+    /// cost of more runs).
+    pub fn new(n: usize, x: X, x_range: (f64, f64), columns: usize) -> Self {
+        let columns = columns.max(1) as f64;
+        let (x0, x1) = x_range;
+        let per_x = columns / (x1 - x0).max(f64::MIN_POSITIVE);
+        let mut runs = Vec::new();
+        // The current run: its column and first index.
+        let mut current: Option<(f64, usize)> = None;
+        for i in 0..n {
+            let xi = x(i);
+            if !(xi >= x0 && xi <= x1) {
+                if let Some((_, a)) = current.take() {
+                    runs.push((a, i));
+                }
+                continue;
+            }
+            // The right edge belongs to the last column.
+            let k = ((xi - x0) * per_x).floor().min(columns - 1.0);
+            match current {
+                Some((ck, _)) if ck == k => {}
+                _ => {
+                    if let Some((_, a)) = current.replace((k, i)) {
+                        runs.push((a, i));
+                    }
+                }
+            }
+        }
+        if let Some((_, a)) = current {
+            runs.push((a, n));
+        }
+        Columns { x, runs }
+    }
+
+    /// The line through the values `y(i)`, reduced to the minimum and maximum of each column in
+    /// time order. Missing or non-finite values (`None`, NaN, ±∞) break the line into segments.
+    pub fn line(&self, y: impl Fn(usize) -> Option<f64>) -> Vec<Vec<(f64, f64)>> {
+        let [line] = self.lines(|i| [y(i)]);
+        line
+    }
+
+    /// `K` lines over the same samples in one pass (each as [`Columns::line`]): `y(i)` gives
+    /// sample `i` of every line, so each sample is read once for all of them.
+    pub fn lines<const K: usize>(
+        &self,
+        y: impl Fn(usize) -> [Option<f64>; K],
+    ) -> [Vec<Vec<(f64, f64)>>; K] {
+        let mut segments: [Vec<Vec<(f64, f64)>>; K] = std::array::from_fn(|_| Vec::new());
+        let mut seg: [Vec<(f64, f64)>; K] =
+            std::array::from_fn(|_| Vec::with_capacity(2 * self.runs.len()));
+        // Per line, the extremes of the current column so far: (index, value) of the minimum
+        // and of the maximum.
+        type Extremes = Option<((usize, f64), (usize, f64))>;
+        let flush = |seg: &mut Vec<(f64, f64)>, ext: Extremes| {
+            if let Some((lo, hi)) = ext {
+                let (a, b) = if lo.0 <= hi.0 { (lo, hi) } else { (hi, lo) };
+                seg.push(((self.x)(a.0), a.1));
+                if b.0 != a.0 {
+                    seg.push(((self.x)(b.0), b.1));
+                }
+            }
+        };
+        for &(start, end) in &self.runs {
+            let mut ext: [Extremes; K] = [None; K];
+            for i in start..end {
+                for (j, v) in y(i).into_iter().enumerate() {
+                    match (v, &mut ext[j]) {
+                        (Some(v), Some((lo, hi))) if v.is_finite() => {
+                            if v < lo.1 {
+                                *lo = (i, v);
+                            }
+                            if v > hi.1 {
+                                *hi = (i, v);
+                            }
+                        }
+                        (Some(v), e @ None) if v.is_finite() => *e = Some(((i, v), (i, v))),
+                        _ => {
+                            flush(&mut seg[j], ext[j].take());
+                            if !seg[j].is_empty() {
+                                segments[j].push(std::mem::take(&mut seg[j]));
+                            }
+                        }
+                    }
+                }
+            }
+            for j in 0..K {
+                flush(&mut seg[j], ext[j]);
+            }
+        }
+        for j in 0..K {
+            if !seg[j].is_empty() {
+                segments[j].push(std::mem::take(&mut seg[j]));
+            }
+        }
+        segments
+    }
+
+    /// A band (lower and upper edge at each sample) reduced to two points per column, at the
+    /// column's first and last sample, each with the column's lowest lower edge and highest
+    /// upper edge, so the drawn band covers every sample. Missing or non-finite edges are
+    /// skipped.
+    pub fn band(&self, edges: impl Fn(usize) -> Option<(f64, f64)>) -> Vec<(f64, f64, f64)> {
+        let mut out = Vec::with_capacity(2 * self.runs.len());
+        for &(start, end) in &self.runs {
+            // First and last index with edges, lowest lower edge, highest upper edge.
+            let mut col: Option<(usize, usize, f64, f64)> = None;
+            for i in start..end {
+                let Some((lo, hi)) = edges(i).filter(|(a, b)| a.is_finite() && b.is_finite())
+                else {
+                    continue;
+                };
+                match &mut col {
+                    Some(c) => {
+                        c.1 = i;
+                        c.2 = c.2.min(lo);
+                        c.3 = c.3.max(hi);
+                    }
+                    None => col = Some((i, i, lo, hi)),
+                }
+            }
+            if let Some((a, b, lo, hi)) = col {
+                out.push(((self.x)(a), lo, hi));
+                if b != a {
+                    out.push(((self.x)(b), lo, hi));
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Reduces the points `(x(i), y(i))`, `i = 0..n`, to the minimum and maximum of each of
+/// `columns` columns across `x_range` ([`Columns::line`] over a one-off [`Columns`]).
 pub fn decimate(
     n: usize,
     x: impl Fn(usize) -> f64,
@@ -11,72 +155,10 @@ pub fn decimate(
     x_range: (f64, f64),
     columns: usize,
 ) -> Vec<Vec<(f64, f64)>> {
-    let columns = columns.max(1);
-    let (x0, x1) = x_range;
-    let width = (x1 - x0).max(f64::MIN_POSITIVE);
-    let mut segments: Vec<Vec<(f64, f64)>> = Vec::new();
-    let mut seg: Vec<(f64, f64)> = Vec::new();
-    // The current column's first, min, max, last.
-    let mut col: Option<(i64, [(f64, f64); 4])> = None;
-    let flush = |seg: &mut Vec<(f64, f64)>, c: &[(f64, f64); 4]| {
-        let [first, min, max, last] = *c;
-        let (a, b) = if min.0 <= max.0 {
-            (min, max)
-        } else {
-            (max, min)
-        };
-        for p in [first, a, b, last] {
-            if seg.last() != Some(&p) {
-                seg.push(p);
-            }
-        }
-    };
-    for i in 0..n {
-        let xi = x(i);
-        if !(xi >= x0 && xi <= x1) {
-            continue;
-        }
-        let Some(yi) = y(i).filter(|v| v.is_finite()) else {
-            if let Some((_, c)) = col.take() {
-                flush(&mut seg, &c);
-            }
-            if !seg.is_empty() {
-                segments.push(std::mem::take(&mut seg));
-            }
-            continue;
-        };
-        let k = (((xi - x0) / width) * columns as f64).floor() as i64;
-        let p = (xi, yi);
-        match &mut col {
-            Some((ck, c)) if *ck == k => {
-                if yi < c[1].1 {
-                    c[1] = p;
-                }
-                if yi > c[2].1 {
-                    c[2] = p;
-                }
-                c[3] = p;
-            }
-            _ => {
-                if let Some((_, c)) = col.take() {
-                    flush(&mut seg, &c);
-                }
-                col = Some((k, [p; 4]));
-            }
-        }
-    }
-    if let Some((_, c)) = col.take() {
-        flush(&mut seg, &c);
-    }
-    if !seg.is_empty() {
-        segments.push(seg);
-    }
-    segments
+    Columns::new(n, x, x_range, columns).line(y)
 }
 
-/// Reduces a band (lower and upper edge at each x) to two points per pixel column, each with
-/// the column's lowest lower edge and highest upper edge, so the drawn band covers every sample.
-/// Missing or non-finite edges are skipped; points outside `x_range` are dropped.
+/// Reduces a band to two points per column ([`Columns::band`] over a one-off [`Columns`]).
 pub fn decimate_band(
     n: usize,
     x: impl Fn(usize) -> f64,
@@ -84,42 +166,27 @@ pub fn decimate_band(
     x_range: (f64, f64),
     columns: usize,
 ) -> Vec<(f64, f64, f64)> {
-    let columns = columns.max(1);
-    let (x0, x1) = x_range;
-    let width = (x1 - x0).max(f64::MIN_POSITIVE);
-    let mut out: Vec<(f64, f64, f64)> = Vec::new();
-    let mut col: Option<(i64, f64, f64, f64, f64)> = None; // column, first x, last x, lo, hi
-    let flush = |out: &mut Vec<(f64, f64, f64)>, c: (i64, f64, f64, f64, f64)| {
-        out.push((c.1, c.3, c.4));
-        if c.2 > c.1 {
-            out.push((c.2, c.3, c.4));
-        }
-    };
-    for i in 0..n {
-        let xi = x(i);
-        if !(xi >= x0 && xi <= x1) {
-            continue;
-        }
-        let Some((lo, hi)) = edges(i).filter(|(a, b)| a.is_finite() && b.is_finite()) else {
-            continue;
-        };
-        let k = (((xi - x0) / width) * columns as f64).floor() as i64;
-        match &mut col {
-            Some(c) if c.0 == k => {
-                c.2 = xi;
-                c.3 = c.3.min(lo);
-                c.4 = c.4.max(hi);
-            }
-            _ => {
-                if let Some(c) = col.take() {
-                    flush(&mut out, c);
-                }
-                col = Some((k, xi, xi, lo, hi));
+    Columns::new(n, x, x_range, columns).band(edges)
+}
+
+/// `log10` of every point of a reduced line; points whose logarithm is not finite (a zero or
+/// negative value) break the line. Taking the logarithm after reducing gives the same points as
+/// before, since the logarithm keeps the order of the values.
+pub fn log10_line(segments: Vec<Vec<(f64, f64)>>) -> Vec<Vec<(f64, f64)>> {
+    let mut out = Vec::with_capacity(segments.len());
+    for seg in segments {
+        let mut cur = Vec::with_capacity(seg.len());
+        for (x, y) in seg {
+            let l = y.log10();
+            if l.is_finite() {
+                cur.push((x, l));
+            } else if !cur.is_empty() {
+                out.push(std::mem::take(&mut cur));
             }
         }
-    }
-    if let Some(c) = col.take() {
-        flush(&mut out, c);
+        if !cur.is_empty() {
+            out.push(cur);
+        }
     }
     out
 }
@@ -161,11 +228,51 @@ mod tests {
         };
         let out = decimate(n, |i| i as f64 * 1e-3, y, (0.0, 200.0), 500);
         let pts: Vec<_> = out.concat();
-        assert!(pts.len() <= 4 * 500, "{} points", pts.len());
+        assert!(pts.len() <= 2 * 500, "{} points", pts.len());
         assert!(pts.len() >= 500);
         assert!(pts.iter().any(|p| p.1 == 1e3), "spike lost");
         assert!(pts.iter().any(|p| p.1 == -1e3), "dip lost");
         assert!(pts.windows(2).all(|w| w[0].0 <= w[1].0), "not in x order");
+    }
+
+    #[test]
+    fn one_split_serves_every_series_and_matches_a_direct_scan() {
+        // Against a direct per-column scan written independently: the min and max of every
+        // column, for two series over the same axis.
+        let n = 10_007;
+        let x = |i: usize| i as f64 * 0.02;
+        let cols = Columns::new(n, x, (0.0, 200.0), 313);
+        for y in [
+            &(|i: usize| ((i * 7919) % 1013) as f64) as &dyn Fn(usize) -> f64,
+            &|i: usize| (i as f64 * 0.003).cos(),
+        ] {
+            let pts = cols.line(|i| Some(y(i))).concat();
+            let mut expect: std::collections::BTreeMap<i64, (f64, f64)> = Default::default();
+            for i in (0..n).filter(|&i| x(i) <= 200.0) {
+                let k = ((x(i) / 200.0 * 313.0).floor() as i64).min(312);
+                let e = expect
+                    .entry(k)
+                    .or_insert((f64::INFINITY, f64::NEG_INFINITY));
+                *e = (e.0.min(y(i)), e.1.max(y(i)));
+            }
+            let mut got: std::collections::BTreeMap<i64, (f64, f64)> = Default::default();
+            for p in &pts {
+                let k = ((p.0 / 200.0 * 313.0).floor() as i64).min(312);
+                let e = got.entry(k).or_insert((f64::INFINITY, f64::NEG_INFINITY));
+                *e = (e.0.min(p.1), e.1.max(p.1));
+            }
+            assert_eq!(got, expect);
+        }
+    }
+
+    #[test]
+    fn log_after_reducing_keeps_the_extremes_and_breaks_at_zero() {
+        let v = [1.0, 100.0, 10.0, 0.0, 1000.0];
+        let segs = log10_line(decimate(5, |i| i as f64, |i| Some(v[i]), (0.0, 4.0), 100));
+        assert_eq!(
+            segs,
+            vec![vec![(0.0, 0.0), (1.0, 2.0), (2.0, 1.0)], vec![(4.0, 3.0)]]
+        );
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! Fig. 4 (true and estimated altitude), Fig. 5 (estimation error with its ±2σ band) and Fig. 6
 //! (measured altitude before and after filtering), plus the baro bias and the Monte-Carlo plots.
 
-use super::{auto_range, decimate, decimate_band, Band, Figure, Line, Rgb};
+use super::{auto_range, decimate, decimate_band, log10_line, Band, Columns, Figure, Line, Rgb};
 use crate::montecarlo::MonteCarlo;
 use crate::simulation::Run;
 use serde::{Deserialize, Serialize};
@@ -61,6 +61,18 @@ fn line(label: &str, color: Rgb, width: f64, alpha: f64, segments: Vec<Vec<(f64,
     }
 }
 
+/// Adds `K` lines, each described by (label, colour, width in CSS px, opacity), with their
+/// reduced segments.
+fn push_lines<const K: usize>(
+    fig: &mut Figure,
+    specs: [(&str, Rgb, f64, f64); K],
+    segments: [Vec<Vec<(f64, f64)>>; K],
+) {
+    for ((label, color, width, alpha), segs) in specs.into_iter().zip(segments) {
+        fig.lines.push(line(label, color, width, alpha, segs));
+    }
+}
+
 /// Builds figure `kind` of `run` for a plot `columns` pixels wide.
 pub fn build(kind: FigureKind, run: &Run, columns: usize) -> Figure {
     let s = &run.samples;
@@ -71,148 +83,94 @@ pub fn build(kind: FigureKind, run: &Run, columns: usize) -> Figure {
         s.first().map_or(0.0, |v| v.t),
         s.last().map_or(1.0, |v| v.t),
     );
-    let t = |i: usize| s[i].t;
-    let series = |y: &dyn Fn(usize) -> Option<f64>| decimate(n, t, y, x_range, columns);
-    let band =
-        |label: &str, color: Rgb, mid: &dyn Fn(usize) -> f64, half: &dyn Fn(usize) -> f64| Band {
-            label: label.into(),
-            color,
-            points: decimate_band(
-                n,
-                t,
-                |i| Some((mid(i) - half(i), mid(i) + half(i))),
-                x_range,
-                columns,
-            ),
-        };
+    // One split of the time axis into pixel columns, shared by every series of the figure.
+    let cols = Columns::new(n, |i: usize| s[i].t, x_range, columns);
+    let band = |label: &str, mid: &dyn Fn(usize) -> f64, half: &dyn Fn(usize) -> f64| Band {
+        label: label.into(),
+        color: palette::ESTIMATE,
+        points: cols.band(|i| Some((mid(i) - half(i), mid(i) + half(i)))),
+    };
     let settle = run.params.scenario.settle.min(x_range.1 * 0.5);
     let mut fig = Figure::over_time(x_range, "");
     let mut focus = f64::NEG_INFINITY;
+    // Each figure reads its series in one pass over the samples (`Columns::lines`).
     match kind {
         FigureKind::Variance => {
             fig.title = "Fig. 3 — altitude error variance P_hh".into();
             fig.y_label = "P_hh (m²), log scale".into();
             fig.log_y = true;
-            fig.lines.push(line(
-                "filter P_hh",
-                palette::ESTIMATE,
-                2.0,
-                1.0,
-                series(&|i| Some(f[i].var[0].log10())),
-            ));
-            fig.lines.push(line(
-                "smoother P_hh",
-                palette::SMOOTHED,
-                1.5,
-                0.9,
-                series(&|i| Some(sm[i].var[0].log10())),
-            ));
+            let [filter, smoother] = cols.lines(|i| [Some(f[i].var[0]), Some(sm[i].var[0])]);
+            push_lines(
+                &mut fig,
+                [
+                    ("filter P_hh", palette::ESTIMATE, 2.0, 1.0),
+                    ("smoother P_hh", palette::SMOOTHED, 1.5, 0.9),
+                ],
+                [log10_line(filter), log10_line(smoother)],
+            );
         }
         FigureKind::Altitude => {
             fig.title = "Fig. 4 — true and estimated altitude".into();
             fig.y_label = "altitude (m)".into();
-            fig.lines.push(line(
-                "true",
-                palette::TRUTH,
-                2.0,
-                1.0,
-                series(&|i| Some(s[i].truth[0])),
-            ));
-            fig.lines.push(line(
-                "filter",
-                palette::ESTIMATE,
-                2.0,
-                1.0,
-                series(&|i| Some(f[i].x[0])),
-            ));
-            fig.lines.push(line(
-                "smoother",
-                palette::SMOOTHED,
-                1.5,
-                0.9,
-                series(&|i| Some(sm[i].x[0])),
-            ));
+            push_lines(
+                &mut fig,
+                [
+                    ("true", palette::TRUTH, 2.0, 1.0),
+                    ("filter", palette::ESTIMATE, 2.0, 1.0),
+                    ("smoother", palette::SMOOTHED, 1.5, 0.9),
+                ],
+                cols.lines(|i| [Some(s[i].truth[0]), Some(f[i].x[0]), Some(sm[i].x[0])]),
+            );
         }
         FigureKind::Error => {
             fig.title = "Fig. 5 — estimation error ĥ − h with ±2σ".into();
             fig.y_label = "error (m)".into();
-            fig.bands
-                .push(band("filter ±2σ", palette::ESTIMATE, &|_| 0.0, &|i| {
-                    2.0 * f[i].var[0].sqrt()
-                }));
-            fig.lines.push(line(
-                "filter error",
-                palette::ESTIMATE,
-                1.5,
-                1.0,
-                series(&|i| Some(f[i].x[0] - s[i].truth[0])),
-            ));
-            fig.lines.push(line(
-                "smoother error",
-                palette::SMOOTHED,
-                1.5,
-                0.9,
-                series(&|i| Some(sm[i].x[0] - s[i].truth[0])),
-            ));
+            fig.bands.push(band("filter ±2σ", &|_| 0.0, &|i| {
+                2.0 * f[i].var[0].sqrt()
+            }));
+            push_lines(
+                &mut fig,
+                [
+                    ("filter error", palette::ESTIMATE, 1.5, 1.0),
+                    ("smoother error", palette::SMOOTHED, 1.5, 0.9),
+                ],
+                cols.lines(|i| {
+                    let h = s[i].truth[0];
+                    [Some(f[i].x[0] - h), Some(sm[i].x[0] - h)]
+                }),
+            );
             fig.rules.push((0.0, palette::BOUND, "0".into()));
             focus = settle;
         }
         FigureKind::Measurements => {
             fig.title = "Fig. 6 — measured altitude before and after filtering".into();
             fig.y_label = "altitude (m)".into();
-            fig.lines.push(line(
-                "GPS 1",
-                palette::GPS1,
-                1.0,
-                0.55,
-                series(&|i| s[i].gps[0]),
-            ));
-            fig.lines.push(line(
-                "GPS 2",
-                palette::GPS2,
-                1.0,
-                0.55,
-                series(&|i| s[i].gps[1]),
-            ));
-            fig.lines.push(line(
-                "baro",
-                palette::BARO,
-                1.0,
-                0.55,
-                series(&|i| s[i].baro),
-            ));
-            fig.lines.push(line(
-                "filtered",
-                palette::ESTIMATE,
-                2.5,
-                1.0,
-                series(&|i| Some(f[i].x[0])),
-            ));
+            push_lines(
+                &mut fig,
+                [
+                    ("GPS 1", palette::GPS1, 1.0, 0.55),
+                    ("GPS 2", palette::GPS2, 1.0, 0.55),
+                    ("baro", palette::BARO, 1.0, 0.55),
+                    ("filtered", palette::ESTIMATE, 2.5, 1.0),
+                ],
+                cols.lines(|i| [s[i].gps[0], s[i].gps[1], s[i].baro, Some(f[i].x[0])]),
+            );
             focus = settle;
         }
         FigureKind::Bias => {
             fig.title = "Baro bias b: estimate ±2σ and truth".into();
             fig.y_label = "bias (m)".into();
-            fig.bands.push(band(
-                "estimate ±2σ",
-                palette::ESTIMATE,
-                &|i| f[i].x[3],
-                &|i| 2.0 * f[i].var[3].sqrt(),
-            ));
-            fig.lines.push(line(
-                "true bias",
-                palette::TRUTH,
-                2.0,
-                1.0,
-                series(&|i| Some(s[i].truth[3])),
-            ));
-            fig.lines.push(line(
-                "estimate",
-                palette::ESTIMATE,
-                2.0,
-                1.0,
-                series(&|i| Some(f[i].x[3])),
-            ));
+            fig.bands.push(band("estimate ±2σ", &|i| f[i].x[3], &|i| {
+                2.0 * f[i].var[3].sqrt()
+            }));
+            push_lines(
+                &mut fig,
+                [
+                    ("true bias", palette::TRUTH, 2.0, 1.0),
+                    ("estimate", palette::ESTIMATE, 2.0, 1.0),
+                ],
+                cols.lines(|i| [Some(s[i].truth[3]), Some(f[i].x[3])]),
+            );
             focus = settle;
         }
     }
@@ -391,9 +349,9 @@ mod tests {
                 .iter()
                 .map(|l| l.segments.iter().map(Vec::len).sum::<usize>())
                 .sum();
-            // 200 001 samples per series, at most 4 per column per series.
+            // 200 001 samples per series, at most 2 per column per series.
             assert!(
-                points <= fig.lines.len() * 4 * 600,
+                points <= fig.lines.len() * 2 * 600,
                 "{kind:?}: {points} points"
             );
             assert!(fig.y_range.0 < fig.y_range.1);

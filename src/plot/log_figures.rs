@@ -3,7 +3,7 @@
 //! measurement's normalised innovation y/√s against the gate.
 
 use super::figures::palette;
-use super::{auto_range, decimate, decimate_band, Band, Figure, Line, Rgb};
+use super::{auto_range, decimate, Band, Columns, Figure, Line, Rgb};
 use crate::fusion::FusedTrack;
 use crate::logs::FlightLog;
 use crate::model::SensorKind;
@@ -77,8 +77,8 @@ pub fn build(
 ) -> Figure {
     let e = &track.epochs;
     let n = e.len();
-    let t = |i: usize| e[i].t;
-    let series = |y: &dyn Fn(usize) -> Option<f64>| decimate(n, t, y, x_range, columns);
+    // One split of the fused epochs into pixel columns, shared by the figure's fused series.
+    let cols = Columns::new(n, |i: usize| e[i].t, x_range, columns);
     let mut fig = Figure::over_time(x_range, "m");
     let plane = track.summary.takeoff.as_ref();
     match kind {
@@ -117,13 +117,7 @@ pub fn build(
                 ));
             }
             let two_sigma = |i: usize| 2.0 * e[i].p_hh.sqrt();
-            let points = decimate_band(
-                n,
-                t,
-                |i| Some((e[i].h - two_sigma(i), e[i].h + two_sigma(i))),
-                x_range,
-                columns,
-            );
+            let points = cols.band(|i| Some((e[i].h - two_sigma(i), e[i].h + two_sigma(i))));
             fig.bands.push(Band {
                 label: "filter ±2σ".into(),
                 color: palette::ESTIMATE,
@@ -134,14 +128,14 @@ pub fn build(
                 palette::ESTIMATE,
                 2.0,
                 1.0,
-                series(&|i| Some(e[i].h)),
+                cols.line(|i| Some(e[i].h)),
             ));
             fig.lines.push(line(
                 "smoother".into(),
                 palette::SMOOTHED,
                 2.0,
                 1.0,
-                series(&|i| e[i].h_smooth),
+                cols.line(|i| e[i].h_smooth),
             ));
             if e.iter().any(|x| x.h_ref.is_some()) {
                 fig.lines.push(line(
@@ -149,7 +143,7 @@ pub fn build(
                     palette::TRUTH,
                     1.5,
                     0.9,
-                    series(&|i| e[i].h_ref),
+                    cols.line(|i| e[i].h_ref),
                 ));
             }
         }
@@ -161,7 +155,7 @@ pub fn build(
                 palette::SMOOTHED,
                 2.0,
                 1.0,
-                series(&|i| Some(e[i].h_rel)),
+                cols.line(|i| Some(e[i].h_rel)),
             ));
             if let Some(tp) = plane {
                 let hb = tp.plane.altitude;
@@ -171,7 +165,7 @@ pub fn build(
                         palette::TRUTH,
                         1.5,
                         0.9,
-                        series(&|i| e[i].h_ref.map(|r| r - hb)),
+                        cols.line(|i| e[i].h_ref.map(|r| r - hb)),
                     ));
                 }
             }

@@ -11,7 +11,7 @@ pub mod decimate;
 pub mod figures;
 pub mod log_figures;
 
-pub use decimate::{decimate, decimate_band};
+pub use decimate::{decimate, decimate_band, log10_line, Columns};
 
 use crate::error::{Error, Result};
 use plotters::coord::Shift;
