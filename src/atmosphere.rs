@@ -232,7 +232,10 @@ impl ReferencePlane {
             });
         }
         let k = -BETA * R_AIR / G_N;
-        let dh = (self.temperature / BETA) * ((p / self.pressure).powf(k) - 1.0);
+        // (p/p_b)^k − 1 as expm1(k·ln(p/p_b)): the same value to rounding, without the
+        // cancellation near the plane, and cheaper than `powf` (the simulation converts every
+        // baro sample both ways; wasm's software `pow` was 9 % of a dashboard redraw).
+        let dh = (self.temperature / BETA) * (k * (p / self.pressure).ln()).exp_m1();
         let (lo, hi) = self.span();
         if !(lo..=hi).contains(&dh) {
             return Err(Error::OutOfRange {
@@ -269,7 +272,8 @@ impl ReferencePlane {
             });
         }
         let k = -BETA * R_AIR / G_N;
-        Ok(self.pressure * (1.0 + BETA * dh / self.temperature).powf(1.0 / k))
+        // (1 + β·Δh/T_b)^(1/k) as exp(ln_1p(β·Δh/T_b)/k), see `altitude`.
+        Ok(self.pressure * ((BETA * dh / self.temperature).ln_1p() / k).exp())
     }
 }
 

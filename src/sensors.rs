@@ -81,6 +81,9 @@ pub struct Barometer {
     bias: f64,
     noise: Noise,
     bias_noise: Noise,
+    /// The bias process's (φ, q) for the last step length, which is normally the same at every
+    /// sample.
+    step_cache: Option<(f64, f64, f64)>,
 }
 
 impl Barometer {
@@ -104,6 +107,7 @@ impl Barometer {
             bias,
             noise,
             bias_noise,
+            step_cache: None,
         }
     }
 
@@ -114,7 +118,14 @@ impl Barometer {
 
     /// Moves the bias process on by `dt` seconds.
     pub fn step(&mut self, dt: f64) {
-        let (phi, q) = self.bias_process.discrete(dt);
+        let (phi, q) = match self.step_cache {
+            Some((cdt, phi, q)) if cdt == dt => (phi, q),
+            _ => {
+                let (phi, q) = self.bias_process.discrete(dt);
+                self.step_cache = Some((dt, phi, q));
+                (phi, q)
+            }
+        };
         self.bias = phi * self.bias + self.bias_noise.gaussian(q);
     }
 
