@@ -13,7 +13,7 @@ use crate::montecarlo::MonteCarlo;
 use crate::params::Params;
 use crate::plot::figures::{self, FigureKind, SIMULATION_FIGURES};
 use crate::plot::{draw, Figure, Frame, Style};
-use crate::simulation::{simulate, Run};
+use crate::simulation::{generate, metrics, run_filter, simulate, Run};
 use plotters::prelude::{DrawingBackend, IntoDrawingArea};
 use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind,
@@ -267,7 +267,13 @@ struct UpdateSummary<'a> {
     metrics: &'a crate::simulation::Metrics,
     params: &'a Params,
     simulate_ms: f64,
+    /// The parts of `simulate_ms`: generating the sensor samples, filtering and smoothing, the
+    /// metrics.
+    phases_ms: [f64; 3],
+    /// Building the figures' data and drawing them.
     draw_ms: f64,
+    /// The part of `draw_ms` spent building (decimating) the figures' data.
+    build_ms: f64,
     frames: &'a [Option<Frame>],
 }
 
@@ -314,35 +320,53 @@ impl Dashboard {
     /// good run and plots stay.
     pub fn update(&mut self, params: JsValue, scale: f64) -> Result<JsValue, JsValue> {
         let p = params_from(params)?;
+        // `simulate`, with its three phases timed.
         let t0 = now_ms();
-        let run = simulate(&p)?;
+        let samples = generate(&p)?;
+        let tg = now_ms();
+        let output = run_filter(&p, &samples)?;
+        let tf = now_ms();
+        let metrics = metrics(&p, &samples, &output);
+        let run = Run {
+            params: p,
+            samples,
+            output,
+            metrics,
+        };
         let t1 = now_ms();
         self.run = Some(run);
-        self.redraw_all(scale)?;
+        let build_ms = self.redraw_all(scale)?;
         let t2 = now_ms();
         let run = self.run.as_ref().ok_or_else(|| js_err("no run"))?;
         to_js(&UpdateSummary {
             metrics: &run.metrics,
             params: &run.params,
             simulate_ms: t1 - t0,
+            phases_ms: [tg - t0, tf - tg, t1 - tf],
             draw_ms: t2 - t1,
+            build_ms,
             frames: &self.frames,
         })
     }
 
     /// Redraws the last run (after a resize). Does nothing before the first run.
     pub fn redraw(&mut self, scale: f64) -> Result<(), JsValue> {
-        self.redraw_all(scale)
+        self.redraw_all(scale).map(|_| ())
     }
 
-    fn redraw_all(&mut self, scale: f64) -> Result<(), JsValue> {
-        let Some(run) = &self.run else { return Ok(()) };
+    /// Redraws every figure; returns the milliseconds spent building the figures' data (the
+    /// rest of the time is the drawing).
+    fn redraw_all(&mut self, scale: f64) -> Result<f64, JsValue> {
+        let Some(run) = &self.run else { return Ok(0.0) };
+        let mut build_ms = 0.0;
         for (i, kind) in SIMULATION_FIGURES.iter().enumerate() {
             let id = &self.canvases[i];
+            let t0 = now_ms();
             let fig = figures::build(*kind, run, canvas_width(id));
+            build_ms += now_ms() - t0;
             self.frames[i] = Some(draw_on(id, &fig, scale)?);
         }
-        Ok(())
+        Ok(build_ms)
     }
 
     /// Tooltip data for figure `index` at canvas pixel column `px`: `{t, rows: [[label, value,
