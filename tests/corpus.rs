@@ -165,3 +165,137 @@ fn the_cli_answers_every_malformed_input_in_one_line() {
         }
     }
 }
+
+fn corpus_file(name: &str) -> Vec<u8> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/corpus/bad");
+    std::fs::read(dir.join(name)).unwrap()
+}
+
+fn read_one(name: &str, bytes: &[u8]) -> altfuse::Result<altfuse::logs::FlightLog> {
+    read_logs(&[InputFile { name, bytes }], &ColumnMap::default())
+}
+
+/// The rows `make_corpus.py` writes: GPS altitude 250 + 0.1·k m and pressure 99 000 − 1.2·k Pa
+/// at t = 0.1·k s.
+fn assert_good_rows(log: &altfuse::logs::FlightLog, n: usize) {
+    assert_eq!(log.gps.len(), 1);
+    let gps = &log.gps[0].samples;
+    assert_eq!(gps.len(), n);
+    for (k, s) in gps.iter().enumerate() {
+        let k = k as f64;
+        assert!((s.t - 0.1 * k).abs() < 1e-9, "t = {}", s.t);
+        assert!((s.alt - (250.0 + 0.1 * k)).abs() < 1e-9, "alt = {}", s.alt);
+    }
+    let baro = &log.baro[0].samples;
+    assert_eq!(baro.len(), n);
+    for (k, s) in baro.iter().enumerate() {
+        let p = s.pressure_pa.unwrap();
+        assert!((p - (99_000.0 - 1.2 * k as f64)).abs() < 1e-6, "p = {p}");
+    }
+}
+
+#[test]
+fn utf16_files_with_a_byte_order_mark_are_decoded_and_read() {
+    for (name, endian) in [
+        ("07_utf16.csv", "little-endian"),
+        ("33_utf16_be.csv", "big-endian"),
+    ] {
+        let bytes = corpus_file(name);
+        let log = read_one(name, &bytes).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_good_rows(&log, 60);
+        let note =
+            format!("the file is UTF-16 text ({endian}, with a byte-order mark), decoded to UTF-8");
+        assert!(
+            log.files[0].notes.contains(&note),
+            "{name}: {:?}",
+            log.files[0].notes
+        );
+        assert!(matches!(
+            run(&PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/corpus/bad")
+                .join(name)),
+            Outcome::Fused { .. }
+        ));
+    }
+    // A UTF-8 byte-order mark is skipped (and said).
+    let log = read_one("06_utf8_bom.csv", &corpus_file("06_utf8_bom.csv")).unwrap();
+    assert_good_rows(&log, 60);
+    assert!(log.files[0]
+        .notes
+        .iter()
+        .any(|n| n == "UTF-8 byte-order mark skipped"));
+    // Broken UTF-16: an odd byte count, an unpaired surrogate; each names the file and line.
+    let mut odd = corpus_file("07_utf16.csv");
+    odd.push(b'1');
+    let e = read_one("odd.csv", &odd).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "odd.csv, line 62: UTF-16 little-endian text cut in the middle of a character (an odd number of bytes)"
+    );
+    let mut text: Vec<u16> = "t,gps_alt\n0,1\n".encode_utf16().collect();
+    text.insert(12, 0xD800);
+    let mut bytes = vec![0xFE, 0xFF];
+    bytes.extend(text.iter().flat_map(|u| u.to_be_bytes()));
+    let e = read_one("s.csv", &bytes).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "s.csv, line 2: not valid UTF-16 big-endian text: an unpaired surrogate 0xD800"
+    );
+}
+
+#[test]
+fn duplicated_column_names_warn_and_the_first_is_used() {
+    let name = "13_duplicated_columns.csv";
+    let log = read_one(name, &corpus_file(name)).unwrap();
+    // gps_alt is 250 + k in column 2 and 251 + k in column 3: one GPS stream, from column 2.
+    assert_eq!(log.gps.len(), 1);
+    let gps = &log.gps[0].samples;
+    assert_eq!(gps.len(), 60);
+    for (k, s) in gps.iter().enumerate() {
+        assert_eq!(s.alt, 250.0 + k as f64);
+    }
+    let w = "13_duplicated_columns.csv: columns 2 and 3 of the header are both named `gps_alt`: column 2 (the first) is used, column 3 ignored";
+    assert!(log.warnings.iter().any(|x| x == w), "{:?}", log.warnings);
+    // Three columns with one name, in a PX4 topic: the first is used there too.
+    let text = "timestamp,baro_alt_meter,baro_pressure_pa,baro_alt_meter,baro_temp_celcius,baro_alt_meter\n1000000,10,99000,20,30,30\n1100000,11,99001,21,30,31\n";
+    let log = read_one("x_vehicle_air_data_0.csv", text.as_bytes()).unwrap();
+    assert_eq!(log.baro[0].samples[1].alt_m, Some(11.0));
+    assert_eq!(
+        log.files[0].warnings,
+        ["columns 2, 4 and 6 of the header are all named `baro_alt_meter`: column 2 (the first) is used, columns 4 and 6 ignored"]
+    );
+}
+
+#[test]
+fn decimal_commas_are_read_as_points_or_refused_where_ambiguous() {
+    let name = "09_decimal_commas.csv";
+    let log = read_one(name, &corpus_file(name)).unwrap();
+    assert_good_rows(&log, 60);
+    let accel = &log.accel[0].samples;
+    assert!((accel[1].body[2] - -9.79).abs() < 1e-12, "{:?}", accel[1]);
+    assert!(log.files[0]
+        .notes
+        .iter()
+        .any(|n| n == "decimal commas read as points (`;`-separated, numbers written like `1,5`)"));
+    // Signs, exponents, quotes and spaces.
+    let text = "time;gps_alt;baro_pressure_pa\n0;\"-1,5\";1,01325E5\n0,5; +2,25 ;101000\n";
+    let log = read_one("e.csv", text.as_bytes()).unwrap();
+    let alt: Vec<f64> = log.gps[0].samples.iter().map(|s| s.alt).collect();
+    assert_eq!(alt, [-1.5, 2.25]);
+    assert_eq!(log.baro[0].samples[0].pressure_pa, Some(101_325.0));
+    // One number with a point among decimal commas: refused at that cell.
+    let name = "34_decimal_commas_one_point.csv";
+    let e = read_one(name, &corpus_file(name)).unwrap_err().to_string();
+    assert_eq!(
+        e,
+        "34_decimal_commas_one_point.csv, line 42, column `gps_alt`: `254.000` has a decimal point, but this `;`-separated table writes numbers with a decimal comma (e.g. `1,5`): is the point a thousands separator? Export the file with one convention"
+    );
+    // Decimal commas in a comma-separated file or in a minority: not a number, with a hint.
+    let e = read_one("m.csv", b"time;gps_alt\n0.5;1.5\n1.5;2.5\n2,5;3,5\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.starts_with("m.csv, line 4, column `time`: not a number (a decimal comma?"),
+        "{e}"
+    );
+}

@@ -188,7 +188,11 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Vec<Raw>> {
     let roles: Vec<(Option<Role>, Option<Unit>, bool)> = table
         .headers
         .iter()
-        .map(|h| match ctx.map.get(h) {
+        .enumerate()
+        .map(|(i, h)| match ctx.map.get(h) {
+            // A second column with the name of an earlier one: the first is used (the table
+            // warns about it).
+            _ if table.find(h) != Some(i) => (Some(Role::Ignore), None, false),
             Some(e) => (Some(e.role), e.unit, true),
             None => (guess_role(h), None, false),
         })

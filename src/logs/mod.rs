@@ -202,9 +202,12 @@ pub struct FileReport {
     pub streams: Vec<String>,
     /// Rows dropped, per stream and reason.
     pub dropped: Vec<Dropped>,
-    /// Everything else worth saying (units detected by magnitude, columns ignored, why the file
-    /// was skipped).
+    /// Everything else worth saying (units detected by magnitude, columns ignored, the text
+    /// encoding when it was not plain UTF-8, why the file was skipped).
     pub notes: Vec<String>,
+    /// Problems in the file that were worked around (two columns with one name); each is also
+    /// in [`FlightLog::warnings`], after the file name.
+    pub warnings: Vec<String>,
 }
 
 impl FileReport {
@@ -219,6 +222,7 @@ impl FileReport {
             streams: Vec::new(),
             dropped: Vec::new(),
             notes: Vec::new(),
+            warnings: Vec::new(),
         }
     }
 }
@@ -1119,7 +1123,7 @@ fn skip_reason(file: &InputFile) -> Option<(LogFormat, String)> {
             LogFormat::NotALog,
             format!("skipped: `.{ext}` is documentation or settings, not a log table"),
         ));
-    } else if table::looks_binary(b) {
+    } else if table::looks_binary(b) && table::utf16_bom(b).is_none() {
         BinaryKind::Other
     } else {
         return None;
@@ -1160,6 +1164,31 @@ fn read_file(file: &InputFile, map: &ColumnMap) -> Result<(FileReport, Vec<Raw>)
     };
     if table.had_bom {
         ctx.note("UTF-8 byte-order mark skipped");
+    }
+    if let Some(endian) = table.utf16 {
+        ctx.note(format!(
+            "the file is UTF-16 text ({endian}, with a byte-order mark), decoded to UTF-8"
+        ));
+    }
+    if table.decimal_comma {
+        ctx.note("decimal commas read as points (`;`-separated, numbers written like `1,5`)");
+    }
+    for (column, idx) in &table.duplicates {
+        let numbers: Vec<String> = idx.iter().map(|i| (i + 1).to_string()).collect();
+        let and = |v: &[String]| match v {
+            [] => String::new(),
+            [one] => one.clone(),
+            [init @ .., last] => format!("{} and {last}", init.join(", ")),
+        };
+        let rest = numbers.get(1..).unwrap_or_default();
+        ctx.report.warnings.push(format!(
+            "columns {} of the header are {} named `{column}`: column {} (the first) is used, column{} {} ignored",
+            and(&numbers),
+            if numbers.len() > 2 { "all" } else { "both" },
+            numbers[0],
+            if rest.len() > 1 { "s" } else { "" },
+            and(rest)
+        ));
     }
     let raws = match (format, topic) {
         (LogFormat::MavlinkCsv, _) => mavlink::read(&mut ctx)?,
@@ -1255,10 +1284,11 @@ pub fn read_logs(files: &[InputFile], map: &ColumnMap) -> Result<FlightLog> {
             ),
         ));
     }
-    let mut warnings: Vec<String> = errors
+    let mut warnings: Vec<String> = reports
         .iter()
-        .map(|e| format!("file left out: {e}"))
+        .flat_map(|r| r.warnings.iter().map(move |w| format!("{}: {w}", r.name)))
         .collect();
+    warnings.extend(errors.iter().map(|e| format!("file left out: {e}")));
     let mut notes = Vec::new();
     let clock = choose_clock(&raws, files, &mut notes, &mut warnings);
     combine(files, raws, clock, reports, warnings, notes)

@@ -1,9 +1,19 @@
 //! CSV bytes → numeric columns, with errors that name the file, line and column.
 //!
-//! [`Table::open`] reads only the header: it strips a UTF-8 byte-order mark, refuses binary data,
-//! and picks the separator (`,`, `;` or tab, whichever the header line has most of). Cells are
-//! trimmed, so `a, b` (a space after each comma, as ground-station exports write) reads like `a,b`.
-//! `\r\n` line endings and quoted cells are handled by the `csv` crate.
+//! [`Table::open`] reads only the header: it strips a UTF-8 byte-order mark, decodes UTF-16 text
+//! (little- or big-endian, recognised by its byte-order mark, as Excel's "Unicode text" and some
+//! Windows tools write it) to UTF-8, refuses binary data, and picks the separator (`,`, `;` or
+//! tab, whichever the header line has most of). Cells are trimmed, so `a, b` (a space after each
+//! comma, as ground-station exports write) reads like `a,b`. `\r\n` line endings and quoted cells
+//! are handled by the `csv` crate.
+//!
+//! Two header names that are the same are recorded in [`Table::duplicates`]; every look-up by
+//! name finds the first of them. A `;`-separated table whose numbers are written with a decimal
+//! comma (`1,5`: one comma and no point, as European spreadsheet exports write them) is detected
+//! from its first rows (cells like `1,5` outnumber cells like `1.5`; [`Table::decimal_comma`])
+//! and read with the comma as the decimal point;
+//! in such a table a number with a point (`1.234`, a thousands separator or a decimal point?) is
+//! ambiguous and an error naming its line and column.
 //!
 //! [`Table::read`] then parses **only the columns a reader asks for**, straight from the byte
 //! records (no `String` per cell), into `f64` columns in which a missing value is NaN. NaN never
@@ -14,6 +24,7 @@
 //! counted.
 
 use crate::error::{Error, Result};
+use std::borrow::Cow;
 
 /// How to parse the cells of one requested column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -35,14 +46,21 @@ pub(crate) enum CellKind {
 pub(crate) struct Table<'a> {
     /// The file name, for messages.
     pub name: &'a str,
-    /// The bytes after the byte-order mark.
-    body: &'a [u8],
+    /// The text from the header line on, as UTF-8 (decoded when the file was UTF-16).
+    body: Cow<'a, [u8]>,
     /// Column names, trimmed; an empty name is replaced by `column_<n>` (1-based).
     pub headers: Vec<String>,
+    /// Names given to more than one column: the name and every 0-based index that has it, in
+    /// order (the first is the one look-ups find).
+    pub duplicates: Vec<(String, Vec<usize>)>,
     /// The field separator.
     pub delimiter: u8,
     /// Whether the file started with a UTF-8 byte-order mark.
     pub had_bom: bool,
+    /// The byte order of a UTF-16 file (decoded to UTF-8), `None` for UTF-8 text.
+    pub utf16: Option<Endian>,
+    /// Whether numbers are written with a decimal comma (`1,5`) in this `;`-separated table.
+    pub decimal_comma: bool,
     /// Line number of the header (1 unless blank lines precede it).
     header_line: u64,
 }
@@ -86,13 +104,146 @@ pub(crate) fn looks_binary(bytes: &[u8]) -> bool {
 
 const BOM: &[u8] = b"\xEF\xBB\xBF";
 
+/// The byte order of UTF-16 text.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Endian {
+    /// Little-endian (byte-order mark `FF FE`): what Windows and Python's `utf-16` write.
+    Little,
+    /// Big-endian (byte-order mark `FE FF`).
+    Big,
+}
+
+impl std::fmt::Display for Endian {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Endian::Little => "little-endian",
+            Endian::Big => "big-endian",
+        })
+    }
+}
+
+/// The byte order of a UTF-16 file, from its byte-order mark; `None` when it has none.
+pub(crate) fn utf16_bom(bytes: &[u8]) -> Option<Endian> {
+    match bytes {
+        [0xFF, 0xFE, ..] => Some(Endian::Little),
+        [0xFE, 0xFF, ..] => Some(Endian::Big),
+        _ => None,
+    }
+}
+
+/// Decodes UTF-16 text after its byte-order mark into UTF-8. An odd byte count or an unpaired
+/// surrogate is an error naming the 1-based line.
+fn decode_utf16(name: &str, bytes: &[u8], endian: Endian) -> Result<String> {
+    let body = &bytes[2..];
+    let units = body.chunks_exact(2).map(|c| match endian {
+        Endian::Little => u16::from_le_bytes([c[0], c[1]]),
+        Endian::Big => u16::from_be_bytes([c[0], c[1]]),
+    });
+    let mut out = String::with_capacity(body.len() / 2);
+    for c in char::decode_utf16(units) {
+        match c {
+            Ok(c) => out.push(c),
+            Err(e) => {
+                let line = 1 + out.matches('\n').count() as u64;
+                return Err(Error::input(
+                    name,
+                    Some(line),
+                    None,
+                    format!(
+                        "not valid UTF-16 {endian} text: an unpaired surrogate 0x{:04X}",
+                        e.unpaired_surrogate()
+                    ),
+                ));
+            }
+        }
+    }
+    if body.len() % 2 == 1 {
+        let line = 1 + out.matches('\n').count() as u64;
+        return Err(Error::input(
+            name,
+            Some(line),
+            None,
+            format!(
+                "UTF-16 {endian} text cut in the middle of a character (an odd number of bytes)"
+            ),
+        ));
+    }
+    Ok(out)
+}
+
+/// Whether a cell is a number written with a decimal comma: optional sign, digits, one comma,
+/// digits, an optional exponent, and no point.
+fn is_decimal_comma_number(cell: &[u8]) -> bool {
+    let cell = cell.trim_ascii();
+    let cell = cell.strip_prefix(b"\"").unwrap_or(cell);
+    let cell = cell.strip_suffix(b"\"").unwrap_or(cell).trim_ascii();
+    let cell = cell
+        .strip_prefix(b"-")
+        .or_else(|| cell.strip_prefix(b"+"))
+        .unwrap_or(cell);
+    let mantissa = match cell.iter().position(|&b| b == b'e' || b == b'E') {
+        Some(i) => {
+            let exp = &cell[i + 1..];
+            let exp = exp
+                .strip_prefix(b"-")
+                .or_else(|| exp.strip_prefix(b"+"))
+                .unwrap_or(exp);
+            if exp.is_empty() || !exp.iter().all(u8::is_ascii_digit) {
+                return false;
+            }
+            &cell[..i]
+        }
+        None => cell,
+    };
+    match mantissa.iter().position(|&b| b == b',') {
+        Some(i) => {
+            let (int, frac) = (&mantissa[..i], &mantissa[i + 1..]);
+            !int.is_empty()
+                && !frac.is_empty()
+                && int.iter().all(u8::is_ascii_digit)
+                && frac.iter().all(u8::is_ascii_digit)
+        }
+        None => false,
+    }
+}
+
+/// Whether a cell is a number written with a decimal point (`1.5`, `-.5e3`).
+fn is_point_number(cell: &[u8]) -> bool {
+    cell.contains(&b'.') && parse_number(cell.trim_ascii()).is_some_and(f64::is_finite)
+}
+
+/// Whether the first rows of a `;`-separated body (after its header line) write numbers with a
+/// decimal comma: more cells like `1,5` than cells like `1.5` in the first 64 KiB (the cells
+/// with a point are then errors that name their line and column).
+fn detect_decimal_comma(body: &[u8], delimiter: u8) -> bool {
+    if delimiter != b';' {
+        return false;
+    }
+    let head = &body[..body.len().min(65_536)];
+    let (mut comma, mut point) = (0usize, 0usize);
+    for line in head.split(|&b| b == b'\n').skip(1) {
+        for cell in line.split(|&b| b == delimiter) {
+            comma += usize::from(is_decimal_comma_number(cell));
+            point += usize::from(is_point_number(cell));
+        }
+    }
+    comma > point
+}
+
 impl<'a> Table<'a> {
     /// Reads the header of a CSV file.
     ///
-    /// Errors: an empty file, binary data, a header that is not UTF-8 text.
+    /// Errors: an empty file, binary data, a header that is not UTF-8 text, UTF-16 text that is
+    /// not valid.
     pub fn open(name: &'a str, bytes: &'a [u8]) -> Result<Table<'a>> {
-        let had_bom = bytes.starts_with(BOM);
-        let body = if had_bom { &bytes[BOM.len()..] } else { bytes };
+        let utf16 = utf16_bom(bytes);
+        let decoded: Cow<'a, [u8]> = match utf16 {
+            Some(endian) => Cow::Owned(decode_utf16(name, bytes, endian)?.into_bytes()),
+            None => Cow::Borrowed(bytes),
+        };
+        let had_bom = utf16.is_none() && bytes.starts_with(BOM);
+        let skip = if had_bom { BOM.len() } else { 0 };
+        let body: &[u8] = &decoded[skip..];
         if body.iter().all(u8::is_ascii_whitespace) {
             return Err(Error::input(name, None, None, "the file is empty"));
         }
@@ -110,6 +261,7 @@ impl<'a> Table<'a> {
             .position(|b| !b.is_ascii_whitespace())
             .unwrap_or(0);
         let header_line = 1 + body[..start].iter().filter(|&&b| b == b'\n').count() as u64;
+        let begin = skip + start;
         let body = &body[start..];
         let first_line = body.split(|&b| b == b'\n').next().unwrap_or(body);
         let delimiter = detect_delimiter(first_line);
@@ -123,7 +275,8 @@ impl<'a> Table<'a> {
         }
         let mut rdr = reader(body, delimiter);
         let header = rdr.byte_headers().map_err(|e| csv_error(name, &e))?.clone();
-        let headers = header
+        let decimal_comma = detect_decimal_comma(body, delimiter);
+        let headers: Vec<String> = header
             .iter()
             .enumerate()
             .map(|(i, h)| {
@@ -135,12 +288,34 @@ impl<'a> Table<'a> {
                 }
             })
             .collect();
+        let mut duplicates: Vec<(String, Vec<usize>)> = Vec::new();
+        for (i, h) in headers.iter().enumerate() {
+            if headers[..i].contains(h) {
+                match duplicates.iter_mut().find(|(d, _)| d == h) {
+                    Some((_, idx)) => idx.push(i),
+                    None => {
+                        let first = headers.iter().position(|x| x == h).unwrap_or(i);
+                        duplicates.push((h.clone(), vec![first, i]));
+                    }
+                }
+            }
+        }
+        let body = match decoded {
+            Cow::Borrowed(b) => Cow::Borrowed(&b[begin..]),
+            Cow::Owned(mut v) => {
+                v.drain(..begin);
+                Cow::Owned(v)
+            }
+        };
         Ok(Table {
             name,
             body,
             headers,
+            duplicates,
             delimiter,
             had_bom,
+            utf16,
+            decimal_comma,
             header_line,
         })
     }
@@ -165,7 +340,8 @@ impl<'a> Table<'a> {
             non_finite: vec![0; specs.len()],
             ..Columns::default()
         };
-        let mut rdr = reader(self.body, self.delimiter);
+        let body: &[u8] = &self.body;
+        let mut rdr = reader(body, self.delimiter);
         let mut rec = csv::ByteRecord::new();
         // Line numbers from byte offsets: the csv crate's own line count is off by one after
         // `\r\n` endings and blank lines.
@@ -179,12 +355,12 @@ impl<'a> Table<'a> {
             let mut at = rec
                 .position()
                 .map_or(scan, |p| usize::try_from(p.byte()).unwrap_or(scan))
-                .min(self.body.len());
-            while at < self.body.len() && matches!(self.body[at], b'\r' | b'\n') {
+                .min(body.len());
+            while at < body.len() && matches!(body[at], b'\r' | b'\n') {
                 at += 1;
             }
             if at > scan {
-                line += self.body[scan..at].iter().filter(|&&b| b == b'\n').count() as u64;
+                line += body[scan..at].iter().filter(|&&b| b == b'\n').count() as u64;
                 scan = at;
             }
             let line = line + 1;
@@ -219,6 +395,30 @@ impl<'a> Table<'a> {
     }
 
     fn parse_cell(&self, cell: &[u8], kind: CellKind, line: u64, idx: usize) -> Result<f64> {
+        let mut point = [0u8; 64];
+        let cell = if self.decimal_comma && matches!(kind, CellKind::Number | CellKind::Lenient) {
+            if kind == CellKind::Number && is_point_number(cell) {
+                return Err(Error::input(
+                    self.name,
+                    Some(line),
+                    Some(&self.headers[idx]),
+                    format!(
+                        "`{}` has a decimal point, but this `;`-separated table writes numbers with a decimal comma (e.g. `1,5`): is the point a thousands separator? Export the file with one convention",
+                        String::from_utf8_lossy(cell)
+                    ),
+                ));
+            }
+            match cell.iter().position(|&b| b == b',') {
+                Some(i) if cell.len() <= point.len() && is_decimal_comma_number(cell) => {
+                    point[..cell.len()].copy_from_slice(cell);
+                    point[i] = b'.';
+                    &point[..cell.len()]
+                }
+                _ => cell,
+            }
+        } else {
+            cell
+        };
         let parsed = match kind {
             CellKind::Number => parse_number(cell),
             CellKind::ClockTime => parse_clock_time(cell),
@@ -231,6 +431,9 @@ impl<'a> Table<'a> {
                 text = text.chars().take(40).collect::<String>() + "…";
             }
             let expected = match kind {
+                CellKind::Number if is_decimal_comma_number(cell) => {
+                    "not a number (a decimal comma? only a `;`-separated table whose numbers mostly have one is read with decimal commas)"
+                }
                 CellKind::Number => "not a number",
                 CellKind::ClockTime => "not a clock time H:MM:SS",
                 CellKind::Date | CellKind::Lenient => "not a date M/D/YYYY or YYYY-MM-DD",
