@@ -236,6 +236,8 @@ fn malformed_corpus_through_the_wasm_log_session() {
         "30_readme_given.md",
         "31_ragged_rows.csv",
         "32_all_empty_cells.csv",
+        "33_utf16_be.csv",
+        "34_decimal_commas_one_point.csv",
     ];
     make_canvases();
     let doc = web_sys::window().unwrap().document().unwrap();
@@ -274,7 +276,7 @@ fn malformed_corpus_through_the_wasm_log_session() {
             }
         }
     }
-    assert_eq!(fused + refused, 32);
+    assert_eq!(fused + refused, 34);
     assert!(
         fused >= 10 && refused >= 10,
         "fused {fused}, refused {refused}"
