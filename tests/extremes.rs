@@ -111,3 +111,75 @@ fn ten_second_steps_and_one_millisecond_steps_run() {
             .all(|f| f.x.iter().all(|v| v.is_finite())));
     }
 }
+
+/// Issue 6: "Long runs (24 h at 100 Hz) keep P symmetric positive definite and the error
+/// bounded". `simulate` refuses such a run (it keeps every sample, see above); the filter
+/// itself streams, so here the paper's flight (its sinusoid, sensors and filter preset,
+/// including the 1500 m initial error) is generated and filtered one sample at a time for
+/// 8 640 000 samples, with `t = k·dt` so the step sizes carry the rounding of times up to
+/// 86 400 s. Every 1000 samples and at the end P must be exactly symmetric with a Cholesky
+/// factor, and after the first minute |ĥ − h| must stay under 6 σ_h and under 10 m.
+#[test]
+fn a_day_at_100_hz_streamed_keeps_p_positive_definite_and_the_error_bounded() {
+    use altfuse::model::{AltitudeFilter, Measurement, SensorKind};
+    use altfuse::sensors::{Accelerometer, Barometer, Gps, Noise};
+    let p = Params::default();
+    let (dt, n) = (0.01, 8_640_000_u64);
+    let s = &p.scenario;
+    let se = &p.sensors;
+    let mut gps = [
+        Gps::new(se.gps_var[0], Noise::new(7, 0)),
+        Gps::new(se.gps_var[1], Noise::new(7, 1)),
+    ];
+    let bias = p.sensor_bias().unwrap();
+    let mut baro = Barometer::new(se.baro_var, 0.0, bias, Noise::new(7, 2), Noise::new(7, 3));
+    let mut accel = Accelerometer::new(se.accel_var, Noise::new(7, 4));
+    let (x0, p0) = p.initial();
+    let mut filter = AltitudeFilter::new(p.process_model().unwrap(), x0, p0, 0.0, None).unwrap();
+    let f = &p.filter;
+    let (mut max_err, mut max_ratio) = (0.0_f64, 0.0_f64);
+    let started = std::time::Instant::now();
+    for k in 0..n {
+        let t = k as f64 * dt;
+        let sn = (s.omega * t).sin();
+        let h = s.base_altitude + s.amplitude * sn;
+        let a = -s.amplitude * s.omega * s.omega * sn;
+        if k > 0 {
+            baro.step(dt);
+        }
+        filter.advance(t).unwrap();
+        let z = [
+            (SensorKind::Gps, gps[0].read(h), f.gps_var[0]),
+            (SensorKind::Gps, gps[1].read(h), f.gps_var[1]),
+            (SensorKind::Baro, baro.read(h), f.baro_var),
+            (SensorKind::Accel, accel.read(a), f.accel_var),
+        ];
+        for (kind, z, r) in z {
+            filter.fuse(&Measurement { kind, z, r }).unwrap();
+        }
+        let est = filter.estimate();
+        if t >= 60.0 {
+            let e = (est.x[0] - h).abs();
+            max_err = max_err.max(e);
+            max_ratio = max_ratio.max(e / est.p[(0, 0)].sqrt());
+        }
+        if k % 1000 == 0 || k == n - 1 {
+            assert_eq!(est.p, est.p.transpose(), "P not symmetric at t = {t}");
+            assert!(
+                nalgebra::Cholesky::new(est.p).is_some(),
+                "P not positive definite at t = {t}: {}",
+                est.p
+            );
+        }
+    }
+    let sigma_h = filter.estimate().p[(0, 0)].sqrt();
+    println!(
+        "24 h at 100 Hz: max |error| {max_err:.2} m, max |error|/σ_h {max_ratio:.2}, final σ_h {sigma_h:.3} m, {:.1} s",
+        started.elapsed().as_secs_f64()
+    );
+    assert!(
+        max_ratio < 6.0 && max_err < 10.0,
+        "{max_err} m, {max_ratio} σ"
+    );
+    assert!(sigma_h > 0.1 && sigma_h < 10.0, "σ_h = {sigma_h}");
+}
