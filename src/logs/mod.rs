@@ -26,9 +26,10 @@
 //! * Altitudes in m, up positive; each stream says what its zero is ([`AltFrame`]).
 //! * Pressure in Pa, temperature in °C, angles in rad, accelerations in m/s² as **specific force
 //!   in body FRD axes** (about −9.8 m/s² on z at rest).
-//! * No NaN or infinity ever appears in a sample: rows with an empty or non-finite required cell
-//!   are dropped and counted, exact duplicate rows are dropped and counted, and a row whose time
-//!   does not advance is dropped and reported with its line number.
+//! * No NaN or infinity ever appears in a sample: rows with an empty or non-finite required cell,
+//!   or one beyond ±1e9 in SI units (a corrupt number), are dropped and counted (such an optional
+//!   cell, a temperature or an accuracy, is left out); exact duplicate rows are dropped and
+//!   counted, and a row whose time does not advance is dropped and reported with its line number.
 
 mod ardupilot;
 mod generic;
@@ -1337,6 +1338,10 @@ fn choose_clock(
 /// A row kept by [`finalize`]: time and up to three values.
 type Row = (f64, [f64; 3]);
 
+/// Largest magnitude a sample value may have, in SI units (m, Pa, m/s², rad, °C): far beyond
+/// anything a UAV measures, and small enough that squares and sums stay finite.
+const MAX_ABS_VALUE: f64 = 1e9;
+
 /// Applies the chosen clock to a raw stream: drops rows without time or required values, exact
 /// duplicates and rows whose time does not advance; returns the kept rows and the drop report.
 fn finalize(raw: &Raw, axis: &TimeAxis) -> (Vec<Row>, Vec<Dropped>) {
@@ -1371,7 +1376,15 @@ fn finalize(raw: &Raw, axis: &TimeAxis) -> (Vec<Row>, Vec<Dropped>) {
             drop(reason, line, None);
             continue;
         }
-        let v = [get(0, i), get(1, i), get(2, i)];
+        // A value beyond any physical magnitude is as unusable as a non-finite one: its square
+        // (an innovation, a mean) would overflow to infinity downstream.
+        let v = [get(0, i), get(1, i), get(2, i)].map(|x| {
+            if x.abs() <= MAX_ABS_VALUE {
+                x
+            } else {
+                f64::NAN
+            }
+        });
         let missing = match raw.kind {
             Kind::Gps | Kind::GpsVacc | Kind::Reference => v[0].is_nan(),
             Kind::Baro => v[0].is_nan() && v[1].is_nan(),
@@ -1381,7 +1394,11 @@ fn finalize(raw: &Raw, axis: &TimeAxis) -> (Vec<Row>, Vec<Dropped>) {
             Kind::Attitude => v[0].is_nan() || v[1].is_nan(),
         };
         if missing {
-            drop("a required value is empty or not finite", line, None);
+            drop(
+                "a required value is empty, not finite or beyond ±1e9 (SI units)",
+                line,
+                None,
+            );
             continue;
         }
         if let Some(&(lt, lv)) = out.last() {
@@ -1739,8 +1756,27 @@ mod tests {
             "{reasons:?}"
         );
         assert!(
-            reasons.iter().any(|r| r.contains("empty or not finite")),
+            reasons.iter().any(|r| r.contains("empty, not finite")),
             "{reasons:?}"
+        );
+    }
+
+    #[test]
+    fn absurdly_large_values_are_dropped_like_non_finite_ones() {
+        // Found by the fuzzer: a finite 1e308 m altitude gave an infinite NIS (y²/s) downstream.
+        let csv = format!(
+            "{BARO_HEAD}1.0,1000000,0.5,101000,30\n1.1,1100000,1e308,1e300,30\n\
+             1.2,1200000,0.7,100998,1e12\n"
+        );
+        let log = one("x_BARO.csv", csv.as_bytes()).unwrap();
+        let s = &log.baro[0].samples;
+        assert_eq!(s.len(), 2);
+        assert_eq!((s[1].alt_m, s[1].temp_c), (Some(0.7), None));
+        let d = &log.files[0].dropped;
+        assert!(
+            d.iter()
+                .any(|d| d.reason.contains("±1e9") && d.lines == [3]),
+            "{d:?}"
         );
     }
 
