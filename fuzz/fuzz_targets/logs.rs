@@ -1,0 +1,13 @@
+//! The log readers (with an optional column map, one or two files named from a fixed list
+//! covering every format) and the fusion of whatever they read. The input layout and the
+//! properties are in `tests/common/fuzz_checks.rs`, shared with `tests/fuzz_regressions.rs`.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+#[path = "../../tests/common/fuzz_checks.rs"]
+mod checks;
+
+fuzz_target!(|data: &[u8]| {
+    let _ = checks::check_logs_input(data);
+});

@@ -1,0 +1,13 @@
+//! The parameter JSON parser, `validate`, the JSON round trip, and the simulation of every valid
+//! parameter set of at most `MAX_SIM_SAMPLES` samples. The properties are in
+//! `tests/common/fuzz_checks.rs`, shared with `tests/fuzz_regressions.rs`.
+#![no_main]
+
+use libfuzzer_sys::fuzz_target;
+
+#[path = "../../tests/common/fuzz_checks.rs"]
+mod checks;
+
+fuzz_target!(|data: &[u8]| {
+    let _ = checks::check_params_input(data);
+});
