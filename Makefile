@@ -10,7 +10,7 @@ export PATH := $(HOME)/.cargo/bin:$(PATH)
 # Page tests and the site build share one target dir; wasm and native builds do not collide.
 WASM_PKG := target/wasm-pkg
 
-.PHONY: serve dist test setup setup-build lint native-test wasm-test e2e-test site bench
+.PHONY: serve dist test setup setup-build lint native-test wasm-test e2e-test site bench fuzz
 
 setup:
 	scripts/setup.sh all
@@ -78,3 +78,18 @@ bench: setup site
 	cargo bench --bench filter --bench filter_step -- --warm-up-time 1 --measurement-time 3
 	SYNTH_DIR=$(CURDIR)/target/bench/synth node tests/e2e/bench_page.mjs target/bench/page.json
 	$(BENCH_VENV)/bin/python bench/report.py
+
+# Fuzzing (not part of `make test`; the inputs it found are, in fuzz/regressions/): each
+# cargo-fuzz target for FUZZ_SECONDS on nightly, seeded from the heads of the shared logs and the
+# malformed corpus (fuzz/make_seeds.py). A crash lands in fuzz/artifacts/<target>/.
+FUZZ_SECONDS ?= 600
+FUZZ_TARGETS := logs params
+fuzz:
+	rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal
+	command -v cargo-fuzz >/dev/null || cargo install cargo-fuzz
+	python3 fuzz/make_seeds.py
+	cargo +nightly fuzz build
+	for t in $(FUZZ_TARGETS); do \
+	  nice -n 10 cargo +nightly fuzz run $$t -- -max_total_time=$(FUZZ_SECONDS) \
+	    -rss_limit_mb=4096 -timeout=10 -print_final_stats=1 || exit 1; \
+	done
