@@ -412,7 +412,9 @@ impl Params {
 
     /// Number of samples of the run: t_k = k·dt for k = 0..=duration/dt.
     pub fn samples(&self) -> usize {
-        ((self.scenario.duration / self.scenario.dt) + 1e-9).floor() as usize + 1
+        // `as` saturates (a huge duration gives usize::MAX); the + 1 must too, or it overflows
+        // (wrapping to 0 in release, which would pass the sample limit).
+        (((self.scenario.duration / self.scenario.dt) + 1e-9).floor() as usize).saturating_add(1)
     }
 
     /// Checks every field; the error names the first invalid one by its JSON path.
@@ -503,6 +505,15 @@ impl Params {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_huge_duration_is_refused_not_an_overflow() {
+        // Found by the fuzzer: duration/dt beyond usize::MAX overflowed `samples() + 1`.
+        let p = Params::from_json(r#"{"scenario": {"duration": 1e60}}"#).unwrap();
+        assert_eq!(p.samples(), usize::MAX);
+        let msg = p.validate().unwrap_err().to_string();
+        assert!(msg.contains("scenario.duration"), "{msg}");
+    }
 
     #[test]
     fn defaults_are_the_papers_values() {
