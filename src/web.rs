@@ -456,17 +456,69 @@ impl Dashboard {
     }
 }
 
-/// The flight-log panel: the uploaded files, parsed once and kept here; every slider move only
-/// re-runs the fusion and redraws.
+/// The flight-log panel's data: the uploaded files, parsed once and kept here; every slider move
+/// only re-runs the fusion. It touches no DOM, so the page runs it in a Web Worker
+/// (`www/log_worker.js`) and the main thread only draws the figures it returns ([`LogView`]).
 #[wasm_bindgen]
 pub struct LogSession {
     files: Vec<(String, Vec<u8>)>,
     log: Option<crate::logs::FlightLog>,
     track: Option<crate::fusion::FusedTrack>,
     params: Params,
+    window: Option<(f64, f64)>,
+}
+
+/// The flight-log figures on the page: draws the figure data a [`LogSession`] returns and maps
+/// pixels back to times (drag to zoom, hover).
+#[wasm_bindgen]
+pub struct LogView {
     canvases: Vec<String>,
     frames: Vec<Option<Frame>>,
-    window: Option<(f64, f64)>,
+}
+
+#[wasm_bindgen]
+impl LogView {
+    /// A view drawing the three log figures (altitude, height, innovations) on these canvases.
+    #[wasm_bindgen(constructor)]
+    pub fn new(canvases: Vec<String>) -> Result<LogView, JsValue> {
+        if canvases.len() != crate::plot::log_figures::LOG_FIGURES.len() {
+            return Err(js_err("LogView needs 3 canvas ids"));
+        }
+        Ok(LogView {
+            frames: vec![None; canvases.len()],
+            canvases,
+        })
+    }
+
+    /// The canvases' widths in device pixels (the columns the figures are reduced to).
+    pub fn widths(&self) -> Vec<usize> {
+        self.canvases.iter().map(|id| canvas_width(id)).collect()
+    }
+
+    /// Draws `figures` (as returned by [`LogSession::fuse`] or [`LogSession::figures`]) at
+    /// device-pixel ratio `scale`; returns the drawing time in ms.
+    pub fn draw(&mut self, figures: JsValue, scale: f64) -> Result<f64, JsValue> {
+        let figs: Vec<Figure> = serde_wasm_bindgen::from_value(figures)
+            .map_err(|e| js_err(format!("log figures: {e}")))?;
+        if figs.len() != self.canvases.len() {
+            return Err(js_err(format!(
+                "{} log figures for {} canvases",
+                figs.len(),
+                self.canvases.len()
+            )));
+        }
+        let t0 = now_ms();
+        for (i, fig) in figs.iter().enumerate() {
+            self.frames[i] = Some(draw_on(&self.canvases[i], fig, scale)?);
+        }
+        Ok(now_ms() - t0)
+    }
+
+    /// The time under pixel column `px` of figure `index`, or null outside its plotting area.
+    #[wasm_bindgen(js_name = timeAt)]
+    pub fn time_at(&self, index: usize, px: f64) -> Option<f64> {
+        self.frames.get(index)?.as_ref()?.x_at(px)
+    }
 }
 
 #[derive(Serialize)]
@@ -519,26 +571,22 @@ struct FuseReport<'a> {
     window: (f64, f64),
     full: (f64, f64),
     fuse_ms: f64,
-    draw_ms: f64,
+    figures: &'a [Figure],
 }
 
 #[wasm_bindgen]
 impl LogSession {
-    /// A session drawing the three log figures (altitude, height, innovations) on these canvases.
+    /// An empty session.
     #[wasm_bindgen(constructor)]
-    pub fn new(canvases: Vec<String>) -> Result<LogSession, JsValue> {
-        if canvases.len() != crate::plot::log_figures::LOG_FIGURES.len() {
-            return Err(js_err("LogSession needs 3 canvas ids"));
-        }
-        Ok(LogSession {
+    #[allow(clippy::new_without_default)]
+    pub fn new() -> LogSession {
+        LogSession {
             files: Vec::new(),
             log: None,
             track: None,
             params: Params::default(),
-            frames: vec![None; canvases.len()],
-            canvases,
             window: None,
-        })
+        }
     }
 
     /// Adds one file's bytes (read in the browser; nothing is uploaded).
@@ -557,14 +605,25 @@ impl LogSession {
 
     /// Reads the added files with the column map `map` (`column=role[:unit], …`, may be empty)
     /// and returns what was recognised. On error the previously read log stays.
-    pub fn read(&mut self, map: &str) -> Result<JsValue, JsValue> {
+    ///
+    /// `progress`, when given, is called with the number of files read so far after each file.
+    pub fn read(
+        &mut self,
+        map: &str,
+        progress: Option<js_sys::Function>,
+    ) -> Result<JsValue, JsValue> {
         let map = crate::logs::ColumnMap::parse(map)?;
         let inputs: Vec<crate::logs::InputFile> = self
             .files
             .iter()
             .map(|(n, b)| crate::logs::InputFile { name: n, bytes: b })
             .collect();
-        let log = crate::logs::read_logs(&inputs, &map)?;
+        let mut report = |k: usize| {
+            if let Some(f) = &progress {
+                let _ = f.call1(&JsValue::NULL, &JsValue::from(k as f64));
+            }
+        };
+        let log = crate::logs::read_logs_with_progress(&inputs, &map, &mut report)?;
         self.track = None;
         self.window = None;
         let out = to_js(&LogReport {
@@ -615,9 +674,10 @@ impl LogSession {
         out
     }
 
-    /// Fuses the read log with `params` and redraws; returns the fusion summary. On error the
-    /// last good track and plots stay.
-    pub fn fuse(&mut self, params: JsValue, scale: f64) -> Result<JsValue, JsValue> {
+    /// Fuses the read log with `params` and returns the fusion summary with the three figures
+    /// reduced to `widths` pixel columns (for [`LogView::draw`]). On error the last good track
+    /// stays.
+    pub fn fuse(&mut self, params: JsValue, widths: Vec<usize>) -> Result<JsValue, JsValue> {
         let p = params_from(params)?;
         let log = self
             .log
@@ -628,8 +688,7 @@ impl LogSession {
         let t1 = now_ms();
         self.track = Some(track);
         self.params = p;
-        self.redraw(scale)?;
-        let t2 = now_ms();
+        let figures = self.build_figures(&widths)?;
         let track = self.track.as_ref().ok_or_else(|| js_err("no track"))?;
         let full = crate::plot::log_figures::full_range(track);
         to_js(&FuseReport {
@@ -639,46 +698,50 @@ impl LogSession {
             window: self.window.unwrap_or(full),
             full,
             fuse_ms: t1 - t0,
-            draw_ms: t2 - t1,
+            figures: &figures,
         })
     }
 
-    /// Shows the time window [t0, t1] (s); `t1 <= t0` shows the whole log.
+    /// Shows the time window [t0, t1] (s) (`t1 <= t0`: the whole log) and returns the figures
+    /// for it.
     #[wasm_bindgen(js_name = setWindow)]
-    pub fn set_window(&mut self, t0: f64, t1: f64, scale: f64) -> Result<(), JsValue> {
+    pub fn set_window(&mut self, t0: f64, t1: f64, widths: Vec<usize>) -> Result<JsValue, JsValue> {
         self.window = (t1 > t0 && t0.is_finite() && t1.is_finite()).then_some((t0, t1));
-        self.redraw(scale)
+        to_js(&self.build_figures(&widths)?)
     }
 
-    /// The time under pixel column `px` of figure `index` (for drag-to-zoom), or null.
-    #[wasm_bindgen(js_name = timeAt)]
-    pub fn time_at(&self, index: usize, px: f64) -> Option<f64> {
-        self.frames.get(index)?.as_ref()?.x_at(px)
+    /// The figures of the current track and window, reduced to `widths` pixel columns (after a
+    /// resize).
+    pub fn figures(&self, widths: Vec<usize>) -> Result<JsValue, JsValue> {
+        to_js(&self.build_figures(&widths)?)
     }
 
-    /// Redraws the current track (after a resize or a window change).
-    pub fn redraw(&mut self, scale: f64) -> Result<(), JsValue> {
+    fn build_figures(&self, widths: &[usize]) -> Result<Vec<Figure>, JsValue> {
         let (Some(log), Some(track)) = (&self.log, &self.track) else {
-            return Ok(());
+            return Err(js_err("nothing has been fused yet"));
         };
         let range = self
             .window
             .unwrap_or_else(|| crate::plot::log_figures::full_range(track));
         let gate = self.params.fusion.gate_sigma;
-        for (i, kind) in crate::plot::log_figures::LOG_FIGURES.iter().enumerate() {
-            let id = &self.canvases[i];
-            let fig =
-                crate::plot::log_figures::build(*kind, log, track, range, canvas_width(id), gate);
-            self.frames[i] = Some(draw_on(id, &fig, scale)?);
-        }
-        Ok(())
+        Ok(crate::plot::log_figures::LOG_FIGURES
+            .iter()
+            .enumerate()
+            .map(|(i, kind)| {
+                let columns = widths.get(i).copied().unwrap_or(800).clamp(1, 20_000);
+                crate::plot::log_figures::build(*kind, log, track, range, columns, gate)
+            })
+            .collect())
     }
 
-    /// Tooltip data at pixel column `px` of figure `index`, or null.
-    pub fn hover(&self, index: usize, px: f64) -> Result<JsValue, JsValue> {
-        let (Some(track), Some(t)) = (&self.track, self.time_at(index, px)) else {
+    /// Tooltip data at time `t` (s): the nearest fused epoch, or null before any fusion.
+    pub fn hover(&self, t: f64) -> Result<JsValue, JsValue> {
+        let Some(track) = &self.track else {
             return Ok(JsValue::NULL);
         };
+        if track.epochs.is_empty() || !t.is_finite() {
+            return Ok(JsValue::NULL);
+        }
         let i = crate::plot::log_figures::nearest(track, t);
         to_js(&Hover {
             t: track.epochs[i].t,

@@ -252,16 +252,22 @@ fn malformed_corpus_through_the_wasm_log_session() {
             doc.body().unwrap().append_child(&c).unwrap();
         }
     }
+    let mut view =
+        altfuse::web::LogView::new(log_ids.iter().map(|s| s.to_string()).collect()).unwrap();
     let (mut fused, mut refused) = (0, 0);
     for (name, bytes) in files {
-        let mut s =
-            altfuse::web::LogSession::new(log_ids.iter().map(|s| s.to_string()).collect()).unwrap();
+        let mut s = altfuse::web::LogSession::new();
         s.add_file(name.to_string(), bytes.to_vec());
         let result = s
-            .read("")
-            .and_then(|_| s.fuse(params_js(&Params::default()), 1.0));
+            .read("", None)
+            .and_then(|_| s.fuse(params_js(&Params::default()), view.widths()));
         match result {
-            Ok(_) => fused += 1,
+            Ok(report) => {
+                // The figures the session returns draw on the page's canvases.
+                let figures = js_sys::Reflect::get(&report, &"figures".into()).unwrap();
+                view.draw(figures, 1.0).unwrap();
+                fused += 1;
+            }
             Err(e) => {
                 let msg: String = e
                     .dyn_into::<js_sys::Error>()

@@ -1,7 +1,7 @@
 // altfuse dashboard: DOM, events and files only. Every number is computed in Rust (pkg/altfuse.js);
 // each interaction makes one call into WebAssembly, and every call sits in a try/catch that shows
 // the error next to the control that caused it, leaving the last good plots on screen.
-import init, { Dashboard, LogSession, defaultParams, normalizeParams } from './pkg/altfuse.js';
+import init, { Dashboard, LogView, defaultParams, normalizeParams } from './pkg/altfuse.js';
 
 const $ = (id) => document.getElementById(id);
 
@@ -392,10 +392,15 @@ function buildFigure(container, id, name, hoverIndex, logIndex = null) {
   const fig = el('div', { class: 'fig' }, el('div', { class: 'fig-head' }, save), canvas, guide, tip);
   container.append(fig);
   if (hoverIndex !== null || logIndex !== null) {
+    let hoverSeq = 0;
     canvas.addEventListener('mousemove', (e) => {
-      let h = null;
       const px = e.offsetX * (canvas.width / canvas.clientWidth);
-      try { h = logIndex !== null ? (logs ? logs.hover(logIndex, px) : null) : dash.hover(hoverIndex, px); } catch (err) { h = null; }
+      const seq = ++hoverSeq;
+      // The simulation answers at once; the log's answer comes from its worker.
+      if (logIndex === null) { let h = null; try { h = dash.hover(hoverIndex, px); } catch (err) { h = null; } show(h, e); return; }
+      logHover(logIndex, px).then((h) => { if (seq === hoverSeq) show(h, e); }, () => show(null, e));
+    });
+    const show = (h, e) => {
       if (!h) { tip.style.display = 'none'; guide.style.display = 'none'; return; }
       tip.replaceChildren(el('div', { text: `t = ${fmt(h.t)} s` }), ...h.rows.map(([l, v, u]) => el('div', { text: `${l}: ${fmt(v)} ${v === null ? '' : u}` })));
       tip.style.display = 'block';
@@ -406,8 +411,8 @@ function buildFigure(container, id, name, hoverIndex, logIndex = null) {
       guide.style.left = `${x}px`;
       guide.style.top = `${canvas.offsetTop}px`;
       guide.style.height = `${canvas.clientHeight}px`;
-    });
-    canvas.addEventListener('mouseleave', () => { tip.style.display = 'none'; guide.style.display = 'none'; });
+    };
+    canvas.addEventListener('mouseleave', () => { hoverSeq += 1; tip.style.display = 'none'; guide.style.display = 'none'; });
   }
   return canvas;
 }
@@ -469,10 +474,50 @@ function startMonteCarlo() {
 }
 
 // ---- flight logs -------------------------------------------------------------------------------
+// The log is read, parsed and fused in a Web Worker (log_worker.js, the same Rust core), so a big
+// log never freezes the page; this thread only draws the figures it sends back (LogView). A new
+// read runs in a new worker and replaces the loaded log only when it succeeds: cancelling it, or
+// a file that cannot be read, leaves the previous log on screen.
 let mode = 'sim';
-let logs = null;       // LogSession (the parsed log stays in Rust)
+let logView = null;    // LogView: draws the worker's figures, maps pixels to times
+let logWorker = null;  // the worker holding the loaded log
+let loading = null;    // a read in progress: {worker, cancel}
 let logLoaded = false;
 let recognised = '';   // what the reader found, kept above the fusion summary
+let logRequests = 0;   // requests to a log worker not yet answered
+let logFusing = false; // a fuse is in flight ...
+let logAgain = false;  // ... and another was asked for meanwhile (only the latest runs)
+let reqId = 0;
+let wasmModule = null;   // compiled once, shared with the workers
+let spareWorker = null;  // a ready worker for the next read
+
+// A log worker, started with the page's compiled module (it fetches nothing itself).
+function spawnWorker() {
+  const w = new Worker('./log_worker.js', { type: 'module' });
+  w.ready = ask(w, 'init', { module: wasmModule });
+  return w;
+}
+
+// One request to a worker; resolves with its value, rejects with its error message.
+function ask(worker, op, args = {}, onProgress = null) {
+  const id = ++reqId;
+  logRequests += 1;
+  return new Promise((resolve, reject) => {
+    const done = () => { worker.removeEventListener('message', onMessage); worker.removeEventListener('error', onError); logRequests -= 1; };
+    const onMessage = (e) => {
+      const m = e.data;
+      if (m.id !== id) return;
+      if (m.progress) { if (onProgress) onProgress(m.progress); return; }
+      done();
+      if (m.memory) window.altfuse.logMemoryBytes = m.memory;
+      if (m.ok) resolve(m.value); else reject(new Error(m.error));
+    };
+    const onError = (e) => { done(); e.preventDefault(); reject(new Error(e.message || 'the log reader stopped')); };
+    worker.addEventListener('message', onMessage);
+    worker.addEventListener('error', onError);
+    worker.postMessage({ id, op, ...args });
+  });
+}
 
 function setMode(m) {
   mode = m;
@@ -492,33 +537,72 @@ function logStatus(msg, isError = false) {
   st.classList.toggle('error', isError);
 }
 
+function showProgress(on, value = 0, text = '') {
+  $('log-progress-row').hidden = !on;
+  $('log-progress').value = value;
+  $('log-progress-text').textContent = text;
+}
+
+const MB = (b) => `${(b / 1048576).toFixed(b < 10485760 ? 1 : 0)} MB`;
+
 async function loadFiles(fileList) {
   const files = [...fileList];
   if (!files.length) return;
+  if (loading) loading.cancel();
+  // The read runs in the spare worker; the loaded log stays in its own until this one succeeds.
+  const worker = spareWorker || spawnWorker();
+  spareWorker = null;
+  let cancel;
+  const cancelled = new Promise((_, reject) => { cancel = () => reject(new Error('cancelled')); });
+  const me = { worker, cancel };
+  loading = me;
+  const total = files.reduce((n, f) => n + f.size, 0);
+  showProgress(true, 0, `reading ${files.length} file(s), ${MB(total)}…`);
   logStatus(`reading ${files.length} file(s)…`);
-  await new Promise((r) => setTimeout(r, 0)); // let the status paint
-  const fresh = new LogSession(['plot-log-altitude', 'plot-log-height', 'plot-log-innovations']);
+  const t0 = performance.now();
+  let parseAt = null;
+  const onProgress = (p) => {
+    if (p.phase === 'reading') showProgress(true, 0.5 * p.done / Math.max(p.total, 1), `reading ${p.file} (${MB(p.done)} of ${MB(p.total)})`);
+    else { parseAt ??= performance.now(); showProgress(true, 0.5 + 0.45 * p.done / Math.max(p.total, 1), `parsing: ${p.done} of ${p.total} file(s) read`); }
+  };
   try {
-    const t0 = performance.now();
-    let bytes = 0;
-    for (const f of files) { const b = new Uint8Array(await f.arrayBuffer()); bytes += b.length; fresh.addFile(f.name, b); }
+    const res = await Promise.race([ask(worker, 'load', { files, map: $('log-map').value.trim() }, onProgress), cancelled]);
+    showProgress(true, 0.95, 'fusing…');
+    // The new log is read: it replaces the old one, whose worker becomes the spare.
+    const old = logWorker;
+    logWorker = worker;
+    loading = null;
+    if (old) { spareWorker = old; ask(old, 'clear').catch(() => {}); }
+    showReport(res.report, true);
     const t1 = performance.now();
-    readInto(fresh);
+    const r = await fuseLog(t1);
     const t2 = performance.now();
-    const r = window.altfuse.lastLog;
-    window.altfuse.lastLoad = { bytes, readFilesMs: t1 - t0, parseFuseDrawMs: t2 - t1, fuseMs: r ? r.fuseMs : null, drawMs: r ? r.drawMs : null, wasmMemoryBytes: window.altfuse.wasmMemoryBytes() };
+    parseAt ??= t1;
+    window.altfuse.lastLoad = { bytes: res.bytes, readFilesMs: parseAt - t0, parseFuseDrawMs: t2 - parseAt, fuseMs: r ? r.fuseMs : null, drawMs: r ? r.drawMs : null, wasmMemoryBytes: window.altfuse.logMemoryBytes };
   } catch (e) {
-    fresh.free();
-    logStatus(`Could not read the log: ${e.message}`, true);
+    if (loading === me) loading = null;
+    if (worker !== logWorker) {
+      if (e.message === 'cancelled') {
+        // The worker is still busy inside the parse: stop it, and start the next spare now.
+        worker.terminate();
+        if (!spareWorker) spareWorker = spawnWorker();
+      } else if (!spareWorker) {
+        spareWorker = worker; // it failed to read, but works: it is the next spare
+        ask(worker, 'clear').catch(() => {});
+      } else {
+        worker.terminate();
+      }
+    }
+    if (e.message === 'cancelled') logStatus(`Reading cancelled; ${logLoaded ? 'the previous log stays' : 'no log is loaded'}.`);
+    else logStatus(`Could not read the log: ${e.message}`, true);
+  } finally {
+    if (!loading) showProgress(false);
   }
 }
 
-// Reads the session's files; only on success does it replace the log on screen.
-function readInto(session, rebuildMapping = true) {
-  const rep = session.read($('log-map').value.trim());
+// Shows what the reader recognised (after a new read, or a re-read with another column map).
+function showReport(rep, rebuildMapping) {
   if (rebuildMapping) buildMapping(rep);
-  if (logs && logs !== session) logs.free();
-  logs = session;
   logLoaded = true;
   $('log-report').textContent = rep.report;
   $('log-report').hidden = false;
@@ -527,7 +611,18 @@ function readInto(session, rebuildMapping = true) {
   recognised = `${rep.files.length} file(s): ${rep.gps} GPS, ${rep.baro} baro, ${rep.accel} accelerometer, ${rep.reference} autopilot estimate(s)${rep.attitude ? ', attitude' : ''}` + (rep.warnings.length ? ` · ${rep.warnings.length} warning(s), see the report` : '');
   logStatus(recognised);
   sizeCanvases();
-  runLog(performance.now());
+}
+
+// Reads the loaded files again (another column map); on error the log on screen stays.
+async function rereadLog(rebuildMapping) {
+  if (!logWorker || !logLoaded) return;
+  try {
+    const { report } = await ask(logWorker, 'read', { map: $('log-map').value.trim() });
+    showReport(report, rebuildMapping);
+    runLog(performance.now());
+  } catch (e) {
+    logStatus(`Could not read the log${rebuildMapping ? '' : ' with this mapping'}: ${e.message}`, true);
+  }
 }
 
 // The column-mapping panel: one row per column of each generic table, with a role list and a unit
@@ -574,7 +669,7 @@ function applyMapping() {
     parts.push(unit.value ? `${col}=${r}:${unit.value}` : `${col}=${r}`);
   }
   $('log-map').value = parts.join(', ');
-  if (logs) try { readInto(logs, false); } catch (e) { logStatus(`Could not read the log with this mapping: ${e.message}`, true); }
+  rereadLog(false);
 }
 
 function logParams() {
@@ -585,10 +680,20 @@ function logParams() {
   return p;
 }
 
+// Re-fuses the loaded log with the sliders' parameters and draws the result. While a fuse is in
+// flight, further requests collapse into one that runs when it returns.
 function runLog(started) {
-  if (!logs || !logLoaded) return;
+  if (!logWorker || !logLoaded) return;
+  if (logFusing) { logAgain = true; return; }
+  fuseLog(started);
+}
+
+async function fuseLog(started) {
+  logFusing = true;
   try {
-    const r = logs.fuse(logParams(), dpr());
+    const r = await ask(logWorker, 'fuse', { params: logParams(), widths: logView.widths() });
+    r.drawMs = logView.draw(r.figures, dpr());
+    delete r.figures;
     clearErrors();
     const s = r.summary;
     const sensors = r.sensors.map((x) => `${x.name}: ${x.accepted}/${x.measurements} used${x.rejected ? `, ${x.rejected} gated` : ''}`).join(' · ');
@@ -596,32 +701,54 @@ function runLog(started) {
     window.altfuse.lastLog = r;
     window.altfuse.lastRedrawMs = performance.now() - started;
     window.altfuse.redraws += 1;
+    return r;
   } catch (e) {
     const path = errorPath(e);
     if (path && controls.has(path)) markInvalid(path, e.message); else logStatus(e.message, true);
     window.altfuse.errors += 1;
+    return null;
+  } finally {
+    logFusing = false;
+    if (logAgain) { logAgain = false; runLog(performance.now()); }
   }
+}
+
+// Asks the worker for the figures again (a new window, or new canvas sizes) and draws them.
+async function refigure(op, args = {}) {
+  if (!logWorker || !logLoaded) return;
+  try {
+    const figs = await ask(logWorker, op, { ...args, widths: logView.widths() });
+    logView.draw(figs, dpr());
+  } catch (e) { logStatus(e.message, true); }
+}
+
+function logHover(index, px) {
+  const t = logView ? logView.timeAt(index, px) : null;
+  if (t == null || !logWorker || !logLoaded) return Promise.resolve(null);
+  return ask(logWorker, 'hover', { t });
 }
 
 function buildLogPanel() {
   const figs = $('log-figures');
+  const ids = ['altitude', 'height', 'innovations'].map((k) => `plot-log-${k}`);
   ['altitude', 'height', 'innovations'].forEach((k, i) => {
-    const canvas = buildFigure(figs, `plot-log-${k}`, `log-${k}`, null, i);
+    const canvas = buildFigure(figs, ids[i], `log-${k}`, null, i);
     let dragFrom = null;
     canvas.addEventListener('mousedown', (e) => { dragFrom = e.offsetX * (canvas.width / canvas.clientWidth); });
     canvas.addEventListener('mouseup', (e) => {
-      if (dragFrom === null || !logs) return;
+      if (dragFrom === null || !logLoaded) return;
       const from = dragFrom;
       const to = e.offsetX * (canvas.width / canvas.clientWidth);
       dragFrom = null;
       if (Math.abs(to - from) < 5) return; // a click, not a drag
-      const a = logs.timeAt(i, Math.min(from, to));
-      const b = logs.timeAt(i, Math.max(from, to));
+      const a = logView.timeAt(i, Math.min(from, to));
+      const b = logView.timeAt(i, Math.max(from, to));
       if (a == null || b == null || b <= a) return;
-      try { logs.setWindow(a, b, dpr()); } catch (err) { logStatus(err.message, true); }
+      refigure('window', { t0: a, t1: b });
     });
-    canvas.addEventListener('dblclick', () => { if (logs) try { logs.setWindow(0, 0, dpr()); } catch (err) { logStatus(err.message, true); } });
+    canvas.addEventListener('dblclick', () => refigure('window', { t0: 0, t1: 0 }));
   });
+  logView = new LogView(ids);
   $('tab-sim').addEventListener('click', () => setMode('sim'));
   $('tab-log').addEventListener('click', () => setMode('log'));
   $('log-files').addEventListener('change', (e) => loadFiles(e.target.files));
@@ -629,17 +756,21 @@ function buildLogPanel() {
   drop.addEventListener('dragover', (e) => { e.preventDefault(); drop.classList.add('over'); });
   drop.addEventListener('dragleave', () => drop.classList.remove('over'));
   drop.addEventListener('drop', (e) => { e.preventDefault(); drop.classList.remove('over'); loadFiles(e.dataTransfer.files); });
-  $('log-reread').addEventListener('click', () => { if (logs) try { readInto(logs); } catch (e) { logStatus(`Could not read the log: ${e.message}`, true); } });
+  $('log-cancel').addEventListener('click', () => { if (loading) loading.cancel(); });
+  $('log-reread').addEventListener('click', () => rereadLog(true));
   $('log-gate-on').addEventListener('change', () => runLog(performance.now()));
   $('log-gate').addEventListener('change', () => runLog(performance.now()));
-  $('log-csv').addEventListener('click', () => { try { download(new Blob([logs.csv()], { type: 'text/csv' }), 'altfuse-fused.csv'); } catch (e) { logStatus(e.message, true); } });
+  $('log-csv').addEventListener('click', async () => {
+    if (!logWorker || !logLoaded) return;
+    try { download(new Blob([await ask(logWorker, 'csv')], { type: 'text/csv' }), 'altfuse-fused.csv'); } catch (e) { logStatus(e.message, true); }
+  });
   $('log-fit').addEventListener('click', async () => {
-    if (!logs) return;
-    $('log-fit-status').textContent = 'fitting…';
-    await new Promise((r) => setTimeout(r, 0));
+    if (!logWorker || !logLoaded) return;
+    $('log-fit-status').textContent = 'fitting… (the page stays usable)';
+    $('log-fit').disabled = true;
     try {
       const tf = performance.now();
-      const f = logs.fit(logParams());
+      const f = await ask(logWorker, 'fit', { params: logParams() });
       f.fitMs = performance.now() - tf;
       params = f.params;
       if (params.fusion) { $('log-gate-on').checked = params.fusion.gateSigma !== null; if (params.fusion.gateSigma !== null) $('log-gate').value = String(params.fusion.gateSigma); }
@@ -650,6 +781,8 @@ function buildLogPanel() {
       runLog(performance.now());
     } catch (e) {
       $('log-fit-status').textContent = `fit failed: ${e.message}`;
+    } finally {
+      $('log-fit').disabled = false;
     }
   });
 }
@@ -657,7 +790,10 @@ function buildLogPanel() {
 // ---- start -------------------------------------------------------------------------------------
 async function main() {
   window.altfuse = { ready: false, redraws: 0, errors: 0, lastRedrawMs: null };
-  const wasm = await init();
+  // Compiled once: the page instantiates it, and so does each flight-log worker.
+  const url = new URL('./pkg/altfuse_bg.wasm', import.meta.url);
+  wasmModule = await WebAssembly.compileStreaming(fetch(url)).catch(async () => WebAssembly.compile(await (await fetch(url)).arrayBuffer()));
+  const wasm = await init({ module_or_path: wasmModule });
   window.altfuse.wasmMemoryBytes = () => wasm.memory.buffer.byteLength;
   defaults = defaultParams();
   buildControls();
@@ -688,15 +824,21 @@ async function main() {
   $('mc-cancel').addEventListener('click', () => { mcCancelled = true; });
   window.addEventListener('hashchange', () => { params = loadFromUrl(); refreshControls(); requestRun(); });
   buildLogPanel();
+  // Two log workers from the start: one holds the loaded log, the other reads the next one.
+  // Both are ready (their scripts fetched) before the page says it is ready.
+  logWorker = spawnWorker();
+  spareWorker = spawnWorker();
+  await Promise.all([logWorker.ready, spareWorker.ready]);
   new ResizeObserver(() => {
     sizeCanvases();
-    try { dash.redraw(dpr()); if (logs) logs.redraw(dpr()); } catch (e) { showGlobalError(e.message); }
+    try { dash.redraw(dpr()); } catch (e) { showGlobalError(e.message); }
+    refigure('figures');
   }).observe($('results'));
 
   runNow();
   window.altfuse.params = () => clone(params);
-  // For tests: true when no run and no URL write is pending.
-  window.altfuse.idle = () => !pending && urlTimer === null;
+  // For tests: true when no run, no URL write and no log request is pending.
+  window.altfuse.idle = () => !pending && urlTimer === null && logRequests === 0 && !logAgain && !loading;
   window.altfuse.figureKinds = figureKinds;
   window.altfuse.ready = true;
   document.body.dataset.ready = '1';

@@ -1214,6 +1214,16 @@ fn read_file(file: &InputFile, map: &ColumnMap) -> Result<(FileReport, Vec<Raw>)
 /// assert!((log.baro[0].samples[1].t - 0.1).abs() < 1e-9);
 /// ```
 pub fn read_logs(files: &[InputFile], map: &ColumnMap) -> Result<FlightLog> {
+    read_logs_with_progress(files, map, &mut |_| {})
+}
+
+/// [`read_logs`], calling `progress(k)` after each of the files `0..k` has been read (for a
+/// progress bar: the browser reads logs in a Web Worker and reports each file).
+pub fn read_logs_with_progress(
+    files: &[InputFile],
+    map: &ColumnMap,
+    progress: &mut dyn FnMut(usize),
+) -> Result<FlightLog> {
     if files.is_empty() {
         return Err(Error::input(
             "(no files)",
@@ -1238,6 +1248,7 @@ pub fn read_logs(files: &[InputFile], map: &ColumnMap) -> Result<FlightLog> {
             let mut r = FileReport::new(file.name, format);
             r.notes.push(why);
             reports.push(r);
+            progress(i + 1);
             continue;
         }
         match read_file(file, map) {
@@ -1255,6 +1266,7 @@ pub fn read_logs(files: &[InputFile], map: &ColumnMap) -> Result<FlightLog> {
                 errors.push(e);
             }
         }
+        progress(i + 1);
     }
     if raws.is_empty() {
         if let Some(e) = errors.into_iter().next() {

@@ -22,7 +22,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 pub type Rgb = (u8, u8, u8);
 
 /// A polyline, possibly broken into segments where data is missing.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Line {
     /// Legend label.
     pub label: String,
@@ -37,7 +37,7 @@ pub struct Line {
 }
 
 /// A shaded band between a lower and an upper curve (same x values).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Band {
     /// Legend label.
     pub label: String,
@@ -48,7 +48,7 @@ pub struct Band {
 }
 
 /// Everything one chart shows.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Figure {
     /// Caption.
     pub title: String,

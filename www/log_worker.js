@@ -1,0 +1,70 @@
+// The flight-log worker: reads the dropped files, parses and fuses them in Rust (LogSession) off
+// the page's main thread, so a large log never freezes the page. The main thread draws the
+// figures this worker returns; cancelling a read terminates the worker.
+//
+// The first message is {op: 'init', module}: the WebAssembly module the page compiled, so the
+// worker fetches nothing. Then {id, op, ...args}; out: {id, ok: true, value, memory} |
+// {id, ok: false, error} and, while reading, {id, progress: {phase, done, total}}.
+import init, { LogSession } from './pkg/altfuse.js';
+
+// wasm32 has 4 GiB of memory, and reading a log takes about 4–5 times its size in it (the file,
+// its parsed columns, the fused track): larger inputs are refused up front with a clear message.
+const MAX_BYTES = 700 * 1024 * 1024;
+
+let wasm = null;
+let session = null;
+
+const ops = {
+  init() { return null; },
+  clear() { if (session) session.free(); session = null; return null; },
+  async load(id, { files, map }) {
+    const total = files.reduce((n, f) => n + f.size, 0);
+    if (total > MAX_BYTES) {
+      const big = files.reduce((a, b) => (b.size > a.size ? b : a));
+      throw new Error(`${files.length > 1 ? `these ${files.length} files are` : `${big.name} is`} ${(total / 1048576).toFixed(0)} MB; `
+        + `the browser reads up to ${MAX_BYTES / 1048576} MB of logs at once (WebAssembly's 4 GB memory). `
+        + 'Use the command line for bigger logs: altfuse fuse FILE…');
+    }
+    const fresh = new LogSession();
+    let done = 0;
+    for (const f of files) {
+      postMessage({ id, progress: { phase: 'reading', done, total, file: f.name } });
+      fresh.addFile(f.name, new Uint8Array(await f.arrayBuffer()));
+      done += f.size;
+    }
+    postMessage({ id, progress: { phase: 'parsing', done: 0, total: files.length } });
+    const report = fresh.read(map, (k) => postMessage({ id, progress: { phase: 'parsing', done: k, total: files.length } }));
+    if (session) session.free();
+    session = fresh;
+    return { report, bytes: total };
+  },
+  read(id, { map }) { return { report: need().read(map, null) }; },
+  fuse(id, { params, widths }) { return need().fuse(params, widths); },
+  window(id, { t0, t1, widths }) { return need().setWindow(t0, t1, widths); },
+  figures(id, { widths }) { return need().figures(widths); },
+  hover(id, { t }) { return need().hover(t); },
+  csv() { return need().csv(); },
+  fit(id, { params }) { return need().fit(params); },
+};
+
+function need() {
+  if (!session) throw new Error('no flight log has been read yet');
+  return session;
+}
+
+let ready = null;
+
+onmessage = async (e) => {
+  const { id, op, ...args } = e.data;
+  if (op === 'init') ready = init({ module_or_path: args.module }).then((w) => { wasm = w; });
+  try {
+    if (!ready) throw new Error('the log worker was not initialised');
+    await ready;
+    const f = ops[op];
+    if (!f) throw new Error(`unknown request ${op}`);
+    const value = await f(id, args);
+    postMessage({ id, ok: true, value, memory: wasm.memory.buffer.byteLength });
+  } catch (err) {
+    postMessage({ id, ok: false, error: err && err.message ? err.message : String(err) });
+  }
+};
