@@ -123,3 +123,117 @@ test('a header with HTML or script in it is shown as text, never run', async () 
   assert.deepEqual(errors, []);
   await context.close();
 });
+
+// A generic table of `rows` rows (time, GPS altitude, baro pressure), about 40 bytes a row.
+function bigTable(rows) {
+  const file = path.join(fs.mkdtempSync(path.join(ROOT, 'target/e2e-')), 'big_table.csv');
+  const fd = fs.openSync(file, 'w');
+  fs.writeSync(fd, 'time_s,gps_alt_m,baro_pressure_pa\n');
+  const chunk = [];
+  for (let i = 0; i < rows; i++) {
+    const t = i * 0.01;
+    chunk.push(`${t.toFixed(2)},${(100 + Math.sin(t / 10)).toFixed(3)},${(100000 - 12 * Math.sin(t / 10)).toFixed(2)}`);
+    if (chunk.length === 100000) { fs.writeSync(fd, chunk.join('\n') + '\n'); chunk.length = 0; }
+  }
+  if (chunk.length) fs.writeSync(fd, chunk.join('\n') + '\n');
+  fs.closeSync(fd);
+  return file;
+}
+
+test('a large log is read off the main thread with progress, and cancelling keeps the loaded log', { skip: !fs.existsSync(LOGS) && 'shared flight logs not found' }, async () => {
+  const { page, context, errors } = await openPage(browser, srv.url);
+  const requests = [];
+  page.on('request', (r) => requests.push(r.url()));
+  await page.click('#tab-log');
+  let redraws = await page.evaluate(() => window.altfuse.redraws);
+  await page.setInputFiles('#log-files', csvs('ap_copter346_pixhawk1_log0039'));
+  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+  const h = await canvasHash(page, 'plot-log-altitude');
+  const status = await page.$eval('#log-status', (e) => e.textContent);
+  const big = bigTable(4_000_000); // ~150 MB
+  // Watch the main thread: the longest gap between 10 ms ticks while the big file is read.
+  await page.evaluate(() => {
+    window.__gaps = { last: performance.now(), max: 0 };
+    window.__tick = setInterval(() => { const now = performance.now(); window.__gaps.max = Math.max(window.__gaps.max, now - window.__gaps.last); window.__gaps.last = now; }, 10);
+  });
+  await page.setInputFiles('#log-files', big);
+  await page.waitForFunction(() => !document.getElementById('log-progress-row').hidden && /parsing/.test(document.getElementById('log-progress-text').textContent), null, { timeout: 60000 });
+  assert.ok(await page.$eval('#log-progress', (p) => p.value) >= 0.5, 'progress did not move past reading');
+  // The page answers while the worker parses: a slider still re-fuses the loaded log.
+  redraws = await page.evaluate(() => window.altfuse.redraws);
+  await page.$eval('#c-filter-jerkPsd-r', (el) => { el.value = '800'; el.dispatchEvent(new Event('input', { bubbles: true })); });
+  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 30000 });
+  assert.equal(await page.isHidden('#log-progress-row'), false, 'the read finished too soon to cancel it');
+  const hAfterSlider = await canvasHash(page, 'plot-log-altitude');
+  await page.click('#log-cancel');
+  await page.waitForFunction(() => /cancelled/.test(document.getElementById('log-status').textContent), null, { timeout: 10000 });
+  assert.match(await page.$eval('#log-status', (e) => e.textContent), /previous log stays/);
+  assert.equal(await page.isHidden('#log-progress-row'), true);
+  assert.equal(await canvasHash(page, 'plot-log-altitude'), hAfterSlider, 'the loaded log was lost');
+  assert.notEqual(hAfterSlider, h);
+  const maxGap = await page.evaluate(() => { clearInterval(window.__tick); return window.__gaps.max; });
+  assert.ok(maxGap < 500, `the main thread was blocked for ${maxGap.toFixed(0)} ms`);
+  // And the page still reads a log after the cancel.
+  redraws = await page.evaluate(() => window.altfuse.redraws);
+  await page.setInputFiles('#log-files', csvs('ap_copter346_pixhawk1_log0039'));
+  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+  assert.match(await page.$eval('#log-status', (e) => e.textContent), /epochs/);
+  assert.ok(status.length > 0);
+  // Reading and fusing made no request (the cancel started a fresh worker from the page's own files).
+  assert.deepEqual(requests.filter((u) => !u.startsWith('blob:') && !u.startsWith('data:') && !u.endsWith('/log_worker.js') && !u.endsWith('/pkg/altfuse.js')), []);
+  assert.deepEqual(errors, []);
+  fs.rmSync(path.dirname(big), { recursive: true, force: true });
+  await context.close();
+});
+
+test('a 1 GB file is refused with a message, and the page stays usable', { skip: !fs.existsSync(LOGS) && 'shared flight logs not found' }, async () => {
+  const { page, context, errors } = await openPage(browser, srv.url);
+  await page.click('#tab-log');
+  const redraws = await page.evaluate(() => window.altfuse.redraws);
+  await page.setInputFiles('#log-files', csvs('ap_copter346_pixhawk1_log0039'));
+  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+  const h = await canvasHash(page, 'plot-log-altitude');
+  const dir = fs.mkdtempSync(path.join(ROOT, 'target/e2e-'));
+  const huge = path.join(dir, 'huge_flight.csv');
+  fs.closeSync(fs.openSync(huge, 'w'));
+  fs.truncateSync(huge, 1024 * 1024 * 1024); // sparse: 1 GB without writing it
+  await page.setInputFiles('#log-files', huge);
+  await page.waitForFunction(() => document.getElementById('log-status').classList.contains('error'), null, { timeout: 60000 });
+  const msg = await page.$eval('#log-status', (e) => e.textContent);
+  assert.match(msg, /huge_flight\.csv is 1024 MB/);
+  assert.match(msg, /altfuse fuse/);
+  assert.equal(await canvasHash(page, 'plot-log-altitude'), h, 'the loaded log was lost');
+  // Still usable: a slider re-fuses the loaded log.
+  const n = await page.evaluate(() => window.altfuse.redraws);
+  await page.$eval('#c-filter-jerkPsd-r', (el) => { el.value = '850'; el.dispatchEvent(new Event('input', { bubbles: true })); });
+  await page.waitForFunction((k) => window.altfuse.redraws > k, n, { timeout: 30000 });
+  assert.notEqual(await canvasHash(page, 'plot-log-altitude'), h);
+  assert.deepEqual(errors, []);
+  fs.rmSync(dir, { recursive: true, force: true });
+  await context.close();
+});
+
+test('the Content-Security-Policy runs only the page\'s own scripts', async () => {
+  const { page, context } = await openPage(browser, srv.url);
+  const csp = await page.$eval('meta[http-equiv="Content-Security-Policy"]', (m) => m.content);
+  assert.match(csp, /script-src 'self' 'wasm-unsafe-eval'(;|$)/);
+  assert.doesNotMatch(csp, /'unsafe-inline'|'unsafe-eval'|https?:|\*/);
+  const outcome = await page.evaluate(async () => {
+    const violations = [];
+    document.addEventListener('securitypolicyviolation', (e) => violations.push(e.violatedDirective));
+    const inline = document.createElement('script');
+    inline.textContent = 'window.__inlineRan = true;';
+    document.body.append(inline);
+    const remote = document.createElement('script');
+    remote.src = 'http://198.51.100.1/x.js';
+    document.body.append(remote);
+    await new Promise((r) => setTimeout(r, 300));
+    return { inline: window.__inlineRan === true, violations };
+  });
+  assert.equal(outcome.inline, false, 'an inline script ran');
+  // Both the inline and the remote script were refused by the policy (eval is not allowed by it
+  // either, but code evaluated by the test driver itself is exempt, so that is checked in the
+  // policy text above).
+  assert.ok(outcome.violations.filter((v) => v.startsWith('script-src')).length >= 2, JSON.stringify(outcome.violations));
+  await context.close();
+});
