@@ -306,9 +306,9 @@ fn sparse_row(kind: SensorKind, baro_scale: f64) -> [(usize, f64); 2] {
 }
 
 /// [`Estimate::update`] for an observation row with at most two non-zero entries
-/// `[(a, c), (b, d)]`: the same Joseph-form update (same checks, gate and symmetrisation), with
-/// the products `P h` and `B h` reduced to the two columns that h selects. The skipped terms
-/// are products with zero, so the result is the general update's.
+/// `[(a, c), (b, d)]`: the same checks, gate and Joseph-form covariance, with `P h` reduced to
+/// the two columns that h selects and the symmetric result computed once per pair of entries.
+/// Equal to the general update to rounding (tested).
 pub fn update_sparse(
     est: &mut Estimate<NX>,
     z: f64,
@@ -348,12 +348,18 @@ pub fn update_sparse(
     }
     let k = ph / s;
     est.x += k * y;
-    // Joseph form as two rank-1 corrections (see `Estimate::update`): B = P − k(Ph)ᵀ,
-    // P⁺ = B − (Bh)kᵀ + r·kkᵀ.
-    let bm = est.p - k * ph.transpose();
-    let bh = State::from_fn(|i, _| c * bm[(i, a)] + d * bm[(i, b)]);
-    est.p = bm - bh * k.transpose() + k * (k.transpose() * r);
-    crate::kalman::symmetrize(&mut est.p);
+    // The Joseph form (I − khᵀ)P(I − khᵀ)ᵀ + k r kᵀ expanded for a symmetric P, with hᵀPh + r = s:
+    // P⁺ = P − k(Ph)ᵀ − (Ph)kᵀ + s·kkᵀ, evaluated on the upper triangle and mirrored, so P⁺ is
+    // symmetric by construction (no simplification to P − k(Ph)ᵀ, which loses symmetry and
+    // definiteness under rounding).
+    let p = &mut est.p;
+    for i in 0..NX {
+        for j in i..NX {
+            let v = p[(i, j)] - k[i] * ph[j] - ph[i] * k[j] + s * k[i] * k[j];
+            p[(i, j)] = v;
+            p[(j, i)] = v;
+        }
+    }
     if (est.x.sum() + est.p.sum()).is_finite() {
         Ok(Innovation {
             y,
