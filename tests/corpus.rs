@@ -299,3 +299,63 @@ fn decimal_commas_are_read_as_points_or_refused_where_ambiguous() {
         "{e}"
     );
 }
+
+/// The corpus's "file of several hundred MB", made here rather than committed: a ~250 MB merged
+/// table (1.5 million rows at 10 Hz, 42 hours, with 24 columns the fusion does not use, as
+/// merged exports have) and a truncated last line, through `altfuse fuse`. It fuses, reports the
+/// cut line, and every output number is finite.
+#[test]
+fn a_file_of_several_hundred_megabytes_fuses_through_the_cli() {
+    use std::io::Write;
+    let dir = std::env::temp_dir().join(format!("altfuse-big-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let input = dir.join("big_flight.csv");
+    let mut w = std::io::BufWriter::new(std::fs::File::create(&input).unwrap());
+    let extra: Vec<String> = (0..24).map(|k| format!("aux_{k}")).collect();
+    writeln!(w, "time_s,gps_alt_m,baro_pressure_pa,{}", extra.join(",")).unwrap();
+    let rows = 1_500_000usize;
+    for i in 0..rows {
+        let t = i as f64 * 0.1;
+        let h = 120.0 + 30.0 * (t / 60.0).sin();
+        let p = 101_325.0 * (1.0 - 2.25577e-5 * h).powf(5.25588);
+        let noise = 0.5 * ((i * 7919 % 1000) as f64 / 500.0 - 1.0);
+        write!(w, "{t:.1},{:.3},{p:.2}", h + noise).unwrap();
+        for k in 0..24 {
+            write!(w, ",{:.3}", (i + k) as f64 * 0.125).unwrap();
+        }
+        writeln!(w).unwrap();
+    }
+    write!(w, "150000.1,1").unwrap(); // the last line cut short
+    drop(w);
+    let size = std::fs::metadata(&input).unwrap().len();
+    assert!(size > 200_000_000, "only {size} bytes");
+    let output = dir.join("fused.csv");
+    let out = Command::new(env!("CARGO_BIN_EXE_altfuse"))
+        .args([
+            "fuse",
+            input.to_str().unwrap(),
+            "--no-smooth",
+            "--out",
+            output.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(err.contains("big_flight.csv"), "{err}");
+    assert!(
+        err.contains("fewer cells than the header (line 1500002)"),
+        "the truncated last line is not reported: {err}"
+    );
+    let text = std::fs::read_to_string(&output).unwrap();
+    let mut lines = 0usize;
+    for line in text.lines().skip(1) {
+        lines += 1;
+        for cell in line.split(',').filter(|c| !c.is_empty()) {
+            let v: f64 = cell.parse().unwrap();
+            assert!(v.is_finite(), "{line}");
+        }
+    }
+    assert!(lines > 100_000, "{lines} fused epochs");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -987,9 +987,22 @@ impl<'t, 'a> Ctx<'t, 'a> {
             ));
         }
         if c.short_rows > 0 {
+            let lines: Vec<String> = c.short_lines.iter().map(u64::to_string).collect();
             self.report.notes.push(format!(
-                "{} rows have fewer cells than the header; the missing cells read as empty",
-                c.short_rows
+                "{} {} fewer cells than the header (line{} {}{}); the missing cells read as empty",
+                c.short_rows,
+                if c.short_rows == 1 {
+                    "row has"
+                } else {
+                    "rows have"
+                },
+                if c.short_rows == 1 { "" } else { "s" },
+                lines.join(", "),
+                if c.short_rows > lines.len() {
+                    ", …"
+                } else {
+                    ""
+                }
             ));
         }
         Ok(c)

@@ -79,6 +79,8 @@ pub(crate) struct Columns {
     pub non_finite: Vec<usize>,
     /// Rows with fewer fields than the header.
     pub short_rows: usize,
+    /// The line numbers of the first five of them.
+    pub short_lines: Vec<u64>,
 }
 
 impl Columns {
@@ -369,6 +371,9 @@ impl<'a> Table<'a> {
             }
             if rec.len() < self.headers.len() {
                 out.short_rows += 1;
+                if out.short_lines.len() < 5 {
+                    out.short_lines.push(line);
+                }
             }
             out.lines.push(line);
             for (k, &(idx, kind)) in specs.iter().enumerate() {
