@@ -365,7 +365,21 @@ struct Prepared {
 
 fn prepare(log: &FlightLog, params: &Params) -> Result<Prepared> {
     let fp = &params.fusion;
-    let mut events: Vec<Event> = Vec::new();
+    // Every GPS and baro sample is an event; the accelerometer gives about one per bin.
+    let expected = log.gps.iter().map(|g| g.samples.len()).sum::<usize>()
+        + log.baro.iter().map(|b| b.samples.len()).sum::<usize>()
+        + log
+            .accel
+            .iter()
+            .map(|a| {
+                let span =
+                    a.samples.last().map_or(0.0, |l| l.t) - a.samples.first().map_or(0.0, |f| f.t);
+                a.samples
+                    .len()
+                    .min((span.max(0.0) * params.fusion.accel_rate) as usize + 2)
+            })
+            .sum::<usize>();
+    let mut events: Vec<Event> = Vec::with_capacity(expected);
     let mut sensors: Vec<SensorSummary> = Vec::new();
     let mut gps_index = Vec::new();
     let mut warnings = Vec::new();
@@ -572,6 +586,9 @@ fn prepare(log: &FlightLog, params: &Params) -> Result<Prepared> {
         }
         sensors[usize::from(id)].dropped += over;
     }
+    // Grown by pushes in an unknown number (the accelerometer is block-averaged): give back the
+    // slack before the filter pass allocates beside it.
+    events.shrink_to_fit();
     // Time order; at equal times heights before accelerations (sensor order), stable.
     events.sort_by(|a, b| a.t.total_cmp(&b.t).then(a.sensor.cmp(&b.sensor)));
     Ok(Prepared {
@@ -719,8 +736,11 @@ fn filter_pass(
     let fp = &params.fusion;
     let gate = fp.gate_sigma;
     let mut filter: Option<AltitudeFilter> = None;
-    let mut stored: Vec<Stored> = Vec::new();
-    let mut innovations = Vec::new();
+    // At most one epoch and one innovation per event: reserving that avoids the growth by
+    // doubling that made these two vectors the largest part of the peak memory.
+    let cap = if keep { prep.events.len() } else { 0 };
+    let mut stored: Vec<Stored> = Vec::with_capacity(cap);
+    let mut innovations = Vec::with_capacity(cap);
     let mut decisions = Vec::with_capacity(if replay.is_none() {
         prep.events.len()
     } else {

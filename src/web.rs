@@ -33,8 +33,21 @@ impl From<Error> for JsValue {
     }
 }
 
+/// The message of a JS exception (an `Error`'s message, or the thrown value as a string).
+fn js_message(e: &JsValue) -> String {
+    e.dyn_ref::<js_sys::Error>()
+        .map(|e| String::from(e.message()))
+        .or_else(|| e.as_string())
+        .unwrap_or_else(|| "unknown error".into())
+}
+
 fn js_err(msg: impl std::fmt::Display) -> JsValue {
     js_sys::Error::new(&msg.to_string()).into()
+}
+
+/// Figures for [`LogView::draw`], as JSON text.
+fn figures_json(figures: &[Figure]) -> Result<String, JsValue> {
+    serde_json::to_string(figures).map_err(|e| js_err(format!("log figures: {e}")))
 }
 
 fn to_js<T: Serialize>(v: &T) -> Result<JsValue, JsValue> {
@@ -135,9 +148,11 @@ pub fn simulate_altitude(params: JsValue) -> Result<Vec<f64>, JsValue> {
     Ok(run.output.filtered.iter().map(|e| e.x[0]).collect())
 }
 
+/// `performance.now()` on the page or in a worker (both have `performance` on their global).
 fn now_ms() -> f64 {
-    web_sys::window()
-        .and_then(|w| w.performance())
+    js_sys::Reflect::get(&js_sys::global(), &"performance".into())
+        .ok()
+        .and_then(|p| p.dyn_into::<web_sys::Performance>().ok())
         .map_or(0.0, |p| p.now())
 }
 
@@ -461,7 +476,6 @@ impl Dashboard {
 /// (`www/log_worker.js`) and the main thread only draws the figures it returns ([`LogView`]).
 #[wasm_bindgen]
 pub struct LogSession {
-    files: Vec<(String, Vec<u8>)>,
     log: Option<crate::logs::FlightLog>,
     track: Option<crate::fusion::FusedTrack>,
     params: Params,
@@ -497,9 +511,9 @@ impl LogView {
 
     /// Draws `figures` (as returned by [`LogSession::fuse`] or [`LogSession::figures`]) at
     /// device-pixel ratio `scale`; returns the drawing time in ms.
-    pub fn draw(&mut self, figures: JsValue, scale: f64) -> Result<f64, JsValue> {
-        let figs: Vec<Figure> = serde_wasm_bindgen::from_value(figures)
-            .map_err(|e| js_err(format!("log figures: {e}")))?;
+    pub fn draw(&mut self, figures: &str, scale: f64) -> Result<f64, JsValue> {
+        let figs: Vec<Figure> =
+            serde_json::from_str(figures).map_err(|e| js_err(format!("log figures: {e}")))?;
         if figs.len() != self.canvases.len() {
             return Err(js_err(format!(
                 "{} log figures for {} canvases",
@@ -571,7 +585,11 @@ struct FuseReport<'a> {
     window: (f64, f64),
     full: (f64, f64),
     fuse_ms: f64,
-    figures: &'a [Figure],
+    /// Building the figures (reduced to the canvases' columns) and writing them as JSON.
+    figures_ms: f64,
+    /// The figures as JSON text: a string crosses from the worker to the page far faster than
+    /// thousands of small arrays.
+    figures: String,
 }
 
 #[wasm_bindgen]
@@ -581,7 +599,6 @@ impl LogSession {
     #[allow(clippy::new_without_default)]
     pub fn new() -> LogSession {
         LogSession {
-            files: Vec::new(),
             log: None,
             track: None,
             params: Params::default(),
@@ -589,41 +606,43 @@ impl LogSession {
         }
     }
 
-    /// Adds one file's bytes (read in the browser; nothing is uploaded).
-    #[wasm_bindgen(js_name = addFile)]
-    pub fn add_file(&mut self, name: String, bytes: Vec<u8>) {
-        self.files.push((name, bytes));
-    }
-
-    /// Forgets every file.
-    pub fn clear(&mut self) {
-        self.files.clear();
-        self.log = None;
-        self.track = None;
-        self.window = None;
-    }
-
-    /// Reads the added files with the column map `map` (`column=role[:unit], …`, may be empty)
-    /// and returns what was recognised. On error the previously read log stays.
-    ///
-    /// `progress`, when given, is called with the number of files read so far after each file.
+    /// Reads the files `names`, whose bytes `load(i)` returns as a `Uint8Array` one file at a
+    /// time (in the worker, from the `File` with `FileReaderSync`: nothing is uploaded), with the
+    /// column map `map` (`column=role[:unit], …`, may be empty), and returns what was recognised.
+    /// Each file's bytes are dropped once parsed. `progress`, when given, is called with the
+    /// number of files read so far. On error the previously read log stays.
     pub fn read(
         &mut self,
+        names: Vec<String>,
+        load: js_sys::Function,
         map: &str,
         progress: Option<js_sys::Function>,
     ) -> Result<JsValue, JsValue> {
         let map = crate::logs::ColumnMap::parse(map)?;
-        let inputs: Vec<crate::logs::InputFile> = self
-            .files
-            .iter()
-            .map(|(n, b)| crate::logs::InputFile { name: n, bytes: b })
-            .collect();
+        let refs: Vec<&str> = names.iter().map(String::as_str).collect();
+        // The header names of every file, for the column-mapping panel of generic tables.
+        let mut headers: Vec<Vec<String>> = vec![Vec::new(); names.len()];
+        let mut load_one = |i: usize| -> crate::Result<std::borrow::Cow<'static, [u8]>> {
+            let value = load
+                .call1(&JsValue::NULL, &JsValue::from(i as f64))
+                .map_err(|e| {
+                    Error::input(
+                        names[i].as_str(),
+                        None,
+                        None,
+                        format!("cannot read: {}", js_message(&e)),
+                    )
+                })?;
+            let bytes = js_sys::Uint8Array::new(&value).to_vec();
+            headers[i] = header_names(&bytes);
+            Ok(std::borrow::Cow::Owned(bytes))
+        };
         let mut report = |k: usize| {
             if let Some(f) = &progress {
                 let _ = f.call1(&JsValue::NULL, &JsValue::from(k as f64));
             }
         };
-        let log = crate::logs::read_logs_with_progress(&inputs, &map, &mut report)?;
+        let log = crate::logs::read_logs_loading(&refs, &mut load_one, &map, &mut report)?;
         self.track = None;
         self.window = None;
         let out = to_js(&LogReport {
@@ -634,10 +653,10 @@ impl LogSession {
                 .map(|f| {
                     let generic = matches!(f.format, crate::logs::LogFormat::Generic);
                     let headers = if generic {
-                        self.files
+                        names
                             .iter()
-                            .find(|(n, _)| *n == f.name)
-                            .map(|(_, b)| header_names(b))
+                            .position(|n| *n == f.name)
+                            .map(|i| headers[i].clone())
                             .unwrap_or_default()
                     } else {
                         Vec::new()
@@ -688,7 +707,8 @@ impl LogSession {
         let t1 = now_ms();
         self.track = Some(track);
         self.params = p;
-        let figures = self.build_figures(&widths)?;
+        let figures = figures_json(&self.build_figures(&widths)?)?;
+        let t2 = now_ms();
         let track = self.track.as_ref().ok_or_else(|| js_err("no track"))?;
         let full = crate::plot::log_figures::full_range(track);
         to_js(&FuseReport {
@@ -698,22 +718,23 @@ impl LogSession {
             window: self.window.unwrap_or(full),
             full,
             fuse_ms: t1 - t0,
-            figures: &figures,
+            figures_ms: t2 - t1,
+            figures,
         })
     }
 
     /// Shows the time window [t0, t1] (s) (`t1 <= t0`: the whole log) and returns the figures
     /// for it.
     #[wasm_bindgen(js_name = setWindow)]
-    pub fn set_window(&mut self, t0: f64, t1: f64, widths: Vec<usize>) -> Result<JsValue, JsValue> {
+    pub fn set_window(&mut self, t0: f64, t1: f64, widths: Vec<usize>) -> Result<String, JsValue> {
         self.window = (t1 > t0 && t0.is_finite() && t1.is_finite()).then_some((t0, t1));
-        to_js(&self.build_figures(&widths)?)
+        figures_json(&self.build_figures(&widths)?)
     }
 
     /// The figures of the current track and window, reduced to `widths` pixel columns (after a
     /// resize).
-    pub fn figures(&self, widths: Vec<usize>) -> Result<JsValue, JsValue> {
-        to_js(&self.build_figures(&widths)?)
+    pub fn figures(&self, widths: Vec<usize>) -> Result<String, JsValue> {
+        figures_json(&self.build_figures(&widths)?)
     }
 
     fn build_figures(&self, widths: &[usize]) -> Result<Vec<Figure>, JsValue> {

@@ -8,6 +8,7 @@
 
 use altfuse::params::Params;
 use altfuse::web::{default_params, normalize_params, Dashboard};
+use wasm_bindgen::closure::Closure;
 use wasm_bindgen::{JsCast, JsValue};
 use wasm_bindgen_test::*;
 
@@ -257,15 +258,25 @@ fn malformed_corpus_through_the_wasm_log_session() {
     let (mut fused, mut refused) = (0, 0);
     for (name, bytes) in files {
         let mut s = altfuse::web::LogSession::new();
-        s.add_file(name.to_string(), bytes.to_vec());
+        // The loader the worker gives: file i's bytes as a Uint8Array.
+        let data = bytes.to_vec();
+        let load = Closure::<dyn Fn(f64) -> JsValue>::new(move |_i: f64| {
+            js_sys::Uint8Array::from(data.as_slice()).into()
+        });
         let result = s
-            .read("", None)
+            .read(
+                vec![name.to_string()],
+                load.as_ref().unchecked_ref::<js_sys::Function>().clone(),
+                "",
+                None,
+            )
             .and_then(|_| s.fuse(params_js(&Params::default()), view.widths()));
         match result {
             Ok(report) => {
                 // The figures the session returns draw on the page's canvases.
                 let figures = js_sys::Reflect::get(&report, &"figures".into()).unwrap();
-                view.draw(figures, 1.0).unwrap();
+                view.draw(&figures.as_string().expect("figures as JSON text"), 1.0)
+                    .unwrap();
                 fused += 1;
             }
             Err(e) => {

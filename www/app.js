@@ -562,8 +562,8 @@ async function loadFiles(fileList) {
   const t0 = performance.now();
   let parseAt = null;
   const onProgress = (p) => {
-    if (p.phase === 'reading') showProgress(true, 0.5 * p.done / Math.max(p.total, 1), `reading ${p.file} (${MB(p.done)} of ${MB(p.total)})`);
-    else { parseAt ??= performance.now(); showProgress(true, 0.5 + 0.45 * p.done / Math.max(p.total, 1), `parsing: ${p.done} of ${p.total} file(s) read`); }
+    parseAt ??= performance.now();
+    showProgress(true, 0.95 * p.done / Math.max(p.total, 1), `reading and parsing ${p.file} (file ${p.index + 1} of ${p.count}; ${MB(p.done)} of ${MB(p.total)} done)`);
   };
   try {
     const res = await Promise.race([ask(worker, 'load', { files, map: $('log-map').value.trim() }, onProgress), cancelled]);
@@ -691,13 +691,16 @@ function runLog(started) {
 async function fuseLog(started) {
   logFusing = true;
   try {
+    const asked = performance.now();
     const r = await ask(logWorker, 'fuse', { params: logParams(), widths: logView.widths() });
+    r.answerMs = performance.now() - asked;
     r.drawMs = logView.draw(r.figures, dpr());
     delete r.figures;
     clearErrors();
     const s = r.summary;
     const sensors = r.sensors.map((x) => `${x.name}: ${x.accepted}/${x.measurements} used${x.rejected ? `, ${x.rejected} gated` : ''}`).join(' · ');
     logStatus(`${recognised} — fused: ${s.epochs} epochs · log-likelihood ${fmt(s.logLikelihood)} · resets ${s.resets} · ${sensors}` + (r.warnings.length ? ` · ${r.warnings.join(' · ')}` : ''));
+    r.totalMs = performance.now() - asked;
     window.altfuse.lastLog = r;
     window.altfuse.lastRedrawMs = performance.now() - started;
     window.altfuse.redraws += 1;

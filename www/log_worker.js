@@ -13,10 +13,16 @@ const MAX_BYTES = 700 * 1024 * 1024;
 
 let wasm = null;
 let session = null;
+let sessionFiles = []; // the File objects of the loaded log (read again for another column map)
+
+// The bytes of file i, read synchronously when the Rust reader asks for them: one file is in
+// memory at a time, and only until it is parsed.
+const reader = new FileReaderSync();
+const loader = (files, before = () => {}) => (i) => { before(i); return new Uint8Array(reader.readAsArrayBuffer(files[i])); };
 
 const ops = {
   init() { return null; },
-  clear() { if (session) session.free(); session = null; return null; },
+  clear() { if (session) session.free(); session = null; sessionFiles = []; return null; },
   async load(id, { files, map }) {
     const total = files.reduce((n, f) => n + f.size, 0);
     if (total > MAX_BYTES) {
@@ -27,18 +33,16 @@ const ops = {
     }
     const fresh = new LogSession();
     let done = 0;
-    for (const f of files) {
-      postMessage({ id, progress: { phase: 'reading', done, total, file: f.name } });
-      fresh.addFile(f.name, new Uint8Array(await f.arrayBuffer()));
-      done += f.size;
-    }
-    postMessage({ id, progress: { phase: 'parsing', done: 0, total: files.length } });
-    const report = fresh.read(map, (k) => postMessage({ id, progress: { phase: 'parsing', done: k, total: files.length } }));
+    const report = fresh.read(files.map((f) => f.name), loader(files, (i) => {
+      postMessage({ id, progress: { phase: 'parsing', done, total, file: files[i].name, index: i, count: files.length } });
+      done += files[i].size;
+    }), map, null);
     if (session) session.free();
     session = fresh;
+    sessionFiles = files;
     return { report, bytes: total };
   },
-  read(id, { map }) { return { report: need().read(map, null) }; },
+  read(id, { map }) { return { report: need().read(sessionFiles.map((f) => f.name), loader(sessionFiles), map, null) }; },
   fuse(id, { params, widths }) { return need().fuse(params, widths); },
   window(id, { t0, t1, widths }) { return need().setWindow(t0, t1, widths); },
   figures(id, { widths }) { return need().figures(widths); },

@@ -21,7 +21,7 @@
 use altfuse::atmosphere::{self, ReferencePlane};
 use altfuse::compensation::{self, CalibrationRow};
 use altfuse::error::{Error, Result};
-use altfuse::logs::{self, ColumnMap, InputFile};
+use altfuse::logs::{self, ColumnMap};
 use altfuse::params::Params;
 use altfuse::{export, fusion, simulation};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -227,23 +227,21 @@ fn fuse_command(
     }
     p.validate()?;
     let map = ColumnMap::parse(&map.join(","))?;
-    let data: Vec<(String, Vec<u8>)> = files
+    let names: Vec<String> = files
         .iter()
         .map(|f| {
-            let name = f
-                .file_name()
-                .map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into());
-            read_file(f).map(|b| (name, b))
+            f.file_name()
+                .map_or_else(|| f.display().to_string(), |n| n.to_string_lossy().into())
         })
-        .collect::<Result<_>>()?;
-    let inputs: Vec<InputFile> = data
-        .iter()
-        .map(|(n, b)| InputFile { name: n, bytes: b })
         .collect();
-    let log = logs::read_logs(&inputs, &map)?;
-    // The log owns its samples: the file bytes are not needed any more.
-    drop(inputs);
-    drop(data);
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    // One file in memory at a time: each is read, parsed and dropped.
+    let log = logs::read_logs_loading(
+        &names,
+        &mut |i| read_file(&files[i]).map(std::borrow::Cow::Owned),
+        &map,
+        &mut |_| {},
+    )?;
     eprint!("{}", log.report());
     if fit {
         let r = fusion::fit_noise(&log, &p)?;

@@ -41,6 +41,7 @@ pub mod units;
 pub use units::{Quantity, Unit};
 
 use crate::error::{Error, Result};
+use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fmt;
 use table::{CellKind, Columns, Table};
@@ -1237,7 +1238,26 @@ pub fn read_logs_with_progress(
     map: &ColumnMap,
     progress: &mut dyn FnMut(usize),
 ) -> Result<FlightLog> {
-    if files.is_empty() {
+    let names: Vec<&str> = files.iter().map(|f| f.name).collect();
+    read_logs_loading(
+        &names,
+        &mut |i| Ok(Cow::Borrowed(files[i].bytes)),
+        map,
+        progress,
+    )
+}
+
+/// [`read_logs_with_progress`] for files whose bytes `load(i)` supplies one at a time: each
+/// file's bytes are dropped once it is parsed, so only the largest file and the parsed samples
+/// are in memory together (the CLI and the browser's worker read logs this way). An error from
+/// `load` stops the read.
+pub fn read_logs_loading<'a>(
+    names: &[&str],
+    load: &mut dyn FnMut(usize) -> Result<Cow<'a, [u8]>>,
+    map: &ColumnMap,
+    progress: &mut dyn FnMut(usize),
+) -> Result<FlightLog> {
+    if names.is_empty() {
         return Err(Error::input(
             "(no files)",
             None,
@@ -1245,11 +1265,16 @@ pub fn read_logs_with_progress(
             "no log files were given",
         ));
     }
-    let mut reports = Vec::with_capacity(files.len());
+    let mut reports = Vec::with_capacity(names.len());
     let mut raws: Vec<(usize, Raw)> = Vec::new();
     let mut errors: Vec<Error> = Vec::new();
     let mut binaries: Vec<String> = Vec::new();
-    for (i, file) in files.iter().enumerate() {
+    for (i, name) in names.iter().enumerate() {
+        let bytes = load(i)?;
+        let file = &InputFile {
+            name,
+            bytes: &bytes,
+        };
         if let Some((format, why)) = skip_reason(file) {
             if matches!(format, LogFormat::Binary(_)) {
                 binaries.push(format!(
@@ -1287,7 +1312,7 @@ pub fn read_logs_with_progress(
         }
         if !binaries.is_empty() {
             return Err(Error::input(
-                files[0].name,
+                names[0],
                 None,
                 None,
                 format!(
@@ -1301,7 +1326,7 @@ pub fn read_logs_with_progress(
             .map(|r| format!("{} ({:?}: {})", r.name, r.format, r.notes.join("; ")))
             .collect();
         return Err(Error::input(
-            files[0].name,
+            names[0],
             None,
             None,
             format!(
@@ -1316,8 +1341,8 @@ pub fn read_logs_with_progress(
         .collect();
     warnings.extend(errors.iter().map(|e| format!("file left out: {e}")));
     let mut notes = Vec::new();
-    let clock = choose_clock(&raws, files, &mut notes, &mut warnings);
-    combine(files, raws, clock, reports, warnings, notes)
+    let clock = choose_clock(&raws, names, &mut notes, &mut warnings);
+    combine(names, raws, clock, reports, warnings, notes)
 }
 
 /// A large backwards step of a time axis (> 1 s): the autopilot restarted, or the file is not
@@ -1339,7 +1364,7 @@ fn restart(raw: &Raw, axis: &TimeAxis) -> Option<(u64, f64, f64)> {
 /// Picks the clock that the most streams have without a restart (ties: boot before Unix time).
 fn choose_clock(
     raws: &[(usize, Raw)],
-    files: &[InputFile],
+    names: &[&str],
     notes: &mut Vec<String>,
     warnings: &mut Vec<String>,
 ) -> Clock {
@@ -1356,7 +1381,7 @@ fn choose_clock(
                     axis.clock.clone(),
                     format!(
                         "{}, line {line}: {} jumps back from {from:.3} s to {to:.3} s",
-                        files[*fi].name, axis.column
+                        names[*fi], axis.column
                     ),
                 )),
             }
@@ -1509,7 +1534,7 @@ fn opt(v: f64) -> Option<f64> {
 }
 
 fn combine(
-    files: &[InputFile],
+    names: &[&str],
     raws: Vec<(usize, Raw)>,
     clock: Clock,
     mut reports: Vec<FileReport>,
@@ -1519,7 +1544,7 @@ fn combine(
     // 1. Each raw stream on the chosen clock.
     let mut merged: BTreeMap<(Kind, u8, String), Merged> = BTreeMap::new();
     for (fi, raw) in raws {
-        let file = files[fi].name;
+        let file = names[fi];
         let Some(axis) = raw.times.iter().find(|a| a.clock == clock) else {
             let have: Vec<String> = raw.times.iter().map(|a| a.column.clone()).collect();
             warnings.push(format!(
@@ -1586,7 +1611,7 @@ fn combine(
     }
     if merged.is_empty() {
         return Err(Error::input(
-            files[0].name,
+            names[0],
             None,
             None,
             format!("no stream has any valid row; {}", warnings.join("; ")),

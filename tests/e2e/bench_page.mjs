@@ -65,14 +65,17 @@ for (const [label, dir] of sets) {
   ingest.push({ label, ...load, mbPerS: load.bytes / 1e6 / ((load.readFilesMs + load.parseFuseDrawMs) / 1000) });
   if (!fit) {
     // Log panel: 50 filter-slider moves re-fusing the loaded log.
+    // The log is fused in its worker: time from the input event to the redraw that follows it.
     const moves = await lp.evaluate(async (m) => {
       const el = document.getElementById('c-filter-jerkPsd-r');
       const out = [];
       for (let i = 0; i < m; i++) {
         await new Promise((r) => setTimeout(r, 20));
+        const n = window.altfuse.redraws;
         el.value = String(300 + (i % 2) * 200 + i);
         const t0 = performance.now();
         el.dispatchEvent(new Event('input', { bubbles: true }));
+        while (window.altfuse.redraws === n) await new Promise((r) => setTimeout(r, 0));
         out.push(performance.now() - t0);
       }
       return out;
@@ -86,7 +89,7 @@ for (const [label, dir] of sets) {
 }
 
 const wasm = fs.readFileSync(path.join(DIST, 'pkg/altfuse_bg.wasm'));
-const page_files = ['index.html', 'app.js', 'style.css', 'pkg/altfuse.js', 'pkg/altfuse_bg.wasm'];
+const page_files = ['index.html', 'app.js', 'log_worker.js', 'style.css', 'pkg/altfuse.js', 'pkg/altfuse_bg.wasm'];
 const gz = (f) => zlib.gzipSync(fs.readFileSync(path.join(DIST, f)), { level: 9 }).length;
 const size = { wasmBytes: wasm.length, wasmGzipBytes: gz('pkg/altfuse_bg.wasm'), pageGzipBytes: page_files.reduce((a, f) => a + gz(f), 0) };
 await browser.close();

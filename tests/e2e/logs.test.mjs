@@ -157,8 +157,8 @@ test('a large log is read off the main thread with progress, and cancelling keep
     window.__tick = setInterval(() => { const now = performance.now(); window.__gaps.max = Math.max(window.__gaps.max, now - window.__gaps.last); window.__gaps.last = now; }, 10);
   });
   await page.setInputFiles('#log-files', big);
-  await page.waitForFunction(() => !document.getElementById('log-progress-row').hidden && /parsing/.test(document.getElementById('log-progress-text').textContent), null, { timeout: 60000 });
-  assert.ok(await page.$eval('#log-progress', (p) => p.value) >= 0.5, 'progress did not move past reading');
+  await page.waitForFunction(() => !document.getElementById('log-progress-row').hidden && /parsing big_table\.csv/.test(document.getElementById('log-progress-text').textContent), null, { timeout: 60000 });
+  assert.match(await page.$eval('#log-progress-text', (e) => e.textContent), /file 1 of 1/);
   // The page answers while the worker parses: a slider still re-fuses the loaded log.
   redraws = await page.evaluate(() => window.altfuse.redraws);
   await page.$eval('#c-filter-jerkPsd-r', (el) => { el.value = '800'; el.dispatchEvent(new Event('input', { bubbles: true })); });
