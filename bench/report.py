@@ -99,7 +99,7 @@ def main():
             w(f"\nLog panel ({ls['log']}): a filter slider re-fuses, smooths and redraws the loaded log in {ls['medianMs']:.1f} ms median, {ls['p95Ms']:.1f} ms p95.")
         res = {r["rate"]: r for r in page["results"]}
         if "10 Hz" in res and "1 kHz" in res:
-            w(f"\nDrawing at 1 kHz costs {res['1 kHz']['drawMedianMs'] / res['10 Hz']['drawMedianMs']:.1f}× drawing at 10 Hz for 100× the samples: the plots are reduced to ≤ 4 points per pixel column first, and what still grows is that reduction's pass over the samples.\n")
+            w(f"\nDrawing at 1 kHz costs {res['1 kHz']['drawMedianMs'] / res['10 Hz']['drawMedianMs']:.1f}× drawing at 10 Hz for 100× the samples: the plots are reduced to the minimum and maximum of each pixel column first (one pass per figure over the samples), and what still grows is that pass.\n")
     nat = [json.loads(l) for l in (OUT / "ingest_native.jsonl").read_text().splitlines()] if (OUT / "ingest_native.jsonl").exists() else []
     pbase = json.loads((OUT / "baselines_logs.json").read_text()) if (OUT / "baselines_logs.json").exists() else None
     if nat or (page and page.get("ingest")):
