@@ -537,9 +537,11 @@ function logStatus(msg, isError = false) {
   st.classList.toggle('error', isError);
 }
 
+// `value` null: an indeterminate (animated) bar, while one file that is most of the input is
+// parsed (the reader reports between files, not within one).
 function showProgress(on, value = 0, text = '') {
   $('log-progress-row').hidden = !on;
-  $('log-progress').value = value;
+  if (value === null) $('log-progress').removeAttribute('value'); else $('log-progress').value = value;
   $('log-progress-text').textContent = text;
 }
 
@@ -557,13 +559,15 @@ async function loadFiles(fileList) {
   const me = { worker, cancel };
   loading = me;
   const total = files.reduce((n, f) => n + f.size, 0);
+  // The status line keeps describing the loaded log until the new one replaces it.
   showProgress(true, 0, `reading ${files.length} file(s), ${MB(total)}…`);
-  logStatus(`reading ${files.length} file(s)…`);
   const t0 = performance.now();
   let parseAt = null;
   const onProgress = (p) => {
     parseAt ??= performance.now();
-    showProgress(true, 0.95 * p.done / Math.max(p.total, 1), `reading and parsing ${p.file} (file ${p.index + 1} of ${p.count}; ${MB(p.done)} of ${MB(p.total)} done)`);
+    const big = p.size > 0.5 * p.total;
+    showProgress(true, big ? null : 0.95 * p.done / Math.max(p.total, 1),
+      `reading and parsing ${p.file}, ${MB(p.size)} (file ${p.index + 1} of ${p.count}; ${MB(p.done)} of ${MB(p.total)} done)`);
   };
   try {
     const res = await Promise.race([ask(worker, 'load', { files, map: $('log-map').value.trim() }, onProgress), cancelled]);

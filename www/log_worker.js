@@ -34,7 +34,7 @@ const ops = {
     const fresh = new LogSession();
     let done = 0;
     const report = fresh.read(files.map((f) => f.name), loader(files, (i) => {
-      postMessage({ id, progress: { phase: 'parsing', done, total, file: files[i].name, index: i, count: files.length } });
+      postMessage({ id, progress: { phase: 'parsing', done, total, file: files[i].name, size: files[i].size, index: i, count: files.length } });
       done += files[i].size;
     }), map, null);
     if (session) session.free();
