@@ -114,34 +114,13 @@ impl<const N: usize> Estimate<N> {
         r: f64,
         gate: Option<f64>,
     ) -> Result<Innovation> {
-        if !z.is_finite() {
-            return Err(Error::NonFinite(format!("a measurement ({z})")));
-        }
-        if !(r.is_finite() && r > 0.0) {
-            return Err(Error::param(
-                "measurement variance",
-                r,
-                "must be finite and > 0",
-            ));
-        }
+        check_measurement(z, r)?;
         let ph = self.p * h;
         let s = h.dot(&ph) + r;
-        if !(s.is_finite() && s > 0.0) {
-            return Err(Error::NotPositiveDefinite(format!(
-                "innovation variance s = {s} is not positive"
-            )));
-        }
         let y = z - h.dot(&self.x);
-        let nis = y * y / s;
-        if let Some(g) = gate {
-            if nis > g * g {
-                return Ok(Innovation {
-                    y,
-                    s,
-                    nis,
-                    accepted: false,
-                });
-            }
+        let inn = screen(y, s, gate)?;
+        if !inn.accepted {
+            return Ok(inn);
         }
         let k = ph / s;
         self.x += k * y;
@@ -153,13 +132,41 @@ impl<const N: usize> Estimate<N> {
         self.p = b - bh * k.transpose() + k * (k.transpose() * r);
         symmetrize(&mut self.p);
         self.check("the updated state")?;
-        Ok(Innovation {
-            y,
-            s,
-            nis,
-            accepted: true,
-        })
+        Ok(inn)
     }
+}
+
+/// The checks every scalar update makes first: a finite measurement and a finite, positive
+/// noise variance.
+pub(crate) fn check_measurement(z: f64, r: f64) -> Result<()> {
+    if !z.is_finite() {
+        return Err(Error::NonFinite(format!("a measurement ({z})")));
+    }
+    if !(r.is_finite() && r > 0.0) {
+        return Err(Error::param(
+            "measurement variance",
+            r,
+            "must be finite and > 0",
+        ));
+    }
+    Ok(())
+}
+
+/// The innovation `y` with variance `s`, refused when `s` is not positive, and marked not
+/// accepted when the gate (in standard deviations) rejects it.
+pub(crate) fn screen(y: f64, s: f64, gate: Option<f64>) -> Result<Innovation> {
+    if !(s.is_finite() && s > 0.0) {
+        return Err(Error::NotPositiveDefinite(format!(
+            "innovation variance s = {s} is not positive"
+        )));
+    }
+    let nis = y * y / s;
+    Ok(Innovation {
+        y,
+        s,
+        nis,
+        accepted: gate.map_or(true, |g| nis <= g * g),
+    })
 }
 
 /// One filter epoch kept for smoothing: the prediction into the epoch and the estimate after

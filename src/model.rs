@@ -316,35 +316,14 @@ pub fn update_sparse(
     r: f64,
     gate: Option<f64>,
 ) -> Result<Innovation> {
-    if !z.is_finite() {
-        return Err(Error::NonFinite(format!("a measurement ({z})")));
-    }
-    if !(r.is_finite() && r > 0.0) {
-        return Err(Error::param(
-            "measurement variance",
-            r,
-            "must be finite and > 0",
-        ));
-    }
+    crate::kalman::check_measurement(z, r)?;
     let p = &est.p;
     let ph = State::from_fn(|i, _| c * p[(i, a)] + d * p[(i, b)]);
     let s = c * ph[a] + d * ph[b] + r;
-    if !(s.is_finite() && s > 0.0) {
-        return Err(Error::NotPositiveDefinite(format!(
-            "innovation variance s = {s} is not positive"
-        )));
-    }
     let y = z - (c * est.x[a] + d * est.x[b]);
-    let nis = y * y / s;
-    if let Some(g) = gate {
-        if nis > g * g {
-            return Ok(Innovation {
-                y,
-                s,
-                nis,
-                accepted: false,
-            });
-        }
+    let inn = crate::kalman::screen(y, s, gate)?;
+    if !inn.accepted {
+        return Ok(inn);
     }
     let k = ph / s;
     est.x += k * y;
@@ -361,12 +340,7 @@ pub fn update_sparse(
         }
     }
     if (est.x.sum() + est.p.sum()).is_finite() {
-        Ok(Innovation {
-            y,
-            s,
-            nis,
-            accepted: true,
-        })
+        Ok(inn)
     } else {
         Err(Error::NonFinite("the updated state".into()))
     }
@@ -497,6 +471,18 @@ mod tests {
     use super::*;
     use approx::assert_relative_eq;
 
+    /// A symmetric positive-definite covariance with every correlation non-zero.
+    fn covariance() -> Mat4 {
+        #[rustfmt::skip]
+        let p = Mat4::new(
+            9.0, 1.0, 0.2, 0.5,
+            1.0, 4.0, 0.3, -0.1,
+            0.2, 0.3, 1.0, 0.05,
+            0.5, -0.1, 0.05, 16.0,
+        );
+        p
+    }
+
     fn model() -> ProcessModel {
         ProcessModel {
             jerk_psd: 1e-4,
@@ -552,13 +538,7 @@ mod tests {
     #[test]
     fn structured_predict_equals_the_general_one() {
         let m = model();
-        #[rustfmt::skip]
-        let p = Mat4::new(
-            9.0, 1.0, 0.2, 0.5,
-            1.0, 4.0, 0.3, -0.1,
-            0.2, 0.3, 1.0, 0.05,
-            0.5, -0.1, 0.05, 16.0,
-        );
+        let p = covariance();
         let x = State::new(100.0, -2.0, 0.3, 4.0);
         for dt in [1e-3, 0.1, 2.5] {
             let mut general = Estimate::new(x, p).unwrap();
@@ -572,13 +552,7 @@ mod tests {
 
     #[test]
     fn sparse_update_equals_the_general_one_for_every_sensor() {
-        #[rustfmt::skip]
-        let p = Mat4::new(
-            9.0, 1.0, 0.2, 0.5,
-            1.0, 4.0, 0.3, -0.1,
-            0.2, 0.3, 1.0, 0.05,
-            0.5, -0.1, 0.05, 16.0,
-        );
+        let p = covariance();
         let x = State::new(100.0, -2.0, 0.3, 4.0);
         for kind in [
             SensorKind::Gps,
@@ -614,13 +588,7 @@ mod tests {
 
     #[test]
     fn cholesky_and_quadratic_form_match_nalgebra() {
-        #[rustfmt::skip]
-        let p = Mat4::new(
-            9.0, 1.0, 0.2, 0.5,
-            1.0, 4.0, 0.3, -0.1,
-            0.2, 0.3, 1.0, 0.05,
-            0.5, -0.1, 0.05, 16.0,
-        );
+        let p = covariance();
         let l = cholesky(&p).unwrap();
         assert_relative_eq!(l * l.transpose(), p, max_relative = 1e-14);
         assert_relative_eq!(
@@ -648,13 +616,7 @@ mod tests {
         // Two epochs through the textbook smoother (kalman::rts_smooth with the full F) and
         // through smooth_step: the same smoothed first epoch.
         let m = model();
-        #[rustfmt::skip]
-        let p = Mat4::new(
-            9.0, 1.0, 0.2, 0.5,
-            1.0, 4.0, 0.3, -0.1,
-            0.2, 0.3, 1.0, 0.05,
-            0.5, -0.1, 0.05, 16.0,
-        );
+        let p = covariance();
         let post0 = Estimate::new(State::new(100.0, -2.0, 0.3, 4.0), p).unwrap();
         for dt in [1e-3, 0.1, 2.5] {
             let mut prior1 = post0;

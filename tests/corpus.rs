@@ -5,6 +5,9 @@
 #![cfg(not(target_arch = "wasm32"))]
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
+#[path = "common/fuzz_checks.rs"]
+mod fuzz_checks;
+
 use altfuse::fusion::fuse;
 use altfuse::logs::{read_logs, ColumnMap, InputFile};
 use altfuse::params::Params;
@@ -64,24 +67,9 @@ fn run(path: &PathBuf) -> Outcome {
             Outcome::Refused(msg)
         }
         Ok(Ok(track)) => {
-            for e in &track.epochs {
-                let vals = [
-                    Some(e.t),
-                    Some(e.h),
-                    Some(e.v),
-                    Some(e.a),
-                    Some(e.b),
-                    Some(e.p_hh),
-                    e.h_smooth,
-                    e.p_hh_smooth,
-                    Some(e.h_rel),
-                    e.h_ref,
-                ];
-                assert!(
-                    vals.iter().flatten().all(|v| v.is_finite()),
-                    "{name}: non-finite output at t = {}",
-                    e.t
-                );
+            // The fuzzers' check: every number of the track, its innovations, summary and CSV.
+            if std::panic::catch_unwind(|| fuzz_checks::check_track(&track)).is_err() {
+                panic!("{name}: the fused track has a non-finite number (see above)");
             }
             Outcome::Fused {
                 epochs: track.epochs.len(),

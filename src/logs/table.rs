@@ -142,33 +142,32 @@ fn decode_utf16(name: &str, bytes: &[u8], endian: Endian) -> Result<String> {
         Endian::Big => u16::from_be_bytes([c[0], c[1]]),
     });
     let mut out = String::with_capacity(body.len() / 2);
+    // The error at the line the decoded text has reached.
+    let fail = |out: &String, what: String| {
+        let line = 1 + out.matches('\n').count() as u64;
+        Err(Error::input(name, Some(line), None, what))
+    };
     for c in char::decode_utf16(units) {
         match c {
             Ok(c) => out.push(c),
             Err(e) => {
-                let line = 1 + out.matches('\n').count() as u64;
-                return Err(Error::input(
-                    name,
-                    Some(line),
-                    None,
+                return fail(
+                    &out,
                     format!(
                         "not valid UTF-16 {endian} text: an unpaired surrogate 0x{:04X}",
                         e.unpaired_surrogate()
                     ),
-                ));
+                )
             }
         }
     }
     if body.len() % 2 == 1 {
-        let line = 1 + out.matches('\n').count() as u64;
-        return Err(Error::input(
-            name,
-            Some(line),
-            None,
+        return fail(
+            &out,
             format!(
                 "UTF-16 {endian} text cut in the middle of a character (an odd number of bytes)"
             ),
-        ));
+        );
     }
     Ok(out)
 }
