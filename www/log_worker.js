@@ -7,8 +7,8 @@
 // {id, ok: false, error} and, while reading, {id, progress: {phase, done, total}}.
 import init, { LogSession } from './pkg/altfuse.js';
 
-// wasm32 has 4 GiB of memory, and reading a log takes about 4–5 times its size in it (the file,
-// its parsed columns, the fused track): larger inputs are refused up front with a clear message.
+// wasm32 has 4 GiB of memory, and reading a log takes about 3–4 times its size in it (the file
+// being parsed, the samples, the fused track): larger inputs are refused up front with a clear message.
 const MAX_BYTES = 700 * 1024 * 1024;
 
 let wasm = null;
