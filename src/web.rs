@@ -610,7 +610,8 @@ impl LogSession {
     /// time (in the worker, from the `File` with `FileReaderSync`: nothing is uploaded), with the
     /// column map `map` (`column=role[:unit], …`, may be empty), and returns what was recognised.
     /// Each file's bytes are dropped once parsed. `progress`, when given, is called with the
-    /// number of files read so far. On error the previously read log stays.
+    /// number of files read so far, fractional within a file. On error the previously read log
+    /// stays.
     pub fn read(
         &mut self,
         names: Vec<String>,
@@ -637,12 +638,12 @@ impl LogSession {
             headers[i] = header_names(&bytes);
             Ok(std::borrow::Cow::Owned(bytes))
         };
-        let mut report = |k: usize| {
+        let report = |x: f64| {
             if let Some(f) = &progress {
-                let _ = f.call1(&JsValue::NULL, &JsValue::from(k as f64));
+                let _ = f.call1(&JsValue::NULL, &JsValue::from(x));
             }
         };
-        let log = crate::logs::read_logs_loading(&refs, &mut load_one, &map, &mut report)?;
+        let log = crate::logs::read_logs_loading(&refs, &mut load_one, &map, &report)?;
         self.track = None;
         self.window = None;
         let out = to_js(&LogReport {

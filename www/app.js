@@ -537,11 +537,9 @@ function logStatus(msg, isError = false) {
   st.classList.toggle('error', isError);
 }
 
-// `value` null: an indeterminate (animated) bar, while one file that is most of the input is
-// parsed (the reader reports between files, not within one).
 function showProgress(on, value = 0, text = '') {
   $('log-progress-row').hidden = !on;
-  if (value === null) $('log-progress').removeAttribute('value'); else $('log-progress').value = value;
+  $('log-progress').value = value;
   $('log-progress-text').textContent = text;
 }
 
@@ -565,8 +563,7 @@ async function loadFiles(fileList) {
   let parseAt = null;
   const onProgress = (p) => {
     parseAt ??= performance.now();
-    const big = p.size > 0.5 * p.total;
-    showProgress(true, big ? null : 0.95 * p.done / Math.max(p.total, 1),
+    showProgress(true, 0.95 * p.done / Math.max(p.total, 1),
       `reading and parsing ${p.file}, ${MB(p.size)} (file ${p.index + 1} of ${p.count}; ${MB(p.done)} of ${MB(p.total)} done)`);
   };
   try {
@@ -584,6 +581,8 @@ async function loadFiles(fileList) {
     parseAt ??= t1;
     window.altfuse.lastLoad = { bytes: res.bytes, readFilesMs: parseAt - t0, parseFuseDrawMs: t2 - parseAt, fuseMs: r ? r.fuseMs : null, drawMs: r ? r.drawMs : null, wasmMemoryBytes: window.altfuse.logMemoryBytes };
   } catch (e) {
+    // A newer read that replaced this one speaks for itself.
+    const superseded = loading !== null && loading !== me;
     if (loading === me) loading = null;
     if (worker !== logWorker) {
       if (e.message === 'cancelled') {
@@ -597,7 +596,7 @@ async function loadFiles(fileList) {
         worker.terminate();
       }
     }
-    if (e.message === 'cancelled') logStatus(`Reading cancelled; ${logLoaded ? 'the previous log stays' : 'no log is loaded'}.`);
+    if (superseded) { /* nothing to say */ } else if (e.message === 'cancelled') logStatus(`Reading cancelled; ${logLoaded ? 'the previous log stays' : 'no log is loaded'}.`);
     else logStatus(`Could not read the log: ${e.message}`, true);
   } finally {
     if (!loading) showProgress(false);

@@ -32,11 +32,16 @@ const ops = {
         + 'Use the command line for bigger logs: altfuse fuse FILE…');
     }
     const fresh = new LogSession();
-    let done = 0;
-    const report = fresh.read(files.map((f) => f.name), loader(files, (i) => {
-      postMessage({ id, progress: { phase: 'parsing', done, total, file: files[i].name, size: files[i].size, index: i, count: files.length } });
-      done += files[i].size;
-    }), map, null);
+    // Bytes before file i, for the progress the reader reports (files read, fractional).
+    const before = [0];
+    for (const f of files) before.push(before[before.length - 1] + f.size);
+    const progress = (x) => {
+      const i = Math.min(Math.floor(x), files.length - 1);
+      const done = Math.min(before[i] + (x - i) * files[i].size, total);
+      postMessage({ id, progress: { done, total, file: files[i].name, size: files[i].size, index: i, count: files.length } });
+    };
+    progress(0);
+    const report = fresh.read(files.map((f) => f.name), loader(files), map, progress);
     if (session) session.free();
     session = fresh;
     sessionFiles = files;

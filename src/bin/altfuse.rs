@@ -240,7 +240,7 @@ fn fuse_command(
         &names,
         &mut |i| read_file(&files[i]).map(std::borrow::Cow::Owned),
         &map,
-        &mut |_| {},
+        &|_| {},
     )?;
     eprint!("{}", log.report());
     if fit {

@@ -1155,8 +1155,13 @@ fn skip_reason(file: &InputFile) -> Option<(LogFormat, String)> {
 }
 
 /// Reads one CSV file into raw streams.
-fn read_file(file: &InputFile, map: &ColumnMap) -> Result<(FileReport, Vec<Raw>)> {
-    let table = Table::open(file.name, file.bytes)?;
+fn read_file(
+    file: &InputFile,
+    map: &ColumnMap,
+    progress: &dyn Fn(f64),
+) -> Result<(FileReport, Vec<Raw>)> {
+    let mut table = Table::open(file.name, file.bytes)?;
+    table.progress = Some(table::Progress(progress));
     let forced_generic = table
         .headers
         .iter()
@@ -1228,15 +1233,16 @@ fn read_file(file: &InputFile, map: &ColumnMap) -> Result<(FileReport, Vec<Raw>)
 /// assert!((log.baro[0].samples[1].t - 0.1).abs() < 1e-9);
 /// ```
 pub fn read_logs(files: &[InputFile], map: &ColumnMap) -> Result<FlightLog> {
-    read_logs_with_progress(files, map, &mut |_| {})
+    read_logs_with_progress(files, map, &|_| {})
 }
 
-/// [`read_logs`], calling `progress(k)` after each of the files `0..k` has been read (for a
-/// progress bar: the browser reads logs in a Web Worker and reports each file).
+/// [`read_logs`], reporting how far it is for a progress bar (the browser reads logs in a Web
+/// Worker): `progress(x)` with `x` the files read so far, fractional within a file (2.25: two
+/// files read and a quarter of the third's rows).
 pub fn read_logs_with_progress(
     files: &[InputFile],
     map: &ColumnMap,
-    progress: &mut dyn FnMut(usize),
+    progress: &dyn Fn(f64),
 ) -> Result<FlightLog> {
     let names: Vec<&str> = files.iter().map(|f| f.name).collect();
     read_logs_loading(
@@ -1255,7 +1261,7 @@ pub fn read_logs_loading<'a>(
     names: &[&str],
     load: &mut dyn FnMut(usize) -> Result<Cow<'a, [u8]>>,
     map: &ColumnMap,
-    progress: &mut dyn FnMut(usize),
+    progress: &dyn Fn(f64),
 ) -> Result<FlightLog> {
     if names.is_empty() {
         return Err(Error::input(
@@ -1286,10 +1292,10 @@ pub fn read_logs_loading<'a>(
             let mut r = FileReport::new(file.name, format);
             r.notes.push(why);
             reports.push(r);
-            progress(i + 1);
+            progress((i + 1) as f64);
             continue;
         }
-        match read_file(file, map) {
+        match read_file(file, map, &|f| progress(i as f64 + f)) {
             Ok((mut report, file_raws)) => {
                 if file_raws.is_empty() && report.notes.is_empty() {
                     report.notes.push("no usable columns".into());
@@ -1304,7 +1310,7 @@ pub fn read_logs_loading<'a>(
                 errors.push(e);
             }
         }
-        progress(i + 1);
+        progress((i + 1) as f64);
     }
     if raws.is_empty() {
         if let Some(e) = errors.into_iter().next() {
@@ -1880,6 +1886,34 @@ mod tests {
             e.contains("no time column") && e.contains("name, comment"),
             "{e}"
         );
+    }
+
+    #[test]
+    fn progress_rises_within_a_file_and_ends_at_the_file_count() {
+        let mut big = String::from("time_s,gps_alt_m\n");
+        for i in 0..200_000 {
+            big.push_str(&format!("{}.{:02},{}\n", i / 100, i % 100, 100 + i % 7));
+        }
+        let small = "time_s,gps_alt_m\n0,1\n1,2\n";
+        let seen = std::cell::RefCell::new(Vec::new());
+        let files = [
+            InputFile {
+                name: "big.csv",
+                bytes: big.as_bytes(),
+            },
+            InputFile {
+                name: "small.csv",
+                bytes: small.as_bytes(),
+            },
+        ];
+        read_logs_with_progress(&files, &ColumnMap::new(), &|x| seen.borrow_mut().push(x)).unwrap();
+        let seen = seen.into_inner();
+        assert!(seen.windows(2).all(|w| w[0] <= w[1]), "{seen:?}");
+        assert!(
+            seen.iter().any(|&x| x > 0.0 && x < 1.0),
+            "no progress within the big file: {seen:?}"
+        );
+        assert_eq!(seen.last(), Some(&2.0));
     }
 
     #[test]

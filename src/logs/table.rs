@@ -63,6 +63,18 @@ pub(crate) struct Table<'a> {
     pub decimal_comma: bool,
     /// Line number of the header (1 unless blank lines precede it).
     header_line: u64,
+    /// Called now and then while the rows are read, with the fraction of the body read so far.
+    pub progress: Option<Progress<'a>>,
+}
+
+/// A progress callback (fraction read, 0–1).
+#[derive(Clone, Copy)]
+pub(crate) struct Progress<'a>(pub &'a dyn Fn(f64));
+
+impl std::fmt::Debug for Progress<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Progress")
+    }
 }
 
 /// The requested columns of a table.
@@ -318,6 +330,7 @@ impl<'a> Table<'a> {
             utf16,
             decimal_comma,
             header_line,
+            progress: None,
         })
     }
 
@@ -347,7 +360,12 @@ impl<'a> Table<'a> {
         // Line numbers from byte offsets: the csv crate's own line count is off by one after
         // `\r\n` endings and blank lines.
         let (mut scan, mut line) = (0usize, self.header_line - 1);
+        let mut records = 0u32;
         loop {
+            records = records.wrapping_add(1);
+            if let (Some(Progress(p)), 0) = (self.progress, records % 65_536) {
+                p(scan as f64 / body.len().max(1) as f64);
+            }
             match rdr.read_byte_record(&mut rec) {
                 Ok(true) => {}
                 Ok(false) => break,

@@ -159,6 +159,8 @@ test('a large log is read off the main thread with progress, and cancelling keep
   await page.setInputFiles('#log-files', big);
   await page.waitForFunction(() => !document.getElementById('log-progress-row').hidden && /parsing big_table\.csv/.test(document.getElementById('log-progress-text').textContent), null, { timeout: 60000 });
   assert.match(await page.$eval('#log-progress-text', (e) => e.textContent), /file 1 of 1/);
+  // The bar moves within the one file, as its rows are read.
+  await page.waitForFunction(() => document.getElementById('log-progress').value > 0.05, null, { timeout: 60000 });
   // The page answers while the worker parses: a slider still re-fuses the loaded log.
   redraws = await page.evaluate(() => window.altfuse.redraws);
   await page.$eval('#c-filter-jerkPsd-r', (el) => { el.value = '800'; el.dispatchEvent(new Event('input', { bubbles: true })); });
