@@ -398,7 +398,7 @@ function buildFigure(container, id, name, hoverIndex, logIndex = null) {
       const seq = ++hoverSeq;
       // The simulation answers at once; the log's answer comes from its worker.
       if (logIndex === null) { let h = null; try { h = dash.hover(hoverIndex, px); } catch (err) { h = null; } show(h, e); return; }
-      logHover(logIndex, px).then((h) => { if (seq === hoverSeq) show(h, e); }, () => show(null, e));
+      logHover(logIndex, px).then((h) => { if (h !== undefined && seq === hoverSeq) show(h, e); }, () => show(null, e));
     });
     const show = (h, e) => {
       if (!h) { tip.style.display = 'none'; guide.style.display = 'none'; return; }
@@ -728,10 +728,15 @@ async function refigure(op, args = {}) {
   } catch (e) { logStatus(e.message, true); }
 }
 
+// The values under the cursor, from the worker; `undefined` while an earlier answer is still on
+// its way (the mouse moves faster than a busy worker answers, so requests do not pile up).
+let hoverInFlight = false;
 function logHover(index, px) {
   const t = logView ? logView.timeAt(index, px) : null;
   if (t == null || !logWorker || !logLoaded) return Promise.resolve(null);
-  return ask(logWorker, 'hover', { t });
+  if (hoverInFlight) return Promise.resolve(undefined);
+  hoverInFlight = true;
+  return ask(logWorker, 'hover', { t }).finally(() => { hoverInFlight = false; });
 }
 
 function buildLogPanel() {

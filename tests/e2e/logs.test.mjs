@@ -41,8 +41,11 @@ for (const dir of CASES) {
     await settled(page);
     assert.notEqual(await page.evaluate(() => window.altfuse.lastLog.summary.logLikelihood), ll0);
     assert.notEqual(await canvasHash(page, 'plot-log-altitude'), h0);
-    // Drag to zoom, double-click to reset.
+    // Hovering shows the fused values under the cursor (answered by the log's worker).
     const box = await page.$eval('#plot-log-altitude', (c) => { const r = c.getBoundingClientRect(); return { x: r.x, y: r.y, w: r.width, h: r.height }; });
+    await page.mouse.move(box.x + box.w * 0.5, box.y + box.h * 0.5);
+    await page.waitForFunction(() => [...document.querySelectorAll('.tooltip')].some((t) => t.style.display === 'block' && /t = /.test(t.textContent)), null, { timeout: 10000 });
+    // Drag to zoom, double-click to reset.
     await page.mouse.move(box.x + box.w * 0.4, box.y + box.h * 0.5);
     await page.mouse.down();
     await page.mouse.move(box.x + box.w * 0.6, box.y + box.h * 0.5);
