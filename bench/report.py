@@ -94,6 +94,9 @@ def main():
         w("|---|---|---|---|---|---|")
         for r in page["results"]:
             w(f"| {r['rate']} | {r['samples']} | {r['medianMs']:.1f} | {r['p95Ms']:.1f} | {r['simulateMedianMs']:.1f} | {r['drawMedianMs']:.1f} |")
+        if page.get("filterSlider"):
+            fs = page["filterSlider"]
+            w(f"\nA filter-only slider (the jerk density) at 100 Hz keeps the sensor samples and only re-runs filter, smoother and drawing: {fs['medianMs']:.1f} ms median, {fs['p95Ms']:.1f} ms p95.\n")
         if page.get("logSlider"):
             ls = page["logSlider"]
             w(f"\nLog panel ({ls['log']}): a filter slider re-fuses, smooths and redraws the loaded log in {ls['medianMs']:.1f} ms median, {ls['p95Ms']:.1f} ms p95.")

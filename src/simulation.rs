@@ -420,6 +420,25 @@ pub fn metrics(p: &Params, samples: &[Sample], out: &FilterRun) -> Metrics {
     }
 }
 
+/// Whether [`generate`] gives the same samples for `a` and `b`: it reads only the scenario, the
+/// sensors and the atmosphere, so a change to what the filter assumes leaves them as they are.
+pub fn same_samples(a: &Params, b: &Params) -> bool {
+    a.scenario == b.scenario && a.sensors == b.sensors && a.atmosphere == b.atmosphere
+}
+
+/// The samples of `p`: those of `previous` when they are the same ([`same_samples`]; the
+/// dashboard's filter sliders then skip the sensor simulation), else newly generated. Returns
+/// whether they were reused.
+pub fn samples_for(p: &Params, previous: Option<&Run>) -> Result<(Vec<Sample>, bool)> {
+    match previous {
+        Some(r) if same_samples(&r.params, p) => {
+            p.validate()?;
+            Ok((r.samples.clone(), true))
+        }
+        _ => Ok((generate(p)?, false)),
+    }
+}
+
 /// Runs the whole experiment: generate, filter, smooth, measure.
 pub fn simulate(p: &Params) -> Result<Run> {
     let samples = generate(p)?;
@@ -460,6 +479,30 @@ mod tests {
             assert!((baro - expect).abs() < 1e-6, "{baro} vs {expect}");
             assert!(pressure > 90_000.0 && pressure < 101_325.0);
         }
+    }
+
+    #[test]
+    fn reused_samples_give_the_run_a_fresh_simulation_gives() {
+        let first = simulate(&Params::default()).unwrap();
+        // What the filter assumes: the samples are reused, and the run is the fresh one.
+        let mut p = Params::default();
+        p.filter.jerk_psd = 3e-3;
+        p.filter.gps_var[0] = 40.0;
+        let (samples, reused) = samples_for(&p, Some(&first)).unwrap();
+        assert!(reused);
+        let output = run_filter(&p, &samples).unwrap();
+        assert_eq!(output, simulate(&p).unwrap().output);
+        // What the sensors do: new samples.
+        let mut q = Params::default();
+        q.sensors.gps_var[0] = 40.0;
+        let (samples, reused) = samples_for(&q, Some(&first)).unwrap();
+        assert!(!reused);
+        assert_eq!(samples, simulate(&q).unwrap().samples);
+        assert_ne!(samples, first.samples);
+        // An invalid filter parameter is refused even when the samples could be reused.
+        let mut bad = Params::default();
+        bad.filter.jerk_psd = -1.0;
+        assert!(samples_for(&bad, Some(&first)).is_err());
     }
 
     #[test]

@@ -13,7 +13,7 @@ use crate::montecarlo::MonteCarlo;
 use crate::params::Params;
 use crate::plot::figures::{self, FigureKind, SIMULATION_FIGURES};
 use crate::plot::{draw, Figure, Frame, Style};
-use crate::simulation::{generate, metrics, run_filter, simulate, Run};
+use crate::simulation::{metrics, run_filter, samples_for, simulate, Run};
 use plotters::prelude::{DrawingBackend, IntoDrawingArea};
 use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind,
@@ -285,6 +285,8 @@ struct UpdateSummary<'a> {
     /// The parts of `simulate_ms`: generating the sensor samples, filtering and smoothing, the
     /// metrics.
     phases_ms: [f64; 3],
+    /// Whether the sensor samples were the last run's (only what the filter assumes changed).
+    reused_samples: bool,
     /// Building the figures' data and drawing them.
     draw_ms: f64,
     /// The part of `draw_ms` spent building (decimating) the figures' data.
@@ -335,9 +337,10 @@ impl Dashboard {
     /// good run and plots stay.
     pub fn update(&mut self, params: JsValue, scale: f64) -> Result<JsValue, JsValue> {
         let p = params_from(params)?;
-        // `simulate`, with its three phases timed.
+        // `simulate`, with its three phases timed; a change to what the filter assumes keeps
+        // the last run's sensor samples.
         let t0 = now_ms();
-        let samples = generate(&p)?;
+        let (samples, reused_samples) = samples_for(&p, self.run.as_ref())?;
         let tg = now_ms();
         let output = run_filter(&p, &samples)?;
         let tf = now_ms();
@@ -358,6 +361,7 @@ impl Dashboard {
             params: &run.params,
             simulate_ms: t1 - t0,
             phases_ms: [tg - t0, tf - tg, t1 - tf],
+            reused_samples,
             draw_ms: t2 - t1,
             build_ms,
             frames: &self.frames,

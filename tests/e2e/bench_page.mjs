@@ -38,6 +38,23 @@ for (const [label, dt] of [['10 Hz', '0.1'], ['100 Hz', '0.01'], ['1 kHz', '0.00
   results.push({ rate: label, samples: n, medianMs: quantile(total, 0.5), p95Ms: quantile(total, 0.95),
     simulateMedianMs: quantile(sim, 0.5), drawMedianMs: quantile(draw, 0.5) });
 }
+// A filter-only slider at 100 Hz (the jerk density): the sensor samples are reused.
+await page.fill('#c-scenario-dt', '0.01');
+await page.dispatchEvent('#c-scenario-dt', 'change');
+await page.waitForTimeout(300);
+const filterOnly = await page.evaluate(async (moves) => {
+  const el = document.getElementById('c-filter-jerkPsd-r');
+  const out = [];
+  for (let i = 0; i < moves; i++) {
+    await new Promise((r) => setTimeout(r, 20));
+    el.value = String(350 + (i % 2) * 200 + i);
+    const t0 = performance.now();
+    el.dispatchEvent(new Event('input', { bubbles: true }));
+    out.push(performance.now() - t0);
+  }
+  return out;
+}, MOVES);
+const filterSlider = { rate: '100 Hz', medianMs: quantile(filterOnly, 0.5), p95Ms: quantile(filterOnly, 0.95) };
 // Monte Carlo: 100 runs of the paper preset (10 Hz).
 await page.fill('#c-scenario-dt', '0.1');
 await page.dispatchEvent('#c-scenario-dt', 'change');
@@ -95,11 +112,12 @@ const size = { wasmBytes: wasm.length, wasmGzipBytes: gz('pkg/altfuse_bg.wasm'),
 await browser.close();
 srv.close();
 
-const out = { date: new Date().toISOString(), chromium: '/usr/bin/chromium', moves: MOVES, results, size, mc, ingest, fit, logSlider };
+const out = { date: new Date().toISOString(), chromium: '/usr/bin/chromium', moves: MOVES, results, filterSlider, size, mc, ingest, fit, logSlider };
 if (process.argv[2]) fs.writeFileSync(process.argv[2], JSON.stringify(out, null, 2));
 console.log('| rate | samples | input→redraw median (ms) | p95 (ms) | simulate median (ms) | draw median (ms) |');
 console.log('|---|---|---|---|---|---|');
 for (const r of results) console.log(`| ${r.rate} | ${r.samples} | ${r.medianMs.toFixed(1)} | ${r.p95Ms.toFixed(1)} | ${r.simulateMedianMs.toFixed(1)} | ${r.drawMedianMs.toFixed(1)} |`);
+console.log(`filter-only slider (jerk density) at 100 Hz: median ${filterSlider.medianMs.toFixed(1)} ms, p95 ${filterSlider.p95Ms.toFixed(1)} ms`);
 console.log(`Monte Carlo: ${mc.runs} runs in ${mc.ms.toFixed(0)} ms (${(mc.runs / mc.ms * 1000).toFixed(1)} runs/s)`);
 for (const i of ingest) console.log(`ingest ${i.label}: ${(i.bytes / 1e6).toFixed(1)} MB, read ${i.readFilesMs.toFixed(0)} ms + parse/fuse/draw ${i.parseFuseDrawMs.toFixed(0)} ms (fuse ${i.fuseMs?.toFixed(0)} ms) = ${i.mbPerS.toFixed(1)} MB/s, wasm memory ${(i.wasmMemoryBytes / 1e6).toFixed(0)} MB`);
 if (logSlider) console.log(`log panel (${logSlider.log}): slider → re-fused and redrawn, median ${logSlider.medianMs.toFixed(1)} ms, p95 ${logSlider.p95Ms.toFixed(1)} ms`);

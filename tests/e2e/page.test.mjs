@@ -55,6 +55,12 @@ test('moving a slider changes the plots and the metrics', async () => {
   const v = Number(await page.inputValue('#c-sensors-gpsVar-0'));
   assert.ok(v > 1000, `slider at 900/1000 of 1e-2..1e4 gave ${v}`);
   assert.equal(Number(await page.inputValue('#c-filter-gpsVar-0')), v);
+  assert.equal(await page.evaluate(() => window.altfuse.lastSummary.reusedSamples), false, 'a sensor change must simulate the sensors again');
+  // A filter-only slider keeps the sensor samples (the CSV shows the same measurements).
+  const h1 = await canvasHash(page, 'plot-measurements');
+  await moveSlider(page, '#c-filter-jerkPsd-r', 800);
+  assert.equal(await page.evaluate(() => window.altfuse.lastSummary.reusedSamples), true);
+  assert.notEqual(await canvasHash(page, 'plot-measurements'), h1, 'the filtered line did not change');
   await screenshot(page, 'after-slider');
   assert.deepEqual(errors, []);
   await context.close();
