@@ -138,6 +138,7 @@ impl<const N: usize> Estimate<N> {
 
 /// The checks every scalar update makes first: a finite measurement and a finite, positive
 /// noise variance.
+#[inline]
 pub(crate) fn check_measurement(z: f64, r: f64) -> Result<()> {
     if !z.is_finite() {
         return Err(Error::NonFinite(format!("a measurement ({z})")));
@@ -154,6 +155,7 @@ pub(crate) fn check_measurement(z: f64, r: f64) -> Result<()> {
 
 /// The innovation `y` with variance `s`, refused when `s` is not positive, and marked not
 /// accepted when the gate (in standard deviations) rejects it.
+#[inline]
 pub(crate) fn screen(y: f64, s: f64, gate: Option<f64>) -> Result<Innovation> {
     if !(s.is_finite() && s > 0.0) {
         return Err(Error::NotPositiveDefinite(format!(
