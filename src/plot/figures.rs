@@ -51,28 +51,6 @@ pub const SIMULATION_FIGURES: [FigureKind; 5] = [
     FigureKind::Bias,
 ];
 
-fn line(label: &str, color: Rgb, width: f64, alpha: f64, segments: Vec<Vec<(f64, f64)>>) -> Line {
-    Line {
-        label: label.into(),
-        color,
-        width,
-        alpha,
-        segments,
-    }
-}
-
-/// Adds `K` lines, each described by (label, colour, width in CSS px, opacity), with their
-/// reduced segments.
-fn push_lines<const K: usize>(
-    fig: &mut Figure,
-    specs: [(&str, Rgb, f64, f64); K],
-    segments: [Vec<Vec<(f64, f64)>>; K],
-) {
-    for ((label, color, width, alpha), segs) in specs.into_iter().zip(segments) {
-        fig.lines.push(line(label, color, width, alpha, segs));
-    }
-}
-
 /// Builds figure `kind` of `run` for a plot `columns` pixels wide.
 pub fn build(kind: FigureKind, run: &Run, columns: usize) -> Figure {
     let s = &run.samples;
@@ -100,8 +78,7 @@ pub fn build(kind: FigureKind, run: &Run, columns: usize) -> Figure {
             fig.y_label = "P_hh (m²), log scale".into();
             fig.log_y = true;
             let [filter, smoother] = cols.lines(|i| [Some(f[i].var[0]), Some(sm[i].var[0])]);
-            push_lines(
-                &mut fig,
+            fig.push_lines(
                 [
                     ("filter P_hh", palette::ESTIMATE, 2.0, 1.0),
                     ("smoother P_hh", palette::SMOOTHED, 1.5, 0.9),
@@ -112,8 +89,7 @@ pub fn build(kind: FigureKind, run: &Run, columns: usize) -> Figure {
         FigureKind::Altitude => {
             fig.title = "Fig. 4 — true and estimated altitude".into();
             fig.y_label = "altitude (m)".into();
-            push_lines(
-                &mut fig,
+            fig.push_lines(
                 [
                     ("true", palette::TRUTH, 2.0, 1.0),
                     ("filter", palette::ESTIMATE, 2.0, 1.0),
@@ -128,8 +104,7 @@ pub fn build(kind: FigureKind, run: &Run, columns: usize) -> Figure {
             fig.bands.push(band("filter ±2σ", &|_| 0.0, &|i| {
                 2.0 * f[i].var[0].sqrt()
             }));
-            push_lines(
-                &mut fig,
+            fig.push_lines(
                 [
                     ("filter error", palette::ESTIMATE, 1.5, 1.0),
                     ("smoother error", palette::SMOOTHED, 1.5, 0.9),
@@ -145,8 +120,7 @@ pub fn build(kind: FigureKind, run: &Run, columns: usize) -> Figure {
         FigureKind::Measurements => {
             fig.title = "Fig. 6 — measured altitude before and after filtering".into();
             fig.y_label = "altitude (m)".into();
-            push_lines(
-                &mut fig,
+            fig.push_lines(
                 [
                     ("GPS 1", palette::GPS1, 1.0, 0.55),
                     ("GPS 2", palette::GPS2, 1.0, 0.55),
@@ -163,8 +137,7 @@ pub fn build(kind: FigureKind, run: &Run, columns: usize) -> Figure {
             fig.bands.push(band("estimate ±2σ", &|i| f[i].x[3], &|i| {
                 2.0 * f[i].var[3].sqrt()
             }));
-            push_lines(
-                &mut fig,
+            fig.push_lines(
                 [
                     ("true bias", palette::TRUTH, 2.0, 1.0),
                     ("estimate", palette::ESTIMATE, 2.0, 1.0),
@@ -262,14 +235,14 @@ pub fn monte_carlo_error(mc: &MonteCarlo, columns: usize) -> Figure {
             points,
         }],
         lines: vec![
-            line(
+            Line::new(
                 "RMSE across runs",
                 palette::BARO,
                 2.0,
                 1.0,
                 decimate(n, tt, |i| Some(rmse[i]), x_range, columns),
             ),
-            line(
+            Line::new(
                 "filter σ_h (mean)",
                 palette::TRUTH,
                 1.5,
@@ -308,7 +281,7 @@ pub fn monte_carlo_nees(mc: &MonteCarlo, columns: usize) -> Figure {
         x_range,
         y_range: (0.0, 1.0),
         bands: vec![],
-        lines: vec![line(
+        lines: vec![Line::new(
             "average NEES",
             palette::ESTIMATE,
             2.0,

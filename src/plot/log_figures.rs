@@ -37,16 +37,6 @@ const SENSOR_COLORS: [Rgb; 6] = [
     (188, 189, 34),
 ];
 
-fn line(label: String, color: Rgb, width: f64, alpha: f64, segments: Vec<Vec<(f64, f64)>>) -> Line {
-    Line {
-        label,
-        color,
-        width,
-        alpha,
-        segments,
-    }
-}
-
 /// `name`, prefixed with `kind` unless it already says what it is (`GPS2`, `BARO`, `sensor_baro_0`).
 fn labelled(kind: &str, name: &str) -> String {
     if name.to_lowercase().contains(&kind.to_lowercase()) {
@@ -95,7 +85,7 @@ pub fn build(
                     x_range,
                     columns,
                 );
-                fig.lines.push(line(
+                fig.lines.push(Line::new(
                     labelled("GPS", &g.name),
                     SENSOR_COLORS[i % 6],
                     1.0,
@@ -108,7 +98,7 @@ pub fn build(
                 // The same conversion the fusion used, so the plot shows what was fused.
                 let alt = |k: usize| plane?.baro_altitude(&s[k]);
                 let segs = decimate(s.len(), |k| s[k].t, alt, x_range, columns);
-                fig.lines.push(line(
+                fig.lines.push(Line::new(
                     labelled("baro", &b.name),
                     SENSOR_COLORS[(log.gps.len() + i) % 6],
                     1.0,
@@ -123,35 +113,31 @@ pub fn build(
                 color: palette::ESTIMATE,
                 points,
             });
-            fig.lines.push(line(
-                "filter".into(),
-                palette::ESTIMATE,
-                2.0,
-                1.0,
-                cols.line(|i| Some(e[i].h)),
-            ));
-            fig.lines.push(line(
-                "smoother".into(),
-                palette::SMOOTHED,
-                2.0,
-                1.0,
-                cols.line(|i| e[i].h_smooth),
-            ));
+            // The fused series in one pass over the epochs.
+            let [filter, smoother, reference] =
+                cols.lines(|i| [Some(e[i].h), e[i].h_smooth, e[i].h_ref]);
+            fig.push_lines(
+                [
+                    ("filter", palette::ESTIMATE, 2.0, 1.0),
+                    ("smoother", palette::SMOOTHED, 2.0, 1.0),
+                ],
+                [filter, smoother],
+            );
             if e.iter().any(|x| x.h_ref.is_some()) {
-                fig.lines.push(line(
-                    "autopilot's estimate".into(),
+                fig.lines.push(Line::new(
+                    "autopilot's estimate",
                     palette::TRUTH,
                     1.5,
                     0.9,
-                    cols.line(|i| e[i].h_ref),
+                    reference,
                 ));
             }
         }
         LogFigure::Height => {
             fig.title = "Height above take-off".into();
             fig.y_label = "height (m)".into();
-            fig.lines.push(line(
-                "fused".into(),
+            fig.lines.push(Line::new(
+                "fused",
                 palette::SMOOTHED,
                 2.0,
                 1.0,
@@ -160,8 +146,8 @@ pub fn build(
             if let Some(tp) = plane {
                 let hb = tp.plane.altitude;
                 if e.iter().any(|x| x.h_ref.is_some()) {
-                    fig.lines.push(line(
-                        "autopilot's estimate".into(),
+                    fig.lines.push(Line::new(
+                        "autopilot's estimate",
                         palette::TRUTH,
                         1.5,
                         0.9,
@@ -187,7 +173,7 @@ pub fn build(
                     x_range,
                     columns,
                 );
-                fig.lines.push(line(
+                fig.lines.push(Line::new(
                     sensor.name.clone(),
                     SENSOR_COLORS[si % 6],
                     1.0,

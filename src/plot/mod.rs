@@ -70,7 +70,38 @@ pub struct Figure {
     pub rules: Vec<(f64, Rgb, String)>,
 }
 
+impl Line {
+    /// A line: legend label, colour, stroke width (CSS px), opacity and reduced segments.
+    pub fn new(
+        label: impl Into<String>,
+        color: Rgb,
+        width: f64,
+        alpha: f64,
+        segments: Vec<Vec<(f64, f64)>>,
+    ) -> Line {
+        Line {
+            label: label.into(),
+            color,
+            width,
+            alpha,
+            segments,
+        }
+    }
+}
+
 impl Figure {
+    /// Adds `K` lines, each described by (label, colour, width in CSS px, opacity), with their
+    /// reduced segments (as [`Columns::lines`] returns them).
+    pub fn push_lines<const K: usize>(
+        &mut self,
+        specs: [(&str, Rgb, f64, f64); K],
+        segments: [Vec<Vec<(f64, f64)>>; K],
+    ) {
+        for ((label, color, width, alpha), segs) in specs.into_iter().zip(segments) {
+            self.lines.push(Line::new(label, color, width, alpha, segs));
+        }
+    }
+
     /// An empty figure over time (s) on `x_range`, to be filled in; the y range is set last,
     /// from the data ([`auto_range`]).
     pub fn over_time(x_range: (f64, f64), y_label: &str) -> Figure {
