@@ -1395,18 +1395,7 @@ mod tests {
     }
 
     fn empty_log() -> FlightLog {
-        FlightLog {
-            files: Vec::new(),
-            gps: Vec::new(),
-            baro: Vec::new(),
-            accel: Vec::new(),
-            attitude: None,
-            reference: Vec::new(),
-            warnings: Vec::new(),
-            notes: Vec::new(),
-            clock: Clock::Boot,
-            time_origin: 0.0,
-        }
+        FlightLog::empty(Clock::Boot, 0.0)
     }
 
     fn truth(t: f64) -> (f64, f64) {

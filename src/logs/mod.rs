@@ -444,6 +444,22 @@ pub struct FlightLog {
 }
 
 impl FlightLog {
+    /// A log with no files and no streams yet, on `clock` with times from `time_origin`.
+    pub(crate) fn empty(clock: Clock, time_origin: f64) -> FlightLog {
+        FlightLog {
+            files: Vec::new(),
+            gps: Vec::new(),
+            baro: Vec::new(),
+            accel: Vec::new(),
+            attitude: None,
+            reference: Vec::new(),
+            warnings: Vec::new(),
+            notes: Vec::new(),
+            clock,
+            time_origin,
+        }
+    }
+
     /// A plain-text report: streams with counts and rates, then the files, warnings and notes.
     pub fn report(&self) -> String {
         use std::fmt::Write;
@@ -1636,18 +1652,7 @@ fn combine(
     };
 
     // 3. Typed streams.
-    let mut log = FlightLog {
-        files: Vec::new(),
-        gps: Vec::new(),
-        baro: Vec::new(),
-        accel: Vec::new(),
-        attitude: None,
-        reference: Vec::new(),
-        warnings: Vec::new(),
-        notes: Vec::new(),
-        clock,
-        time_origin,
-    };
+    let mut log = FlightLog::empty(clock, time_origin);
     let mut vacc: Vec<(String, Vec<Row>, Vec<String>)> = Vec::new();
     let mut attitudes: Vec<AttitudeStream> = Vec::new();
     for (_, m) in merged {
