@@ -9,9 +9,8 @@ use altfuse::params::Params;
 use altfuse::simulation::simulate;
 use proptest::prelude::*;
 
-fn logu(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
-    (lo..hi).prop_map(|e: f64| 10f64.powf(e))
-}
+mod common;
+use common::logu;
 
 fn check(p: &Params) -> Result<(), TestCaseError> {
     match std::panic::catch_unwind(|| simulate(p)) {

@@ -12,9 +12,8 @@ use nalgebra::Cholesky;
 use proptest::prelude::*;
 
 /// Log-uniform positive number in [10^lo, 10^hi].
-fn logu(lo: f64, hi: f64) -> impl Strategy<Value = f64> {
-    (lo..hi).prop_map(|e: f64| 10f64.powf(e))
-}
+mod common;
+use common::logu;
 
 fn assert_spd(p: &Mat4) -> Result<(), TestCaseError> {
     prop_assert!(p.iter().all(|v| v.is_finite()), "non-finite P {p}");

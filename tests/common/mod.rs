@@ -61,3 +61,10 @@ pub fn log_folder(name: &str) -> Option<Vec<(String, Vec<u8>)>> {
             .collect(),
     )
 }
+
+/// Values spread evenly in log10 between 10^lo and 10^hi (for slider ranges spanning decades).
+#[cfg(not(target_arch = "wasm32"))]
+pub fn logu(lo: f64, hi: f64) -> impl proptest::strategy::Strategy<Value = f64> {
+    use proptest::strategy::Strategy;
+    (lo..hi).prop_map(|e: f64| 10f64.powf(e))
+}
