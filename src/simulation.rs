@@ -441,15 +441,44 @@ pub fn samples_for(p: &Params, previous: Option<&Run>) -> Result<(Vec<Sample>, b
 
 /// Runs the whole experiment: generate, filter, smooth, measure.
 pub fn simulate(p: &Params) -> Result<Run> {
-    let samples = generate(p)?;
+    simulate_timed(p, None, &|| 0.0).map(|(run, _)| run)
+}
+
+/// How long the phases of [`simulate_timed`] took, by its clock (ms), and whether the sensor
+/// samples were reused.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Phases {
+    /// Generating (or reusing) the sensor samples, filtering and smoothing, the metrics.
+    pub ms: [f64; 3],
+    /// Whether the samples were `previous`'s ([`samples_for`]).
+    pub reused_samples: bool,
+}
+
+/// [`simulate`], reusing the samples of `previous` where [`samples_for`] allows, with each
+/// phase timed by `clock` (ms; the dashboard passes the browser's `performance.now`).
+pub fn simulate_timed(
+    p: &Params,
+    previous: Option<&Run>,
+    clock: &dyn Fn() -> f64,
+) -> Result<(Run, Phases)> {
+    let t0 = clock();
+    let (samples, reused_samples) = samples_for(p, previous)?;
+    let t1 = clock();
     let output = run_filter(p, &samples)?;
+    let t2 = clock();
     let metrics = metrics(p, &samples, &output);
-    Ok(Run {
+    let t3 = clock();
+    let run = Run {
         params: p.clone(),
         samples,
         output,
         metrics,
-    })
+    };
+    let phases = Phases {
+        ms: [t1 - t0, t2 - t1, t3 - t2],
+        reused_samples,
+    };
+    Ok((run, phases))
 }
 
 #[cfg(test)]

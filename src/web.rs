@@ -13,7 +13,7 @@ use crate::montecarlo::MonteCarlo;
 use crate::params::Params;
 use crate::plot::figures::{self, FigureKind, SIMULATION_FIGURES};
 use crate::plot::{draw, Figure, Frame, Style};
-use crate::simulation::{metrics, run_filter, samples_for, simulate, Run};
+use crate::simulation::{simulate, simulate_timed, Run};
 use plotters::prelude::{DrawingBackend, IntoDrawingArea};
 use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind,
@@ -337,20 +337,9 @@ impl Dashboard {
     /// good run and plots stay.
     pub fn update(&mut self, params: JsValue, scale: f64) -> Result<JsValue, JsValue> {
         let p = params_from(params)?;
-        // `simulate`, with its three phases timed; a change to what the filter assumes keeps
-        // the last run's sensor samples.
+        // A change to what the filter assumes keeps the last run's sensor samples.
         let t0 = now_ms();
-        let (samples, reused_samples) = samples_for(&p, self.run.as_ref())?;
-        let tg = now_ms();
-        let output = run_filter(&p, &samples)?;
-        let tf = now_ms();
-        let metrics = metrics(&p, &samples, &output);
-        let run = Run {
-            params: p,
-            samples,
-            output,
-            metrics,
-        };
+        let (run, phases) = simulate_timed(&p, self.run.as_ref(), &now_ms)?;
         let t1 = now_ms();
         self.run = Some(run);
         let build_ms = self.redraw_all(scale)?;
@@ -360,8 +349,8 @@ impl Dashboard {
             metrics: &run.metrics,
             params: &run.params,
             simulate_ms: t1 - t0,
-            phases_ms: [tg - t0, tf - tg, t1 - tf],
-            reused_samples,
+            phases_ms: phases.ms,
+            reused_samples: phases.reused_samples,
             draw_ms: t2 - t1,
             build_ms,
             frames: &self.frames,
