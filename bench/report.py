@@ -112,8 +112,8 @@ def main():
         for n in nat:
             w(f"| {n['label']} | {n['bytes'] / 1e6:.1f} MB | native | {n['parse_s']:.3f} | {n['fuse_s']:.3f} | {n['mb_per_s']:.0f} | {n['peak_rss_bytes'] / 1e6:.0f} MB RSS | {n['peak_rss_bytes'] / n['bytes']:.1f}× |")
         for i in (page or {}).get("ingest", []):
-            parse = (i["parseFuseDrawMs"] - (i["fuseMs"] or 0) - (i["drawMs"] or 0)) / 1000
-            w(f"| {i['label']} | {i['bytes'] / 1e6:.1f} MB | Chromium, in the log worker (hand-off {i['readFilesMs'] / 1000:.2f} s + draw {(i['drawMs'] or 0) / 1000:.2f} s; parse includes reading the files) | {parse:.3f} | {(i['fuseMs'] or 0) / 1000:.3f} | {i['mbPerS']:.0f} | {i['wasmMemoryBytes'] / 1e6:.0f} MB worker wasm memory | {i['wasmMemoryBytes'] / i['bytes']:.1f}× |")
+            parse = (i["readParseFuseDrawMs"] - (i["fuseMs"] or 0) - (i["drawMs"] or 0)) / 1000
+            w(f"| {i['label']} | {i['bytes'] / 1e6:.1f} MB | Chromium, in the log worker (hand-off {i['handOffMs'] / 1000:.2f} s + draw {(i['drawMs'] or 0) / 1000:.2f} s; parse includes reading the files) | {parse:.3f} | {(i['fuseMs'] or 0) / 1000:.3f} | {i['mbPerS']:.0f} | {i['wasmMemoryBytes'] / 1e6:.0f} MB worker wasm memory | {i['wasmMemoryBytes'] / i['bytes']:.1f}× |")
         if pbase:
             syn = next((n for n in nat if "1-hour" in n["label"]), None)
             ratio = f" altfuse is **{pbase['total_s'] / (syn['parse_s'] + syn['fuse_s']):.0f}×** faster end to end" if syn else ""

@@ -560,9 +560,9 @@ async function loadFiles(fileList) {
   // The status line keeps describing the loaded log until the new one replaces it.
   showProgress(true, 0, `reading ${files.length} file(s), ${MB(total)}…`);
   const t0 = performance.now();
-  let parseAt = null;
+  let firstProgressAt = null; // the worker has the files and starts reading them
   const onProgress = (p) => {
-    parseAt ??= performance.now();
+    firstProgressAt ??= performance.now();
     showProgress(true, 0.95 * p.done / Math.max(p.total, 1),
       `reading and parsing ${p.file}, ${MB(p.size)} (file ${p.index + 1} of ${p.count}; ${MB(p.done)} of ${MB(p.total)} done)`);
   };
@@ -578,8 +578,8 @@ async function loadFiles(fileList) {
     const t1 = performance.now();
     const r = await fuseLog(t1);
     const t2 = performance.now();
-    parseAt ??= t1;
-    window.altfuse.lastLoad = { bytes: res.bytes, readFilesMs: parseAt - t0, parseFuseDrawMs: t2 - parseAt, fuseMs: r ? r.fuseMs : null, drawMs: r ? r.drawMs : null, wasmMemoryBytes: window.altfuse.logMemoryBytes };
+    firstProgressAt ??= t1;
+    window.altfuse.lastLoad = { bytes: res.bytes, handOffMs: firstProgressAt - t0, readParseFuseDrawMs: t2 - firstProgressAt, fuseMs: r ? r.fuseMs : null, drawMs: r ? r.drawMs : null, wasmMemoryBytes: window.altfuse.logMemoryBytes };
   } catch (e) {
     // A newer read that replaced this one speaks for itself.
     const superseded = loading !== null && loading !== me;
@@ -703,7 +703,6 @@ async function fuseLog(started) {
     const s = r.summary;
     const sensors = r.sensors.map((x) => `${x.name}: ${x.accepted}/${x.measurements} used${x.rejected ? `, ${x.rejected} gated` : ''}`).join(' · ');
     logStatus(`${recognised} — fused: ${s.epochs} epochs · log-likelihood ${fmt(s.logLikelihood)} · resets ${s.resets} · ${sensors}` + (r.warnings.length ? ` · ${r.warnings.join(' · ')}` : ''));
-    r.totalMs = performance.now() - asked;
     window.altfuse.lastLog = r;
     window.altfuse.lastRedrawMs = performance.now() - started;
     window.altfuse.redraws += 1;

@@ -18,7 +18,7 @@ let sessionFiles = []; // the File objects of the loaded log (read again for ano
 // The bytes of file i, read synchronously when the Rust reader asks for them: one file is in
 // memory at a time, and only until it is parsed.
 const reader = new FileReaderSync();
-const loader = (files, before = () => {}) => (i) => { before(i); return new Uint8Array(reader.readAsArrayBuffer(files[i])); };
+const loader = (files) => (i) => new Uint8Array(reader.readAsArrayBuffer(files[i]));
 
 const ops = {
   init() { return null; },

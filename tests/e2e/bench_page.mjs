@@ -9,55 +9,52 @@ import { serve, launch, openPage, DIST } from './harness.mjs';
 const MOVES = 50;
 const quantile = (xs, q) => { const s = [...xs].sort((a, b) => a - b); return s[Math.min(s.length - 1, Math.floor(q * s.length))]; };
 
+// Moves slider `id` MOVES times (a fresh frame before each, so the handler runs at once) and
+// returns, per move, the ms from the input event to the redraw and the page's own summary. The
+// simulation redraws before the event returns; the log panel answers from its worker, so with
+// `waitRedraw` the time runs until the redraw counter moves.
+async function timeMoves(page, id, base, waitRedraw = false) {
+  return page.evaluate(async ([id, base, moves, waitRedraw]) => {
+    const el = document.getElementById(id);
+    const out = [];
+    for (let i = 0; i < moves; i++) {
+      await new Promise((r) => setTimeout(r, 20));
+      const n = window.altfuse.redraws;
+      el.value = String(base + (i % 2) * 250 + i);
+      const t0 = performance.now();
+      el.dispatchEvent(new Event('input', { bubbles: true }));
+      while (waitRedraw && window.altfuse.redraws === n) await new Promise((r) => setTimeout(r, 0));
+      const s = window.altfuse.lastSummary;
+      out.push({ ms: performance.now() - t0, simulateMs: s.simulateMs, drawMs: s.drawMs });
+    }
+    return out;
+  }, [id, base, MOVES, waitRedraw]);
+}
+
+async function setSampleInterval(page, dt) {
+  await page.fill('#c-scenario-dt', dt);
+  await page.dispatchEvent('#c-scenario-dt', 'change');
+  await page.waitForTimeout(300);
+}
+
 const srv = await serve();
 const browser = await launch();
 const { page } = await openPage(browser, srv.url);
 const results = [];
 for (const [label, dt] of [['10 Hz', '0.1'], ['100 Hz', '0.01'], ['1 kHz', '0.001']]) {
-  await page.fill('#c-scenario-dt', dt);
-  await page.dispatchEvent('#c-scenario-dt', 'change');
-  await page.waitForTimeout(300);
-  const samples = await page.evaluate(async (moves) => {
-    const el = document.getElementById('c-sensors-gpsVar-0-r');
-    const out = [];
-    for (let i = 0; i < moves; i++) {
-      await new Promise((r) => setTimeout(r, 20)); // a fresh frame: the handler runs at once
-      el.value = String(400 + (i % 2) * 300 + i);
-      const t0 = performance.now();
-      el.dispatchEvent(new Event('input', { bubbles: true }));
-      const t1 = performance.now();
-      const s = window.altfuse.lastSummary;
-      out.push([t1 - t0, s.simulateMs, s.drawMs]);
-    }
-    return out;
-  }, MOVES);
-  const total = samples.map((s) => s[0]);
-  const sim = samples.map((s) => s[1]);
-  const draw = samples.map((s) => s[2]);
+  await setSampleInterval(page, dt);
+  const moves = await timeMoves(page, 'c-sensors-gpsVar-0-r', 400);
+  const of = (k) => moves.map((m) => m[k]);
   const n = await page.evaluate(() => window.altfuse.lastSummary.metrics.samples);
-  results.push({ rate: label, samples: n, medianMs: quantile(total, 0.5), p95Ms: quantile(total, 0.95),
-    simulateMedianMs: quantile(sim, 0.5), drawMedianMs: quantile(draw, 0.5) });
+  results.push({ rate: label, samples: n, medianMs: quantile(of('ms'), 0.5), p95Ms: quantile(of('ms'), 0.95),
+    simulateMedianMs: quantile(of('simulateMs'), 0.5), drawMedianMs: quantile(of('drawMs'), 0.5) });
 }
 // A filter-only slider at 100 Hz (the jerk density): the sensor samples are reused.
-await page.fill('#c-scenario-dt', '0.01');
-await page.dispatchEvent('#c-scenario-dt', 'change');
-await page.waitForTimeout(300);
-const filterOnly = await page.evaluate(async (moves) => {
-  const el = document.getElementById('c-filter-jerkPsd-r');
-  const out = [];
-  for (let i = 0; i < moves; i++) {
-    await new Promise((r) => setTimeout(r, 20));
-    el.value = String(350 + (i % 2) * 200 + i);
-    const t0 = performance.now();
-    el.dispatchEvent(new Event('input', { bubbles: true }));
-    out.push(performance.now() - t0);
-  }
-  return out;
-}, MOVES);
+await setSampleInterval(page, '0.01');
+const filterOnly = (await timeMoves(page, 'c-filter-jerkPsd-r', 350)).map((m) => m.ms);
 const filterSlider = { rate: '100 Hz', medianMs: quantile(filterOnly, 0.5), p95Ms: quantile(filterOnly, 0.95) };
 // Monte Carlo: 100 runs of the paper preset (10 Hz).
-await page.fill('#c-scenario-dt', '0.1');
-await page.dispatchEvent('#c-scenario-dt', 'change');
+await setSampleInterval(page, '0.1');
 await page.fill('#mc-runs', '100');
 await page.click('#mc-start');
 await page.waitForFunction(() => window.altfuse.mcDone, null, { timeout: 300000 });
@@ -79,24 +76,11 @@ for (const [label, dir] of sets) {
   await lp.setInputFiles('#log-files', files);
   await lp.waitForFunction((n) => window.altfuse.redraws > n && window.altfuse.lastLoad, before, { timeout: 300000 });
   const load = await lp.evaluate(() => window.altfuse.lastLoad);
-  ingest.push({ label, ...load, mbPerS: load.bytes / 1e6 / ((load.readFilesMs + load.parseFuseDrawMs) / 1000) });
+  ingest.push({ label, ...load, mbPerS: load.bytes / 1e6 / ((load.handOffMs + load.readParseFuseDrawMs) / 1000) });
   if (!fit) {
     // Log panel: 50 filter-slider moves re-fusing the loaded log.
     // The log is fused in its worker: time from the input event to the redraw that follows it.
-    const moves = await lp.evaluate(async (m) => {
-      const el = document.getElementById('c-filter-jerkPsd-r');
-      const out = [];
-      for (let i = 0; i < m; i++) {
-        await new Promise((r) => setTimeout(r, 20));
-        const n = window.altfuse.redraws;
-        el.value = String(300 + (i % 2) * 200 + i);
-        const t0 = performance.now();
-        el.dispatchEvent(new Event('input', { bubbles: true }));
-        while (window.altfuse.redraws === n) await new Promise((r) => setTimeout(r, 0));
-        out.push(performance.now() - t0);
-      }
-      return out;
-    }, MOVES);
+    const moves = (await timeMoves(lp, 'c-filter-jerkPsd-r', 300, true)).map((m) => m.ms);
     logSlider = { log: label, medianMs: quantile(moves, 0.5), p95Ms: quantile(moves, 0.95) };
     await lp.click('#log-fit');
     await lp.waitForFunction(() => window.altfuse.lastFit, null, { timeout: 300000 });
@@ -119,7 +103,7 @@ console.log('|---|---|---|---|---|---|');
 for (const r of results) console.log(`| ${r.rate} | ${r.samples} | ${r.medianMs.toFixed(1)} | ${r.p95Ms.toFixed(1)} | ${r.simulateMedianMs.toFixed(1)} | ${r.drawMedianMs.toFixed(1)} |`);
 console.log(`filter-only slider (jerk density) at 100 Hz: median ${filterSlider.medianMs.toFixed(1)} ms, p95 ${filterSlider.p95Ms.toFixed(1)} ms`);
 console.log(`Monte Carlo: ${mc.runs} runs in ${mc.ms.toFixed(0)} ms (${(mc.runs / mc.ms * 1000).toFixed(1)} runs/s)`);
-for (const i of ingest) console.log(`ingest ${i.label}: ${(i.bytes / 1e6).toFixed(1)} MB, read ${i.readFilesMs.toFixed(0)} ms + parse/fuse/draw ${i.parseFuseDrawMs.toFixed(0)} ms (fuse ${i.fuseMs?.toFixed(0)} ms) = ${i.mbPerS.toFixed(1)} MB/s, wasm memory ${(i.wasmMemoryBytes / 1e6).toFixed(0)} MB`);
+for (const i of ingest) console.log(`ingest ${i.label}: ${(i.bytes / 1e6).toFixed(1)} MB, hand-off ${i.handOffMs.toFixed(0)} ms + read/parse/fuse/draw ${i.readParseFuseDrawMs.toFixed(0)} ms (fuse ${i.fuseMs?.toFixed(0)} ms) = ${i.mbPerS.toFixed(1)} MB/s, wasm memory ${(i.wasmMemoryBytes / 1e6).toFixed(0)} MB`);
 if (logSlider) console.log(`log panel (${logSlider.log}): slider → re-fused and redrawn, median ${logSlider.medianMs.toFixed(1)} ms, p95 ${logSlider.p95Ms.toFixed(1)} ms`);
 if (fit) console.log(`fit on ${fit.log}: ${fit.ms.toFixed(0)} ms, ${fit.evaluations} evaluations, log-likelihood ${fit.before.toFixed(0)} → ${fit.after.toFixed(0)}`);
 console.log(`wasm ${size.wasmBytes} B (${size.wasmGzipBytes} B gzip); whole page ${size.pageGzipBytes} B gzip`);
