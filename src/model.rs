@@ -150,44 +150,81 @@ pub fn predict_structured(est: &mut Estimate<NX>, dt: f64, phi: f64, q: &Mat4) -
     }
 }
 
-/// The lower-triangular Cholesky factor L of a symmetric 4×4 matrix (`P = L Lᵀ`), or None when
-/// P is not positive definite (or not finite).
-pub fn cholesky(p: &Mat4) -> Option<Mat4> {
-    let mut l = Mat4::zeros();
-    for j in 0..NX {
-        let mut d = p[(j, j)];
-        for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
-        }
-        if !(d > 0.0 && d.is_finite()) {
-            return None;
-        }
-        let djj = d.sqrt();
-        l[(j, j)] = djj;
-        for i in (j + 1)..NX {
-            let mut v = p[(i, j)];
-            for k in 0..j {
-                v -= l[(i, k)] * l[(j, k)];
-            }
-            l[(i, j)] = v / djj;
-        }
-    }
-    Some(l)
+/// The Cholesky factorisation `P = L Lᵀ` of a symmetric positive definite 4×4 matrix, with the
+/// reciprocals of L's diagonal kept beside it so that every solve multiplies instead of divides
+/// (four divisions per factorisation instead of one per element of every solve).
+#[derive(Debug, Clone, Copy)]
+pub struct Cholesky {
+    l: Mat4,
+    inv_diag: [f64; NX],
 }
 
-/// `eᵀ P⁻¹ e` from the Cholesky factor L of P: `|L⁻¹ e|²`, one forward substitution.
-pub fn quadratic_form_inv(l: &Mat4, e: &State) -> f64 {
-    let mut y = [0.0; NX];
-    let mut sum = 0.0;
-    for i in 0..NX {
-        let mut v = e[i];
-        for k in 0..i {
-            v -= l[(i, k)] * y[k];
+impl Cholesky {
+    /// Factorises `p` (only its lower triangle is read); None when it is not positive definite
+    /// (or not finite).
+    pub fn new(p: &Mat4) -> Option<Self> {
+        let mut l = Mat4::zeros();
+        let mut inv_diag = [0.0; NX];
+        for j in 0..NX {
+            let mut d = p[(j, j)];
+            for k in 0..j {
+                d -= l[(j, k)] * l[(j, k)];
+            }
+            if !(d > 0.0 && d.is_finite()) {
+                return None;
+            }
+            let djj = d.sqrt();
+            l[(j, j)] = djj;
+            inv_diag[j] = 1.0 / djj;
+            for i in (j + 1)..NX {
+                let mut v = p[(i, j)];
+                for k in 0..j {
+                    v -= l[(i, k)] * l[(j, k)];
+                }
+                l[(i, j)] = v * inv_diag[j];
+            }
         }
-        y[i] = v / l[(i, i)];
-        sum += y[i] * y[i];
+        Some(Cholesky { l, inv_diag })
     }
-    sum
+
+    /// The lower-triangular factor L.
+    pub fn l(&self) -> &Mat4 {
+        &self.l
+    }
+
+    /// `L⁻¹ b` (forward substitution).
+    fn forward(&self, b: &State) -> [f64; NX] {
+        let l = &self.l;
+        let mut y = [0.0; NX];
+        for i in 0..NX {
+            let mut v = b[i];
+            for k in 0..i {
+                v -= l[(i, k)] * y[k];
+            }
+            y[i] = v * self.inv_diag[i];
+        }
+        y
+    }
+
+    /// `P⁻¹ b`: forward substitution, then back substitution with Lᵀ.
+    pub fn solve(&self, b: &State) -> State {
+        let l = &self.l;
+        let y = self.forward(b);
+        let mut x = State::zeros();
+        for i in (0..NX).rev() {
+            let mut v = y[i];
+            for k in (i + 1)..NX {
+                v -= l[(k, i)] * x[k];
+            }
+            x[i] = v * self.inv_diag[i];
+        }
+        x
+    }
+
+    /// `eᵀ P⁻¹ e = |L⁻¹ e|²`, one forward substitution.
+    pub fn quadratic_form_inv(&self, e: &State) -> f64 {
+        self.forward(e).iter().map(|y| y * y).sum()
+    }
 }
 
 /// One backward step of the Rauch–Tung–Striebel smoother for this model's F (see
@@ -215,28 +252,13 @@ pub fn smooth_step(
         a[(1, j)] += dt * a[(2, j)];
         a[(3, j)] *= phi;
     }
-    let l = cholesky(&prior.p).ok_or_else(|| {
+    let l = Cholesky::new(&prior.p).ok_or_else(|| {
         Error::NotPositiveDefinite("the predicted covariance in smoothing".into())
     })?;
-    // Cᵀ = (P⁻)⁻¹ F P (P and P⁻ are symmetric): solve L Y = A, then Lᵀ X = Y, column by column;
-    // c[(i, j)] = X[(j, i)].
+    // Cᵀ = (P⁻)⁻¹ F P (P and P⁻ are symmetric), solved column by column: c[(i, j)] = Cᵀ[(j, i)].
     let mut c = Mat4::zeros();
     for col in 0..NX {
-        let mut y = [0.0; NX];
-        for i in 0..NX {
-            let mut v = a[(i, col)];
-            for k in 0..i {
-                v -= l[(i, k)] * y[k];
-            }
-            y[i] = v / l[(i, i)];
-        }
-        for i in (0..NX).rev() {
-            let mut v = y[i];
-            for k in (i + 1)..NX {
-                v -= l[(k, i)] * c[(col, k)];
-            }
-            c[(col, i)] = v / l[(i, i)];
-        }
+        c.set_row(col, &l.solve(&a.column(col).into_owned()).transpose());
     }
     let x = post.x + c * (next.x - prior.x);
     // Pˢ = P + C D Cᵀ with D = Pˢ₊ − P⁻ symmetric: E = C D, then the upper triangle of E Cᵀ.
@@ -587,9 +609,10 @@ mod tests {
     }
 
     #[test]
-    fn cholesky_and_quadratic_form_match_nalgebra() {
+    fn cholesky_solve_and_quadratic_form_match_nalgebra() {
         let p = covariance();
-        let l = cholesky(&p).unwrap();
+        let c = Cholesky::new(&p).unwrap();
+        let l = *c.l();
         assert_relative_eq!(l * l.transpose(), p, max_relative = 1e-14);
         assert_relative_eq!(
             l,
@@ -597,8 +620,10 @@ mod tests {
             max_relative = 1e-14
         );
         let e = State::new(1.0, -2.0, 0.5, 3.0);
-        let direct = e.dot(&(p.try_inverse().unwrap() * e));
-        assert_relative_eq!(quadratic_form_inv(&l, &e), direct, max_relative = 1e-13);
+        let inv = p.try_inverse().unwrap();
+        let direct = e.dot(&(inv * e));
+        assert_relative_eq!(c.quadratic_form_inv(&e), direct, max_relative = 1e-13);
+        assert_relative_eq!(c.solve(&e), inv * e, max_relative = 1e-12);
         let mut singular = p;
         singular[(3, 3)] = 0.0;
         singular[(0, 3)] = 0.0;
@@ -607,8 +632,8 @@ mod tests {
         singular[(3, 1)] = 0.0;
         singular[(2, 3)] = 0.0;
         singular[(3, 2)] = 0.0;
-        assert!(cholesky(&singular).is_none());
-        assert!(cholesky(&(p * f64::NAN)).is_none());
+        assert!(Cholesky::new(&singular).is_none());
+        assert!(Cholesky::new(&(p * f64::NAN)).is_none());
     }
 
     #[test]

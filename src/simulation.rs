@@ -319,10 +319,10 @@ fn smooth(
 /// `eᵀP⁻¹e` with `e = x̂ − truth`.
 fn normalised_error(est: &Estimate<NX>, truth: &[f64; 4]) -> Result<f64> {
     let e = est.x - crate::model::State::from(*truth);
-    let l = crate::model::cholesky(&est.p).ok_or_else(|| {
+    let l = crate::model::Cholesky::new(&est.p).ok_or_else(|| {
         Error::NotPositiveDefinite("the filter covariance (computing NEES)".into())
     })?;
-    Ok(crate::model::quadratic_form_inv(&l, &e))
+    Ok(l.quadratic_form_inv(&e))
 }
 
 /// RMSE over the samples where `err` has a value; None if it never has.

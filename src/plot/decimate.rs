@@ -191,6 +191,62 @@ pub fn log10_line(segments: Vec<Vec<(f64, f64)>>) -> Vec<Vec<(f64, f64)>> {
     out
 }
 
+/// Drops the points of a polyline (in increasing x) that the drawn line would pass within `tol`
+/// of anyway: every point left out lies within a vertical distance `tol` of the straight piece
+/// between the two kept points around it, and the first and last points are always kept. One
+/// pass, no square roots: from the last kept point, each point narrows the interval of slopes
+/// that pass within `tol` of every point since; a point whose own slope leaves that interval
+/// ends the piece at the point before it. A point that does not move forward in x is kept.
+///
+/// With `tol` a fraction of a pixel this changes nothing that can be seen, and a smooth curve
+/// shrinks from two points per pixel column to a few per bend.
+pub fn simplify(points: &[(f64, f64)], tol: f64) -> Vec<(f64, f64)> {
+    if points.len() <= 2 || !(tol > 0.0 && tol.is_finite()) {
+        return points.to_vec();
+    }
+    let mut out = Vec::with_capacity(points.len());
+    let mut anchor = points[0];
+    out.push(anchor);
+    // The last point seen (not yet kept) and the slopes from `anchor` that pass within `tol` of
+    // every point since it.
+    let mut last = anchor;
+    let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+    for &p in &points[1..] {
+        let dx = p.0 - anchor.0;
+        if dx > 0.0 {
+            let slope = (p.1 - anchor.1) / dx;
+            if slope >= lo && slope <= hi {
+                let w = tol / dx;
+                lo = lo.max(slope - w);
+                hi = hi.min(slope + w);
+                last = p;
+                continue;
+            }
+        }
+        // `p` cannot be reached from `anchor` without leaving a point behind: end the piece at
+        // the point before it and start again from there.
+        if last != anchor {
+            out.push(last);
+            anchor = last;
+        }
+        let dx = p.0 - anchor.0;
+        if dx > 0.0 {
+            let slope = (p.1 - anchor.1) / dx;
+            let w = tol / dx;
+            (lo, hi) = (slope - w, slope + w);
+            last = p;
+        } else {
+            out.push(p);
+            (anchor, last) = (p, p);
+            (lo, hi) = (f64::NEG_INFINITY, f64::INFINITY);
+        }
+    }
+    if last != anchor {
+        out.push(last);
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -285,5 +341,76 @@ mod tests {
         let out = decimate(12, |i| i as f64, y, (0.0, 11.0), 1000);
         assert_eq!(out.len(), 3);
         assert!(out.concat().iter().all(|p| p.1.is_finite()));
+    }
+    /// The vertical distance from `p` to the polyline `line` at p's x (None if outside it).
+    fn gap_to(line: &[(f64, f64)], p: (f64, f64)) -> Option<f64> {
+        line.windows(2)
+            .filter(|w| w[0].0 <= p.0 && p.0 <= w[1].0)
+            .map(|w| {
+                let dx = w[1].0 - w[0].0;
+                let y = if dx > 0.0 {
+                    w[0].1 + (w[1].1 - w[0].1) * (p.0 - w[0].0) / dx
+                } else {
+                    p.1.clamp(w[0].1.min(w[1].1), w[0].1.max(w[1].1))
+                };
+                (y - p.1).abs()
+            })
+            .reduce(f64::min)
+    }
+
+    #[test]
+    fn simplify_keeps_every_point_within_tolerance_and_shrinks_smooth_curves() {
+        // A smooth curve with a kink, a spike and noise, as a reduced line would have them.
+        let mut state = 12345u64;
+        let mut noise = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let pts: Vec<(f64, f64)> = (0..3000)
+            .map(|i| {
+                let x = i as f64 * 0.1;
+                let y = (x / 30.0).sin() * 50.0
+                    + if i == 1500 { 20.0 } else { 0.0 }
+                    + if x > 200.0 {
+                        (x - 200.0) * 0.7 + noise() * 3.0
+                    } else {
+                        0.0
+                    };
+                (x, y)
+            })
+            .collect();
+        let tol = 0.05;
+        let out = simplify(&pts, tol);
+        assert_eq!(out.first(), pts.first());
+        assert_eq!(out.last(), pts.last());
+        assert!(out.windows(2).all(|w| w[0].0 <= w[1].0));
+        for &p in &pts {
+            let gap = gap_to(&out, p).unwrap();
+            assert!(
+                gap <= tol * (1.0 + 1e-9),
+                "{p:?} is {gap} from the simplified line"
+            );
+        }
+        // The spike survives; the smooth two thirds shrink a lot, the noisy third hardly.
+        assert!(out.contains(&pts[1500]));
+        let smooth = out.iter().filter(|p| p.0 < 200.0).count();
+        assert!(smooth < 2000 / 10, "{smooth} of 2000 smooth points kept");
+        let noisy = out.iter().filter(|p| p.0 > 200.0).count();
+        assert!(noisy > 1000 / 2, "{noisy} of 1000 noisy points kept");
+    }
+
+    #[test]
+    fn simplify_keeps_short_lines_and_points_that_do_not_move_forward() {
+        assert_eq!(
+            simplify(&[(0.0, 1.0), (1.0, 5.0)], 1.0),
+            vec![(0.0, 1.0), (1.0, 5.0)]
+        );
+        let pts = [(0.0, 0.0), (1.0, 0.0), (1.0, 10.0), (2.0, 0.0), (3.0, 0.0)];
+        assert_eq!(simplify(&pts, 0.1), pts.to_vec());
+        let line: Vec<(f64, f64)> = (0..100).map(|i| (i as f64, 2.0 * i as f64)).collect();
+        assert_eq!(simplify(&line, 1e-9), vec![(0.0, 0.0), (99.0, 198.0)]);
+        assert_eq!(simplify(&line, f64::NAN), line);
     }
 }

@@ -11,7 +11,7 @@ pub mod decimate;
 pub mod figures;
 pub mod log_figures;
 
-pub use decimate::{decimate, decimate_band, log10_line, Columns};
+pub use decimate::{decimate, decimate_band, log10_line, simplify, Columns};
 
 use crate::error::{Error, Result};
 use plotters::coord::Shift;
@@ -205,6 +205,9 @@ fn tick_label(v: f64, log: bool) -> String {
     }
 }
 
+/// How far (in device pixels, vertically) a drawn line may pass from a point it leaves out.
+const SIMPLIFY_PX: f64 = 0.25;
+
 /// Draws `fig` filling `area`; returns where the plotting area is.
 pub fn draw<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
@@ -251,13 +254,21 @@ pub fn draw<DB: DrawingBackend>(
         .draw()
         .map_err(plot_err)?;
     let clamp = |y: f64| y.clamp(y0, y1);
+    // What a quarter of a device pixel is on the y axis: points the drawn line passes that close
+    // to anyway are left out ([`simplify`]), so smooth curves cost a few points per bend.
+    let height = f64::from(chart.plotting_area().dim_in_pixel().1.max(1));
+    let tol = SIMPLIFY_PX * (y1 - y0) / height;
     let mut legend: Vec<(&str, LegendMark)> = Vec::new();
     for b in &fig.bands {
         if b.points.len() < 2 {
             continue;
         }
-        let mut poly: Vec<(f64, f64)> = b.points.iter().map(|p| (p.0, clamp(p.1))).collect();
-        poly.extend(b.points.iter().rev().map(|p| (p.0, clamp(p.2))));
+        let edge = |e: fn(&(f64, f64, f64)) -> f64| {
+            let pts: Vec<(f64, f64)> = b.points.iter().map(|p| (p.0, clamp(e(p)))).collect();
+            simplify(&pts, tol)
+        };
+        let mut poly = edge(|p| p.1);
+        poly.extend(edge(|p| p.2).into_iter().rev());
         let fill = color(b.color).mix(0.25);
         chart
             .draw_series(std::iter::once(Polygon::new(poly, fill.filled())))
@@ -275,8 +286,9 @@ pub fn draw<DB: DrawingBackend>(
         let st =
             ShapeStyle::from(&color(l.color).mix(l.alpha)).stroke_width(px(l.width).max(1) as u32);
         for seg in &l.segments {
+            let pts: Vec<(f64, f64)> = seg.iter().map(|p| (p.0, clamp(p.1))).collect();
             chart
-                .draw_series(LineSeries::new(seg.iter().map(|p| (p.0, clamp(p.1))), st))
+                .draw_series(LineSeries::new(simplify(&pts, tol), st))
                 .map_err(plot_err)?;
         }
         legend.push((
