@@ -65,34 +65,44 @@ impl<X: Fn(usize) -> f64> Columns<X> {
         let mut segments: [Vec<Vec<(f64, f64)>>; K] = std::array::from_fn(|_| Vec::new());
         let mut seg: [Vec<(f64, f64)>; K] =
             std::array::from_fn(|_| Vec::with_capacity(2 * self.runs.len()));
-        // Per line, the extremes of the current column so far: (index, value) of the minimum
-        // and of the maximum.
-        type Extremes = Option<((usize, f64), (usize, f64))>;
-        let flush = |seg: &mut Vec<(f64, f64)>, ext: Extremes| {
-            if let Some((lo, hi)) = ext {
-                let (a, b) = if lo.0 <= hi.0 { (lo, hi) } else { (hi, lo) };
-                seg.push(((self.x)(a.0), a.1));
-                if b.0 != a.0 {
-                    seg.push(((self.x)(b.0), b.1));
-                }
+        // Per line, the extremes of the current column so far, (index, value) of the minimum and
+        // of the maximum; `EMPTY` until the column has a value, so the hot loop is two compares.
+        const EMPTY: Extremes = Extremes {
+            lo: (usize::MAX, f64::INFINITY),
+            hi: (usize::MAX, f64::NEG_INFINITY),
+        };
+        #[derive(Clone, Copy)]
+        struct Extremes {
+            lo: (usize, f64),
+            hi: (usize, f64),
+        }
+        let flush = |seg: &mut Vec<(f64, f64)>, ext: &mut Extremes| {
+            let Extremes { lo, hi } = std::mem::replace(ext, EMPTY);
+            if lo.0 == usize::MAX {
+                return;
+            }
+            let (a, b) = if lo.0 <= hi.0 { (lo, hi) } else { (hi, lo) };
+            seg.push(((self.x)(a.0), a.1));
+            if b.0 != a.0 {
+                seg.push(((self.x)(b.0), b.1));
             }
         };
         for &(start, end) in &self.runs {
-            let mut ext: [Extremes; K] = [None; K];
+            let mut ext = [EMPTY; K];
             for i in start..end {
                 for (j, v) in y(i).into_iter().enumerate() {
-                    match (v, &mut ext[j]) {
-                        (Some(v), Some((lo, hi))) if v.is_finite() => {
-                            if v < lo.1 {
-                                *lo = (i, v);
+                    match v {
+                        Some(v) if v.is_finite() => {
+                            let e = &mut ext[j];
+                            if v < e.lo.1 {
+                                e.lo = (i, v);
                             }
-                            if v > hi.1 {
-                                *hi = (i, v);
+                            if v > e.hi.1 {
+                                e.hi = (i, v);
                             }
                         }
-                        (Some(v), e @ None) if v.is_finite() => *e = Some(((i, v), (i, v))),
                         _ => {
-                            flush(&mut seg[j], ext[j].take());
+                            flush(&mut seg[j], &mut ext[j]);
                             if !seg[j].is_empty() {
                                 segments[j].push(std::mem::take(&mut seg[j]));
                             }
@@ -101,7 +111,7 @@ impl<X: Fn(usize) -> f64> Columns<X> {
                 }
             }
             for j in 0..K {
-                flush(&mut seg[j], ext[j]);
+                flush(&mut seg[j], &mut ext[j]);
             }
         }
         for j in 0..K {
