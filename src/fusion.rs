@@ -635,14 +635,14 @@ enum Decision {
     Reset,
 }
 
-/// Posterior of one epoch, compactly: mean, upper triangle of P, time step into it, and whether
-/// a reset started a new smoothing segment here.
+/// The part of an epoch's posterior that its [`FusedEpoch`] does not hold (which has the mean
+/// as `h, v, a, b` and P₀₀ as `p_hh`): the rest of the upper triangle of P, the time step into
+/// the epoch, and whether a reset started a new smoothing segment there. The RTS smoother
+/// rebuilds each posterior from the two, so a pass stores every number once.
 #[derive(Debug, Clone, Copy)]
 struct Stored {
-    t: f64,
     dt: f64,
-    x: [f64; NX],
-    p: [f64; 10],
+    p: [f64; 9],
     new_segment: bool,
 }
 
@@ -659,34 +659,45 @@ const UPPER: [(usize, usize); 10] = [
     (3, 3),
 ];
 
-fn pack(e: &Estimate<NX>, t: f64, dt: f64, new_segment: bool) -> Stored {
-    let mut p = [0.0; 10];
-    for (k, &(i, j)) in UPPER.iter().enumerate() {
+/// The epoch row (smoothed values not yet filled in) and the rest of the posterior.
+fn pack(e: &Estimate<NX>, t: f64, dt: f64, new_segment: bool) -> (FusedEpoch, Stored) {
+    let mut p = [0.0; 9];
+    for (k, &(i, j)) in UPPER[1..].iter().enumerate() {
         p[k] = e.p[(i, j)];
     }
-    Stored {
+    let epoch = FusedEpoch {
         t,
-        dt,
-        x: [e.x[0], e.x[1], e.x[2], e.x[3]],
-        p,
-        new_segment,
-    }
+        h: e.x[0],
+        v: e.x[1],
+        a: e.x[2],
+        b: e.x[3],
+        p_hh: e.p[(0, 0)],
+        h_smooth: None,
+        p_hh_smooth: None,
+        h_rel: 0.0,
+        h_ref: None,
+    };
+    (epoch, Stored { dt, p, new_segment })
 }
 
-fn unpack(s: &Stored) -> Estimate<NX> {
+fn unpack(e: &FusedEpoch, s: &Stored) -> Estimate<NX> {
     let mut p = Mat4::zeros();
-    for (k, &(i, j)) in UPPER.iter().enumerate() {
+    p[(0, 0)] = e.p_hh;
+    for (k, &(i, j)) in UPPER[1..].iter().enumerate() {
         p[(i, j)] = s.p[k];
         p[(j, i)] = s.p[k];
     }
     Estimate {
-        x: State::from(s.x),
+        x: State::new(e.h, e.v, e.a, e.b),
         p,
     }
 }
 
 /// The output of one filter pass.
 struct Pass {
+    /// One row per epoch (with `keep`), smoothed values and `h_rel` not yet filled in.
+    epochs: Vec<FusedEpoch>,
+    /// The rest of each epoch's posterior, for the smoother.
     stored: Vec<Stored>,
     innovations: Vec<InnovationRecord>,
     decisions: Vec<Decision>,
@@ -739,6 +750,7 @@ fn filter_pass(
     // At most one epoch and one innovation per event: reserving that avoids the growth by
     // doubling that made these two vectors the largest part of the peak memory.
     let cap = if keep { prep.events.len() } else { 0 };
+    let mut epochs: Vec<FusedEpoch> = Vec::with_capacity(cap);
     let mut stored: Vec<Stored> = Vec::with_capacity(cap);
     let mut innovations = Vec::with_capacity(cap);
     let mut decisions = Vec::with_capacity(if replay.is_none() {
@@ -782,7 +794,9 @@ fn filter_pass(
         };
         if ev.t != epoch_t {
             if keep {
-                stored.push(pack(f.estimate(), epoch_t, epoch_dt, epoch_reset));
+                let (e, s) = pack(f.estimate(), epoch_t, epoch_dt, epoch_reset);
+                epochs.push(e);
+                stored.push(s);
             }
             epoch_dt = f.advance(ev.t)?;
             epoch_t = ev.t;
@@ -851,7 +865,9 @@ fn filter_pass(
             });
         }
         if k + 1 == n && keep {
-            stored.push(pack(f.estimate(), epoch_t, epoch_dt, epoch_reset));
+            let (e, s) = pack(f.estimate(), epoch_t, epoch_dt, epoch_reset);
+            epochs.push(e);
+            stored.push(s);
         }
     }
     if filter.is_none() {
@@ -861,6 +877,7 @@ fn filter_pass(
         ));
     }
     Ok(Pass {
+        epochs,
         stored,
         innovations,
         decisions,
@@ -869,18 +886,21 @@ fn filter_pass(
 }
 
 /// RTS smoother over compact posteriors, each prior rebuilt by predicting the previous
-/// posterior. Returns the smoothed h and P_hh per epoch. A `new_segment` epoch (a reset) is not
-/// smoothed into from the one before it.
-fn smooth(stored: &[Stored], model: &ProcessModel) -> Result<Vec<(f64, f64)>> {
-    let n = stored.len();
-    let mut out = vec![(0.0, 0.0); n];
-    let Some(last) = stored.last() else {
-        return Ok(out);
+/// posterior: fills in `h_smooth` and `p_hh_smooth` of every epoch. A `new_segment` epoch (a
+/// reset) is not smoothed into from the one before it.
+fn smooth(epochs: &mut [FusedEpoch], stored: &[Stored], model: &ProcessModel) -> Result<()> {
+    let n = epochs.len().min(stored.len());
+    if n == 0 {
+        return Ok(());
+    }
+    let mut next = unpack(&epochs[n - 1], &stored[n - 1]);
+    let set = |e: &mut FusedEpoch, s: &Estimate<NX>| {
+        e.h_smooth = Some(s.x[0]);
+        e.p_hh_smooth = Some(s.p[(0, 0)]);
     };
-    let mut next = unpack(last);
-    out[n - 1] = (next.x[0], next.p[(0, 0)]);
+    set(&mut epochs[n - 1], &next);
     for k in (0..n - 1).rev() {
-        let post = unpack(&stored[k]);
+        let post = unpack(&epochs[k], &stored[k]);
         let s1 = &stored[k + 1];
         if s1.new_segment || s1.dt <= 0.0 {
             next = post;
@@ -892,15 +912,15 @@ fn smooth(stored: &[Stored], model: &ProcessModel) -> Result<Vec<(f64, f64)>> {
                 |e| match e {
                     Error::NotPositiveDefinite(_) => Error::NotPositiveDefinite(format!(
                         "the predicted covariance at t = {} s in smoothing",
-                        s1.t
+                        epochs[k + 1].t
                     )),
                     other => other,
                 },
             )?;
         }
-        out[k] = (next.x[0], next.p[(0, 0)]);
+        set(&mut epochs[k], &next);
     }
-    Ok(out)
+    Ok(())
 }
 
 /// The reference stream to compare with (MSL preferred when the GPS is MSL), resampled onto
@@ -978,38 +998,44 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
     params.validate()?;
     let prep = prepare(log, params)?;
     let pass = filter_pass(&prep, params, None, true).map_err(|e| name_the_files(e, log))?;
-    let model = params.process_model()?;
-    let smoothed = if params.fusion.smooth {
-        Some(smooth(&pass.stored, &model)?)
-    } else {
-        None
-    };
-    let h_b = prep.takeoff.map_or(0.0, |t| t.plane.altitude);
-    let mut epochs: Vec<FusedEpoch> = pass
-        .stored
+    let Prepared {
+        events,
+        sensors,
+        gps_index: _,
+        warnings: prep_warnings,
+        takeoff,
+    } = prep;
+    let Pass {
+        mut epochs,
+        stored,
+        innovations,
+        decisions,
+        log_likelihood,
+    } = pass;
+    // The events are needed only for counting the skipped ones: freed before the smoother runs,
+    // as the smoother's state is freed before the reference is resampled (peak memory).
+    let mut sensors = sensors;
+    for (_, ev) in decisions
         .iter()
-        .enumerate()
-        .map(|(k, s)| {
-            let sm = smoothed.as_ref().map(|v| v[k]);
-            let best = sm.map_or(s.x[0], |v| v.0);
-            FusedEpoch {
-                t: s.t,
-                h: s.x[0],
-                v: s.x[1],
-                a: s.x[2],
-                b: s.x[3],
-                p_hh: s.p[0],
-                h_smooth: sm.map(|v| v.0),
-                p_hh_smooth: sm.map(|v| v.1),
-                h_rel: best - h_b,
-                h_ref: None,
-            }
-        })
-        .collect();
-    drop(pass.stored);
+        .zip(&events)
+        .filter(|(d, _)| **d == Decision::Skip)
+    {
+        sensors[usize::from(ev.sensor)].dropped += 1;
+    }
+    drop(events);
+    drop(decisions);
+    if params.fusion.smooth {
+        let model = params.process_model()?;
+        smooth(&mut epochs, &stored, &model)?;
+    }
+    drop(stored);
+    let h_b = takeoff.map_or(0.0, |t| t.plane.altitude);
+    for e in &mut epochs {
+        e.h_rel = e.h_smooth.unwrap_or(e.h) - h_b;
+    }
     let times: Vec<f64> = epochs.iter().map(|e| e.t).collect();
     let best: Vec<f64> = epochs.iter().map(|e| e.h_smooth.unwrap_or(e.h)).collect();
-    let reference = match reference_on(log, params, &times, &best, prep.takeoff.as_ref()) {
+    let reference = match reference_on(log, params, &times, &best, takeoff.as_ref()) {
         Some((vals, how)) => {
             for (e, v) in epochs.iter_mut().zip(vals) {
                 e.h_ref = v;
@@ -1018,10 +1044,10 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
         }
         None => None,
     };
-    let mut sensors = prep.sensors;
+    drop((times, best));
     let mut nis_sum = vec![0.0; sensors.len()];
     let mut resets = 0;
-    for inn in &pass.innovations {
+    for inn in &innovations {
         let s = &mut sensors[inn.sensor];
         s.measurements += 1;
         if inn.reset {
@@ -1037,14 +1063,6 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
             s.rejected += 1;
         }
     }
-    let skipped = pass
-        .decisions
-        .iter()
-        .zip(&prep.events)
-        .filter(|(d, _)| **d == Decision::Skip);
-    for (_, ev) in skipped {
-        sensors[usize::from(ev.sensor)].dropped += 1;
-    }
     let (mut hn, mut hc) = (0.0, 0usize);
     for (s, sum) in sensors.iter_mut().zip(&nis_sum) {
         let used = s.accepted.saturating_sub(s.resets);
@@ -1055,19 +1073,19 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
         }
     }
     let mut warnings = log.warnings.clone();
-    warnings.extend(prep.warnings);
+    warnings.extend(prep_warnings);
     let summary = FusionSummary {
         epochs: epochs.len(),
         sensors: sensors.clone(),
         resets,
         mean_height_nis: if hc > 0 { hn / hc as f64 } else { 0.0 },
-        log_likelihood: pass.log_likelihood,
-        takeoff: prep.takeoff,
+        log_likelihood,
+        takeoff,
         reference,
     };
     Ok(FusedTrack {
         epochs,
-        innovations: pass.innovations,
+        innovations,
         sensors,
         warnings,
         summary,
@@ -1680,10 +1698,15 @@ mod tests {
         let log = synthetic(20.0, |_| 0.0, true);
         let p = log_params();
         let prep = prepare(&log, &p).unwrap();
-        let pass = filter_pass(&prep, &p, None, true).unwrap();
+        let mut pass = filter_pass(&prep, &p, None, true).unwrap();
         let model = p.process_model().unwrap();
-        let ours = smooth(&pass.stored, &model).unwrap();
-        let posts: Vec<Estimate<NX>> = pass.stored.iter().map(unpack).collect();
+        let posts: Vec<Estimate<NX>> = pass
+            .epochs
+            .iter()
+            .zip(&pass.stored)
+            .map(|(e, s)| unpack(e, s))
+            .collect();
+        smooth(&mut pass.epochs, &pass.stored, &model).unwrap();
         let priors: Vec<Estimate<NX>> = (0..posts.len())
             .map(|k| {
                 if k == 0 {
@@ -1697,9 +1720,10 @@ mod tests {
             .collect();
         let lib =
             crate::kalman::rts_smooth(&priors, &posts, |k| model.f(pass.stored[k].dt)).unwrap();
-        for (a, b) in ours.iter().zip(&lib) {
-            assert_relative_eq!(a.0, b.x[0], max_relative = 1e-9);
-            assert_relative_eq!(a.1, b.p[(0, 0)], max_relative = 1e-6);
+        assert_eq!(pass.epochs.len(), lib.len());
+        for (a, b) in pass.epochs.iter().zip(&lib) {
+            assert_relative_eq!(a.h_smooth.unwrap(), b.x[0], max_relative = 1e-9);
+            assert_relative_eq!(a.p_hh_smooth.unwrap(), b.p[(0, 0)], max_relative = 1e-6);
         }
     }
 
