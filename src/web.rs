@@ -557,6 +557,59 @@ struct FileLine {
 }
 
 /// The header names of a CSV's first line (BOM, quotes and spaces trimmed).
+/// File `index` of a [`LogSession::read`] as a reader: each read is one call of `read_chunk`.
+struct JsFile<'f> {
+    read_chunk: &'f js_sys::Function,
+    index: usize,
+    offset: f64,
+}
+
+impl JsFile<'_> {
+    fn chunk(&self, offset: f64, length: usize) -> Result<js_sys::Uint8Array, JsValue> {
+        let value = self.read_chunk.call3(
+            &JsValue::NULL,
+            &JsValue::from(self.index as f64),
+            &JsValue::from(offset),
+            &JsValue::from(length as f64),
+        )?;
+        Ok(js_sys::Uint8Array::new(&value))
+    }
+}
+
+impl std::io::Read for JsFile<'_> {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        let chunk = self
+            .chunk(self.offset, out.len())
+            .map_err(|e| std::io::Error::other(js_message(&e)))?;
+        let n = (chunk.length() as usize).min(out.len());
+        chunk.subarray(0, n as u32).copy_to(&mut out[..n]);
+        self.offset += n as f64;
+        Ok(n)
+    }
+}
+
+/// The first line of file `index` (all of it when it has no new line; empty when it cannot be
+/// read).
+fn first_line(read_chunk: &js_sys::Function, index: usize) -> Vec<u8> {
+    let mut file = JsFile {
+        read_chunk,
+        index,
+        offset: 0.0,
+    };
+    let mut line = Vec::new();
+    let mut buf = vec![0u8; 65_536];
+    while let Ok(n @ 1..) = std::io::Read::read(&mut file, &mut buf) {
+        match buf[..n].iter().position(|&b| b == b'\n') {
+            Some(end) => {
+                line.extend_from_slice(&buf[..end]);
+                break;
+            }
+            None => line.extend_from_slice(&buf[..n]),
+        }
+    }
+    line
+}
+
 fn header_names(bytes: &[u8]) -> Vec<String> {
     let line = bytes.split(|b| *b == b'\n').next().unwrap_or_default();
     let text = String::from_utf8_lossy(line);
@@ -599,44 +652,45 @@ impl LogSession {
         }
     }
 
-    /// Reads the files `names`, whose bytes `load(i)` returns as a `Uint8Array` one file at a
-    /// time (in the worker, from the `File` with `FileReaderSync`: nothing is uploaded), with the
-    /// column map `map` (`column=role[:unit], …`, may be empty), and returns what was recognised.
-    /// Each file's bytes are dropped once parsed. `progress`, when given, is called with the
-    /// number of files read so far, fractional within a file. On error the previously read log
-    /// stays.
+    /// Reads the files `names` (`sizes` bytes long), whose bytes `read_chunk(i, offset, length)`
+    /// returns as a `Uint8Array` (at most `length` bytes of file `i` from `offset`, empty at
+    /// its end; in the worker, a slice of the `File` read with `FileReaderSync`: nothing is
+    /// uploaded), with the column map `map` (`column=role[:unit], …`, may be empty), and returns
+    /// what was recognised. Each file is parsed as it is read, a chunk at a time, so no file is
+    /// ever in memory as a whole. `progress`, when given, is called with the number of files
+    /// read so far, fractional within a file. On error the previously read log stays.
     pub fn read(
         &mut self,
         names: Vec<String>,
-        load: js_sys::Function,
+        sizes: Vec<f64>,
+        read_chunk: js_sys::Function,
         map: &str,
         progress: Option<js_sys::Function>,
     ) -> Result<JsValue, JsValue> {
         let map = crate::logs::ColumnMap::parse(map)?;
         let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-        // The header names of every file, for the column-mapping panel of generic tables.
-        let mut headers: Vec<Vec<String>> = vec![Vec::new(); names.len()];
-        let mut load_one = |i: usize| -> crate::Result<std::borrow::Cow<'static, [u8]>> {
-            let value = load
-                .call1(&JsValue::NULL, &JsValue::from(i as f64))
-                .map_err(|e| {
-                    Error::input(
-                        names[i].as_str(),
-                        None,
-                        None,
-                        format!("cannot read: {}", js_message(&e)),
-                    )
-                })?;
-            let bytes = js_sys::Uint8Array::new(&value).to_vec();
-            headers[i] = header_names(&bytes);
-            Ok(std::borrow::Cow::Owned(bytes))
+        let reader = &read_chunk;
+        let mut open = |i: usize| {
+            let len = sizes.get(i).copied().unwrap_or(0.0);
+            Ok::<_, Error>(crate::logs::LogStream {
+                reader: Box::new(JsFile {
+                    read_chunk: reader,
+                    index: i,
+                    offset: 0.0,
+                }),
+                len: if len.is_finite() && len > 0.0 {
+                    len as u64
+                } else {
+                    0
+                },
+            })
         };
         let report = |x: f64| {
             if let Some(f) = &progress {
                 let _ = f.call1(&JsValue::NULL, &JsValue::from(x));
             }
         };
-        let log = crate::logs::read_logs_loading(&refs, &mut load_one, &map, &report)?;
+        let log = crate::logs::read_logs_streaming(&refs, &mut open, &map, &report)?;
         self.track = None;
         self.window = None;
         let out = to_js(&LogReport {
@@ -646,11 +700,12 @@ impl LogSession {
                 .iter()
                 .map(|f| {
                     let generic = matches!(f.format, crate::logs::LogFormat::Generic);
+                    // The header names, for the column-mapping panel of generic tables.
                     let headers = if generic {
                         names
                             .iter()
                             .position(|n| *n == f.name)
-                            .map(|i| headers[i].clone())
+                            .map(|i| header_names(&first_line(reader, i)))
                             .unwrap_or_default()
                     } else {
                         Vec::new()

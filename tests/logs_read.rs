@@ -1092,3 +1092,92 @@ fn one_hour_of_200_hz_imu_parses_quickly() {
     let budget = if cfg!(debug_assertions) { 10.0 } else { 1.0 };
     assert!(took < budget, "{took} s");
 }
+
+/// A reader that gives at most `piece` bytes per call, to put chunk boundaries everywhere.
+struct Pieces<'a> {
+    bytes: &'a [u8],
+    piece: usize,
+}
+
+impl std::io::Read for Pieces<'_> {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        let n = out.len().min(self.piece).min(self.bytes.len());
+        out[..n].copy_from_slice(&self.bytes[..n]);
+        self.bytes = &self.bytes[n..];
+        Ok(n)
+    }
+}
+
+/// Every shared log and every file of the malformed corpus read as a stream (as the CLI and the
+/// page read them), in pieces of several sizes, gives the same log or the same error as read
+/// from memory.
+#[test]
+fn streamed_reading_equals_reading_from_memory() {
+    let mut sets: Vec<Vec<(String, Vec<u8>)>> = Vec::new();
+    if let Ok(dirs) = std::fs::read_dir(ROOT) {
+        let mut names: Vec<String> = dirs
+            .flatten()
+            .filter(|e| e.path().is_dir())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        sets.extend(names.iter().filter_map(|n| folder(n)));
+    }
+    let bad = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/corpus/bad");
+    let mut corpus: Vec<_> = std::fs::read_dir(&bad).unwrap().flatten().collect();
+    corpus.sort_by_key(|e| e.file_name());
+    for e in corpus {
+        let bytes = std::fs::read(e.path()).unwrap();
+        sets.push(vec![(e.file_name().to_string_lossy().into_owned(), bytes)]);
+    }
+    // A long file: many chunks of the streamed reader, a quoted cell across lines, CRLF.
+    let mut long = b"timestamp,baro_pressure_pa,baro_alt_meter,note\r\n".to_vec();
+    for i in 0..40_000u64 {
+        let note = if i % 997 == 0 {
+            "\"two\r\nlines\""
+        } else {
+            "x"
+        };
+        long.extend(
+            format!(
+                "{},{},{},{note}\r\n",
+                1_000_000 + i * 10_000,
+                101_325 - i % 50,
+                i % 7
+            )
+            .bytes(),
+        );
+        if i % 5_003 == 0 {
+            long.extend(b"\r\n");
+        }
+    }
+    sets.push(vec![("long_vehicle_air_data_0.csv".into(), long.clone())]);
+    long.extend(b"1,zz,3,x\n");
+    sets.push(vec![("bad_vehicle_air_data_0.csv".into(), long)]);
+    assert!(sets.len() > 30);
+    for set in &sets {
+        let names: Vec<&str> = set.iter().map(|(n, _)| n.as_str()).collect();
+        let whole = read_logs(&inputs(set), &ColumnMap::new()).map_err(|e| e.to_string());
+        for piece in [1 << 20, 65_536, 4093] {
+            let streamed = altfuse::logs::read_logs_streaming(
+                &names,
+                &mut |i| {
+                    Ok(altfuse::logs::LogStream {
+                        reader: Box::new(Pieces {
+                            bytes: &set[i].1,
+                            piece,
+                        }),
+                        len: set[i].1.len() as u64,
+                    })
+                },
+                &ColumnMap::new(),
+                &|_| {},
+            )
+            .map_err(|e| e.to_string());
+            assert!(
+                format!("{whole:?}") == format!("{streamed:?}"),
+                "{names:?} in pieces of {piece} bytes"
+            );
+        }
+    }
+}

@@ -258,15 +258,25 @@ fn malformed_corpus_through_the_wasm_log_session() {
     let (mut fused, mut refused) = (0, 0);
     for (name, bytes) in files {
         let mut s = altfuse::web::LogSession::new();
-        // The loader the worker gives: file i's bytes as a Uint8Array.
+        // The reader the worker gives: at most `length` bytes of file i from `offset`, as a
+        // Uint8Array.
         let data = bytes.to_vec();
-        let load = Closure::<dyn Fn(f64) -> JsValue>::new(move |_i: f64| {
-            js_sys::Uint8Array::from(data.as_slice()).into()
-        });
+        let size = data.len() as f64;
+        let read_chunk = Closure::<dyn Fn(f64, f64, f64) -> JsValue>::new(
+            move |_i: f64, offset: f64, length: f64| {
+                let from = (offset as usize).min(data.len());
+                let to = (from + length as usize).min(data.len());
+                js_sys::Uint8Array::from(&data[from..to]).into()
+            },
+        );
         let result = s
             .read(
                 vec![name.to_string()],
-                load.as_ref().unchecked_ref::<js_sys::Function>().clone(),
+                vec![size],
+                read_chunk
+                    .as_ref()
+                    .unchecked_ref::<js_sys::Function>()
+                    .clone(),
                 "",
                 None,
             )

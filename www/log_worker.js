@@ -7,18 +7,18 @@
 // {id, ok: false, error} and, while reading, {id, progress: {phase, done, total}}.
 import init, { LogSession } from './pkg/altfuse.js';
 
-// wasm32 has 4 GiB of memory, and reading a log takes about 3–4 times its size in it (the file
-// being parsed, the samples, the fused track): larger inputs are refused up front with a clear message.
+// wasm32 has 4 GiB of memory, and reading a log takes up to about 3 times its size in it (the
+// samples, the fused track): larger inputs are refused up front with a clear message.
 const MAX_BYTES = 700 * 1024 * 1024;
 
 let wasm = null;
 let session = null;
 let sessionFiles = []; // the File objects of the loaded log (read again for another column map)
 
-// The bytes of file i, read synchronously when the Rust reader asks for them: one file is in
-// memory at a time, and only until it is parsed.
+// At most `length` bytes of file i from `offset`, read synchronously when the Rust reader asks
+// for them: each file is parsed as it is read, a chunk at a time, and never held whole.
 const reader = new FileReaderSync();
-const loader = (files) => (i) => new Uint8Array(reader.readAsArrayBuffer(files[i]));
+const chunks = (files) => (i, offset, length) => new Uint8Array(reader.readAsArrayBuffer(files[i].slice(offset, offset + length)));
 
 const ops = {
   init() { return null; },
@@ -41,13 +41,13 @@ const ops = {
       postMessage({ id, progress: { done, total, file: files[i].name, size: files[i].size, index: i, count: files.length } });
     };
     progress(0);
-    const report = fresh.read(files.map((f) => f.name), loader(files), map, progress);
+    const report = fresh.read(files.map((f) => f.name), files.map((f) => f.size), chunks(files), map, progress);
     if (session) session.free();
     session = fresh;
     sessionFiles = files;
     return { report, bytes: total };
   },
-  read(id, { map }) { return { report: need().read(sessionFiles.map((f) => f.name), loader(sessionFiles), map, null) }; },
+  read(id, { map }) { return { report: need().read(sessionFiles.map((f) => f.name), sessionFiles.map((f) => f.size), chunks(sessionFiles), map, null) }; },
   fuse(id, { params, widths }) { return need().fuse(params, widths); },
   window(id, { t0, t1, widths }) { return need().setWindow(t0, t1, widths); },
   figures(id, { widths }) { return need().figures(widths); },

@@ -130,6 +130,24 @@ fn read_file(path: &Path) -> Result<Vec<u8>> {
     })
 }
 
+/// A log file as a stream for [`logs::read_logs_streaming`].
+fn open_log(path: &Path) -> Result<logs::LogStream<'static>> {
+    let cannot = |e: std::io::Error| {
+        Error::input(
+            path.display().to_string(),
+            None,
+            None,
+            format!("cannot read: {e}"),
+        )
+    };
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    let len = file.metadata().map_err(cannot)?.len();
+    Ok(logs::LogStream {
+        reader: Box::new(file),
+        len,
+    })
+}
+
 fn write_out(path: Option<&Path>, bytes: &[u8]) -> Result<()> {
     let res = match path {
         Some(p) => std::fs::write(p, bytes),
@@ -235,13 +253,8 @@ fn fuse_command(
         })
         .collect();
     let names: Vec<&str> = names.iter().map(String::as_str).collect();
-    // One file in memory at a time: each is read, parsed and dropped.
-    let log = logs::read_logs_loading(
-        &names,
-        &mut |i| read_file(&files[i]).map(std::borrow::Cow::Owned),
-        &map,
-        &|_| {},
-    )?;
+    // Each file is parsed as it is read, in chunks: no file is in memory as a whole.
+    let log = logs::read_logs_streaming(&names, &mut |i| open_log(&files[i]), &map, &|_| {})?;
     eprint!("{}", log.report());
     if fit {
         let r = fusion::fit_noise(&log, &p)?;

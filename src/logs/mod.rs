@@ -1170,13 +1170,27 @@ fn skip_reason(file: &InputFile) -> Option<(LogFormat, String)> {
     Some((LogFormat::Binary(kind), format!("skipped: {how}")))
 }
 
+/// The content of one CSV file: all in memory, or its first bytes and a reader of the rest.
+enum Body<'b> {
+    Whole(&'b [u8]),
+    Stream {
+        head: Vec<u8>,
+        rest: Box<dyn std::io::Read + 'b>,
+        len: usize,
+    },
+}
+
 /// Reads one CSV file into raw streams.
 fn read_file(
-    file: &InputFile,
+    name: &str,
+    body: Body<'_>,
     map: &ColumnMap,
     progress: &dyn Fn(f64),
 ) -> Result<(FileReport, Vec<Raw>)> {
-    let mut table = Table::open(file.name, file.bytes)?;
+    let mut table = match body {
+        Body::Whole(bytes) => Table::open(name, bytes)?,
+        Body::Stream { head, rest, len } => Table::open_stream(name, head, rest, len)?,
+    };
     table.progress = Some(table::Progress(progress));
     let forced_generic = table
         .headers
@@ -1196,7 +1210,7 @@ fn read_file(
     let mut ctx = Ctx {
         table: &table,
         map,
-        report: FileReport::new(file.name, format),
+        report: FileReport::new(name, format),
     };
     if table.had_bom {
         ctx.note("UTF-8 byte-order mark skipped");
@@ -1271,11 +1285,77 @@ pub fn read_logs_with_progress(
 
 /// [`read_logs_with_progress`] for files whose bytes `load(i)` supplies one at a time: each
 /// file's bytes are dropped once it is parsed, so only the largest file and the parsed samples
-/// are in memory together (the CLI and the browser's worker read logs this way). An error from
-/// `load` stops the read.
+/// are in memory together. An error from `load` stops the read.
 pub fn read_logs_loading<'a>(
     names: &[&str],
     load: &mut dyn FnMut(usize) -> Result<Cow<'a, [u8]>>,
+    map: &ColumnMap,
+    progress: &dyn Fn(f64),
+) -> Result<FlightLog> {
+    read_logs_impl(names, &mut |i| load(i).map(Loaded::Whole), map, progress)
+}
+
+/// One file's content for [`read_logs_streaming`]: a reader from its first byte, and its size.
+pub struct LogStream<'a> {
+    /// Reads the file's bytes from the start.
+    pub reader: Box<dyn std::io::Read + 'a>,
+    /// The file's size in bytes, for the progress (0 when unknown).
+    pub len: u64,
+}
+
+impl fmt::Debug for LogStream<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "LogStream({} bytes)", self.len)
+    }
+}
+
+/// [`read_logs_with_progress`] for files that `open(i)` gives as readers, one at a time: each
+/// file is parsed as it is read, in chunks, so neither a whole file nor more than one file's
+/// reader is in memory, only the parsed samples (the CLI and the browser's worker read logs this
+/// way). The format is recognised from the first 64 KiB, as from the whole file; UTF-16 text is
+/// read whole to be decoded. An error from `open`, or from reading those first bytes, stops the
+/// read; a later read error leaves the file out, as a file that cannot be parsed.
+pub fn read_logs_streaming<'a>(
+    names: &[&str],
+    open: &mut dyn FnMut(usize) -> Result<LogStream<'a>>,
+    map: &ColumnMap,
+    progress: &dyn Fn(f64),
+) -> Result<FlightLog> {
+    read_logs_impl(names, &mut |i| open(i).map(Loaded::Stream), map, progress)
+}
+
+enum Loaded<'a> {
+    Whole(Cow<'a, [u8]>),
+    Stream(LogStream<'a>),
+}
+
+/// The first bytes of a stream, as many as [`table::head_is_enough`] asks for (the whole file
+/// when it is shorter), and whether the stream ended there.
+fn read_head(name: &str, reader: &mut dyn std::io::Read) -> Result<(Vec<u8>, bool)> {
+    let mut head = Vec::with_capacity(65_536 + 4096);
+    loop {
+        if table::head_is_enough(&head) {
+            return Ok((head, false));
+        }
+        let old = head.len();
+        head.resize(old + 65_536, 0);
+        let n = loop {
+            match reader.read(&mut head[old..]) {
+                Ok(n) => break n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => return Err(Error::input(name, None, None, format!("cannot read: {e}"))),
+            }
+        };
+        head.truncate(old + n);
+        if n == 0 {
+            return Ok((head, true));
+        }
+    }
+}
+
+fn read_logs_impl<'a>(
+    names: &[&str],
+    load: &mut dyn FnMut(usize) -> Result<Loaded<'a>>,
     map: &ColumnMap,
     progress: &dyn Fn(f64),
 ) -> Result<FlightLog> {
@@ -1292,7 +1372,14 @@ pub fn read_logs_loading<'a>(
     let mut errors: Vec<Error> = Vec::new();
     let mut binaries: Vec<String> = Vec::new();
     for (i, name) in names.iter().enumerate() {
-        let bytes = load(i)?;
+        // A whole file, or the first bytes of a streamed one (all of it when it is short).
+        let (bytes, rest) = match load(i)? {
+            Loaded::Whole(bytes) => (bytes, None),
+            Loaded::Stream(LogStream { mut reader, len }) => match read_head(name, &mut *reader)? {
+                (head, true) => (Cow::Owned(head), None),
+                (head, false) => (Cow::Owned(head), Some((reader, len))),
+            },
+        };
         let file = &InputFile {
             name,
             bytes: &bytes,
@@ -1311,7 +1398,15 @@ pub fn read_logs_loading<'a>(
             progress((i + 1) as f64);
             continue;
         }
-        match read_file(file, map, &|f| progress(i as f64 + f)) {
+        let body = match rest {
+            None => Body::Whole(&bytes),
+            Some((rest, len)) => Body::Stream {
+                head: bytes.into_owned(),
+                rest,
+                len: usize::try_from(len).unwrap_or(usize::MAX),
+            },
+        };
+        match read_file(name, body, map, &|f| progress(i as f64 + f)) {
             Ok((mut report, file_raws)) => {
                 if file_raws.is_empty() && report.notes.is_empty() {
                     report.notes.push("no usable columns".into());
@@ -1320,7 +1415,7 @@ pub fn read_logs_loading<'a>(
                 reports.push(report);
             }
             Err(e) => {
-                let mut r = FileReport::new(file.name, LogFormat::Unreadable);
+                let mut r = FileReport::new(name, LogFormat::Unreadable);
                 r.notes.push(e.to_string());
                 reports.push(r);
                 errors.push(e);

@@ -25,6 +25,8 @@
 
 use crate::error::{Error, Result};
 use std::borrow::Cow;
+use std::cell::RefCell;
+use std::io::Read;
 
 /// How to parse the cells of one requested column.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -46,14 +48,18 @@ pub(crate) enum CellKind {
 pub(crate) struct Table<'a> {
     /// The file name, for messages.
     pub name: &'a str,
-    /// The text from the header line on, as UTF-8 (decoded when the file was UTF-16).
-    body: Cow<'a, [u8]>,
+    /// The rows: a csv reader over the text from the header line on, as UTF-8 (decoded when the
+    /// file was UTF-16), with the header already read; taken by [`Table::read`].
+    rows: RefCell<Option<csv::Reader<Window<'a>>>>,
+    /// The length of that text in bytes (for the progress), 0 when unknown.
+    body_len: usize,
     /// Column names, trimmed; an empty name is replaced by `column_<n>` (1-based).
     pub headers: Vec<String>,
     /// Names given to more than one column: the name and every 0-based index that has it, in
     /// order (the first is the one look-ups find).
     pub duplicates: Vec<(String, Vec<usize>)>,
-    /// The field separator.
+    /// The field separator (read by the csv reader set up in [`Table::open`]; kept for tests).
+    #[cfg_attr(not(test), allow(dead_code))]
     pub delimiter: u8,
     /// Whether the file started with a UTF-8 byte-order mark.
     pub had_bom: bool,
@@ -244,17 +250,50 @@ fn detect_decimal_comma(body: &[u8], delimiter: u8) -> bool {
 }
 
 impl<'a> Table<'a> {
-    /// Reads the header of a CSV file.
+    /// Reads the header of a CSV file whose bytes are all in memory.
     ///
     /// Errors: an empty file, binary data, a header that is not UTF-8 text, UTF-16 text that is
     /// not valid.
     pub fn open(name: &'a str, bytes: &'a [u8]) -> Result<Table<'a>> {
-        let utf16 = utf16_bom(bytes);
-        let decoded: Cow<'a, [u8]> = match utf16 {
-            Some(endian) => Cow::Owned(decode_utf16(name, bytes, endian)?.into_bytes()),
-            None => Cow::Borrowed(bytes),
+        Table::open_parts(name, Cow::Borrowed(bytes), None, bytes.len())
+    }
+
+    /// Reads the header of a CSV file whose first bytes are `head` (at least what
+    /// [`head_is_enough`] asks for, or the whole file) and the rest of which `rest` gives, `len`
+    /// bytes in all (0 when unknown). Only the header is read here: the rows are read from
+    /// `rest` by [`Table::read`], so the file is never in memory as a whole (except UTF-16 text,
+    /// which is decoded whole).
+    pub fn open_stream(
+        name: &'a str,
+        mut head: Vec<u8>,
+        mut rest: Box<dyn Read + 'a>,
+        len: usize,
+    ) -> Result<Table<'a>> {
+        if utf16_bom(&head).is_some() {
+            rest.read_to_end(&mut head)
+                .map_err(|e| Error::input(name, None, None, format!("cannot read: {e}")))?;
+            let len = head.len();
+            return Table::open_parts(name, Cow::Owned(head), None, len);
+        }
+        Table::open_parts(name, Cow::Owned(head), Some(rest), len)
+    }
+
+    fn open_parts(
+        name: &'a str,
+        bytes: Cow<'a, [u8]>,
+        rest: Option<Box<dyn Read + 'a>>,
+        len: usize,
+    ) -> Result<Table<'a>> {
+        let utf16 = utf16_bom(&bytes);
+        let (decoded, len): (Cow<'a, [u8]>, usize) = match utf16 {
+            Some(endian) => {
+                let d = decode_utf16(name, &bytes, endian)?.into_bytes();
+                let n = d.len();
+                (Cow::Owned(d), n)
+            }
+            None => (bytes, len),
         };
-        let had_bom = utf16.is_none() && bytes.starts_with(BOM);
+        let had_bom = utf16.is_none() && decoded.starts_with(BOM);
         let skip = if had_bom { BOM.len() } else { 0 };
         let body: &[u8] = &decoded[skip..];
         if body.iter().all(u8::is_ascii_whitespace) {
@@ -286,9 +325,16 @@ impl<'a> Table<'a> {
                 "the header line is not UTF-8 text",
             ));
         }
-        let mut rdr = reader(body, delimiter);
-        let header = rdr.byte_headers().map_err(|e| csv_error(name, &e))?.clone();
         let decimal_comma = detect_decimal_comma(body, delimiter);
+        let body = match decoded {
+            Cow::Borrowed(b) => Cow::Borrowed(&b[begin..]),
+            Cow::Owned(mut v) => {
+                v.drain(..begin);
+                Cow::Owned(v)
+            }
+        };
+        let mut rdr = reader(Window::new(body, rest), delimiter);
+        let header = rdr.byte_headers().map_err(|e| csv_error(name, &e))?.clone();
         let headers: Vec<String> = header
             .iter()
             .enumerate()
@@ -313,16 +359,10 @@ impl<'a> Table<'a> {
                 }
             }
         }
-        let body = match decoded {
-            Cow::Borrowed(b) => Cow::Borrowed(&b[begin..]),
-            Cow::Owned(mut v) => {
-                v.drain(..begin);
-                Cow::Owned(v)
-            }
-        };
         Ok(Table {
             name,
-            body,
+            rows: RefCell::new(Some(rdr)),
+            body_len: len.saturating_sub(begin),
             headers,
             duplicates,
             delimiter,
@@ -354,34 +394,45 @@ impl<'a> Table<'a> {
             non_finite: vec![0; specs.len()],
             ..Columns::default()
         };
-        let body: &[u8] = &self.body;
-        let mut rdr = reader(body, self.delimiter);
+        let mut rdr = self.rows.borrow_mut().take().ok_or_else(|| {
+            Error::input(
+                self.name,
+                None,
+                None,
+                "internal: the rows were already read",
+            )
+        })?;
+        // The rows are as many as the body's lines, about: reserving from the length of the
+        // first lines avoids growing the columns by doubling (up to twice their size).
+        let capacity = rdr.get_ref().row_estimate(self.body_len);
+        out.lines.reserve(capacity);
+        for v in &mut out.values {
+            v.reserve(capacity);
+        }
         let mut rec = csv::ByteRecord::new();
         // Line numbers from byte offsets: the csv crate's own line count is off by one after
         // `\r\n` endings and blank lines.
-        let (mut scan, mut line) = (0usize, self.header_line - 1);
+        let mut line = self.header_line - 1;
         let mut records = 0u32;
         loop {
             records = records.wrapping_add(1);
             if let (Some(Progress(p)), 0) = (self.progress, records % 65_536) {
-                p(scan as f64 / body.len().max(1) as f64);
+                p(rdr.get_ref().scanned() as f64 / self.body_len.max(1) as f64);
             }
             match rdr.read_byte_record(&mut rec) {
                 Ok(true) => {}
                 Ok(false) => break,
                 Err(e) => return Err(csv_error(self.name, &e)),
             }
+            let window = rdr.get_mut();
+            let scan = window.scanned();
             let mut at = rec
                 .position()
-                .map_or(scan, |p| usize::try_from(p.byte()).unwrap_or(scan))
-                .min(body.len());
-            while at < body.len() && matches!(body[at], b'\r' | b'\n') {
+                .map_or(scan, |p| usize::try_from(p.byte()).unwrap_or(scan));
+            while matches!(window.byte_at(at), Some(b'\r' | b'\n')) {
                 at += 1;
             }
-            if at > scan {
-                line += body[scan..at].iter().filter(|&&b| b == b'\n').count() as u64;
-                scan = at;
-            }
+            line += window.newlines_to(at);
             let line = line + 1;
             if rec.len() == 1 && rec.get(0).is_some_and(<[u8]>::is_empty) {
                 continue; // a blank line
@@ -412,6 +463,13 @@ impl<'a> Table<'a> {
                 };
                 out.values[k].push(v);
             }
+        }
+        // An estimate far too high (first lines much shorter than the rest) gives back the
+        // capacity not used.
+        let rows = out.lines.len();
+        if out.lines.capacity() > rows + rows / 8 + 1024 {
+            out.lines.shrink_to_fit();
+            out.values.iter_mut().for_each(Vec::shrink_to_fit);
         }
         Ok(out)
     }
@@ -470,7 +528,151 @@ impl<'a> Table<'a> {
     }
 }
 
-fn reader(body: &[u8], delimiter: u8) -> csv::Reader<&[u8]> {
+/// How many bytes [`Window`] reads from a streamed file at a time.
+const CHUNK: usize = 256 * 1024;
+
+/// The body of a table as the csv reader reads it: the bytes in memory (the whole body, or the
+/// first part of a streamed file), then, for a streamed file, the rest read in chunks. It keeps
+/// the bytes from the last row whose line was counted on, so that line numbers come from byte
+/// offsets as they would over the whole text, and drops the rest.
+pub(crate) struct Window<'a> {
+    /// Bytes from body offset `start` on.
+    buf: Cow<'a, [u8]>,
+    start: usize,
+    /// Index in `buf` of the next byte the csv reader gets.
+    given: usize,
+    /// Body offset up to which the new lines have been counted.
+    scan: usize,
+    /// The rest of a streamed file; `None` once read to its end.
+    rest: Option<Box<dyn Read + 'a>>,
+}
+
+impl<'a> Window<'a> {
+    fn new(buf: Cow<'a, [u8]>, rest: Option<Box<dyn Read + 'a>>) -> Window<'a> {
+        Window {
+            buf,
+            start: 0,
+            given: 0,
+            scan: 0,
+            rest,
+        }
+    }
+
+    /// Reads the next chunk of the rest (after dropping the bytes before `scan`); false at the
+    /// end of the file.
+    fn refill(&mut self) -> std::io::Result<bool> {
+        let Some(rest) = self.rest.as_mut() else {
+            return Ok(false);
+        };
+        let buf = self.buf.to_mut();
+        let done = self.scan.saturating_sub(self.start).min(self.given);
+        if done > 0 {
+            buf.drain(..done);
+            self.start += done;
+            self.given -= done;
+        }
+        let old = buf.len();
+        buf.resize(old + CHUNK, 0);
+        let n = loop {
+            match rest.read(&mut buf[old..]) {
+                Ok(n) => break n,
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                Err(e) => {
+                    buf.truncate(old);
+                    return Err(e);
+                }
+            }
+        };
+        buf.truncate(old + n);
+        if n == 0 {
+            self.rest = None;
+        }
+        Ok(n > 0)
+    }
+
+    /// The byte at body offset `at`, `None` past the end.
+    fn byte_at(&mut self, at: usize) -> Option<u8> {
+        while at >= self.start + self.buf.len() {
+            if !self.refill().ok()? {
+                return None;
+            }
+        }
+        self.buf.get(at.checked_sub(self.start)?).copied()
+    }
+
+    /// Counts the new lines from the last counted offset to `at` (at most the end of the bytes
+    /// read), and moves that offset there.
+    fn newlines_to(&mut self, at: usize) -> u64 {
+        let end = at.min(self.start + self.buf.len());
+        if end <= self.scan {
+            return 0;
+        }
+        let from = self.scan.saturating_sub(self.start);
+        let n = self.buf[from..end - self.start]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count() as u64;
+        self.scan = end;
+        n
+    }
+
+    /// The body offset up to which the lines have been counted.
+    fn scanned(&self) -> usize {
+        self.scan
+    }
+
+    /// About how many rows a body of `len` bytes has, from the length of its first lines
+    /// (0 when unknown).
+    fn row_estimate(&self, len: usize) -> usize {
+        let head = &self.buf[..self.buf.len().min(65_536)];
+        let lines = head.iter().filter(|&&b| b == b'\n').count();
+        if lines < 2 || len == 0 {
+            return 0;
+        }
+        // 2 % more than that, for the lines that are shorter than the first ones.
+        (len as f64 / head.len() as f64 * lines as f64 * 1.02) as usize + 16
+    }
+}
+
+impl std::fmt::Debug for Window<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "Window(at {}, {} bytes held)",
+            self.start,
+            self.buf.len()
+        )
+    }
+}
+
+impl Read for Window<'_> {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        if self.given == self.buf.len() && !self.refill()? {
+            return Ok(0);
+        }
+        let n = out.len().min(self.buf.len() - self.given);
+        out[..n].copy_from_slice(&self.buf[self.given..self.given + n]);
+        self.given += n;
+        Ok(n)
+    }
+}
+
+/// Whether the first bytes of a file are enough for [`Table::open_stream`] to sniff its format
+/// as it would from the whole file: the header line complete and 64 KiB after its start (the
+/// decimal-comma detection reads that much), past any byte-order mark and blank lines. Never for
+/// UTF-16 text, which is decoded whole.
+pub(crate) fn head_is_enough(head: &[u8]) -> bool {
+    if utf16_bom(head).is_some() {
+        return false;
+    }
+    let body = head.strip_prefix(BOM).unwrap_or(head);
+    let Some(start) = body.iter().position(|b| !b.is_ascii_whitespace()) else {
+        return false;
+    };
+    body.len() >= start + 65_536 && body[start..].contains(&b'\n')
+}
+
+fn reader(body: Window<'_>, delimiter: u8) -> csv::Reader<Window<'_>> {
     csv::ReaderBuilder::new()
         .delimiter(delimiter)
         .has_headers(true)
@@ -609,9 +811,11 @@ mod tests {
 
     #[test]
     fn only_requested_columns_are_parsed() {
-        let t = Table::open("m.csv", b"mode,t\nLOITER,1\nAUTO,2\n").unwrap();
+        let text = b"mode,t\nLOITER,1\nAUTO,2\n";
+        let t = Table::open("m.csv", text).unwrap();
         let c = t.read(&[(1, CellKind::Number)]).unwrap();
         assert_eq!(c.values[0], [1.0, 2.0]);
+        let t = Table::open("m.csv", text).unwrap();
         assert!(t.read(&[(0, CellKind::Number)]).is_err());
     }
 
@@ -663,6 +867,73 @@ mod tests {
         assert_eq!(parse_date(b"9/17/2018"), Some(17_791.0));
         assert_eq!(parse_date(b"2018-09-17"), Some(17_791.0));
         assert_eq!(parse_date(b"17/9/2018"), None);
+    }
+
+    /// Gives one byte per read, so that every byte is a chunk boundary of the [`Window`].
+    struct Bytewise<'a>(&'a [u8]);
+
+    impl Read for Bytewise<'_> {
+        fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+            match (self.0.split_first(), out.first_mut()) {
+                (Some((&b, rest)), Some(o)) => {
+                    *o = b;
+                    self.0 = rest;
+                    Ok(1)
+                }
+                _ => Ok(0),
+            }
+        }
+    }
+
+    #[test]
+    fn a_streamed_table_reads_as_from_memory() {
+        let texts: [&[u8]; 5] = [
+            b"t,x,y\n1,2.5,\n2,nan,-3e2\n",
+            b"\xEF\xBB\xBFtime; alt \r\n0.5; 12\r\n1.0 ;13\r\n",
+            b"\r\n\r\na,b\r\n1,\" 2\r\n\"\r\n\r\n3,4\r\n",
+            b"\n\na,b\r\n1,2\r\n3,zz\r\n",
+            b"a,b,c\n1,2,3\n\n4,5\n\r\n\n6,7,8",
+        ];
+        let all = |t: &Table| -> Vec<(usize, CellKind)> {
+            (0..t.headers.len())
+                .map(|i| (i, CellKind::Number))
+                .collect()
+        };
+        let show = |r: Result<Columns>| match r {
+            Ok(c) => format!(
+                "{:?} {:?} {:?} {:?} {} {:?}",
+                c.values
+                    .iter()
+                    .map(|v| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>())
+                    .collect::<Vec<_>>(),
+                c.lines,
+                c.empty,
+                c.non_finite,
+                c.short_rows,
+                c.short_lines
+            ),
+            Err(e) => e.to_string(),
+        };
+        for text in texts {
+            let t = Table::open("s.csv", text).unwrap();
+            let expected = show(t.read(&all(&t)));
+            // The head ends anywhere after the header line (the sniffing needs that line).
+            let start = text.iter().position(|&b| b == b'a').unwrap_or(0);
+            let header_end =
+                start + text[start..].iter().position(|&b| b == b'\n').unwrap_or(0) + 1;
+            for cut in header_end..=text.len() {
+                let s = Table::open_stream(
+                    "s.csv",
+                    text[..cut].to_vec(),
+                    Box::new(Bytewise(&text[cut..])),
+                    text.len(),
+                )
+                .unwrap();
+                assert_eq!(s.headers, t.headers);
+                assert_eq!(s.decimal_comma, t.decimal_comma);
+                assert_eq!(show(s.read(&all(&s))), expected, "{text:?} cut at {cut}");
+            }
+        }
     }
 
     #[test]
