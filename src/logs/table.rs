@@ -571,19 +571,8 @@ impl<'a> Window<'a> {
             self.start += done;
             self.given -= done;
         }
-        let old = buf.len();
-        buf.resize(old + CHUNK, 0);
-        let n = loop {
-            match rest.read(&mut buf[old..]) {
-                Ok(n) => break n,
-                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
-                Err(e) => {
-                    buf.truncate(old);
-                    return Err(e);
-                }
-            }
-        };
-        buf.truncate(old + n);
+        // `read_to_end` fills the spare capacity without zeroing it first.
+        let n = (&mut *rest).take(CHUNK as u64).read_to_end(buf)?;
         if n == 0 {
             self.rest = None;
         }
@@ -678,6 +667,7 @@ fn reader(body: Window<'_>, delimiter: u8) -> csv::Reader<Window<'_>> {
         .has_headers(true)
         .flexible(true)
         .trim(csv::Trim::All)
+        .buffer_capacity(65_536)
         .from_reader(body)
 }
 
