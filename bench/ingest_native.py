@@ -1,6 +1,8 @@
 #!/usr/bin/env python3
 """Native log ingest: runs `examples/fuse_timing` (parse, then fuse + smooth) on a folder's CSVs
-and records its wall time and peak RSS (getrusage of the child). Usage: ingest_native.py LABEL DIR"""
+and records its wall time and peak RSS (the VmHWM the child reports; getrusage of the child
+counts this Python's own ~14 MB, from the fork before the exec, and is the fallback).
+Usage: ingest_native.py LABEL DIR"""
 import glob
 import json
 import resource
@@ -16,8 +18,10 @@ t0 = time.perf_counter()
 out = subprocess.run([str(ROOT / "target/release/examples/fuse_timing"), *files], capture_output=True, text=True, check=True).stdout
 wall = time.perf_counter() - t0
 rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024
-# "N bytes: parse X s, fuse + smooth Y s, ..."
+# "N bytes: parse X s, fuse + smooth Y s, E epochs, I innovations, peak RSS R bytes"
 parts = out.split()
 nbytes, parse_s, fuse_s = int(parts[0]), float(parts[3]), float(parts[8])
+if "RSS" in parts and parts[parts.index("RSS") + 1].isdigit():
+    rss = int(parts[parts.index("RSS") + 1])
 print(json.dumps({"label": label, "bytes": nbytes, "parse_s": parse_s, "fuse_s": fuse_s, "wall_s": wall,
                   "mb_per_s": nbytes / 1e6 / (parse_s + fuse_s), "peak_rss_bytes": rss}))
