@@ -556,7 +556,6 @@ struct FileLine {
     columns: Vec<(String, String, String)>,
 }
 
-/// The header names of a CSV's first line (BOM, quotes and spaces trimmed).
 /// File `index` of a [`LogSession::read`] as a reader: each read is one call of `read_chunk`.
 struct JsFile<'f> {
     read_chunk: &'f js_sys::Function,
@@ -610,6 +609,7 @@ fn first_line(read_chunk: &js_sys::Function, index: usize) -> Vec<u8> {
     line
 }
 
+/// The header names of a CSV's first line (BOM, quotes and spaces trimmed).
 fn header_names(bytes: &[u8]) -> Vec<String> {
     let line = bytes.split(|b| *b == b'\n').next().unwrap_or_default();
     let text = String::from_utf8_lossy(line);
