@@ -150,13 +150,17 @@ pub fn predict_structured(est: &mut Estimate<NX>, dt: f64, phi: f64, q: &Mat4) -
     }
 }
 
-/// The Cholesky factorisation `P = L Lᵀ` of a symmetric positive definite 4×4 matrix, with the
-/// reciprocals of L's diagonal kept beside it so that every solve multiplies instead of divides
-/// (four divisions per factorisation instead of one per element of every solve).
+/// The square-root-free Cholesky factorisation `P = L D Lᵀ` (L unit lower-triangular, D
+/// diagonal) of a symmetric positive definite 4×4 matrix, with D's reciprocals kept so that
+/// every solve multiplies instead of divides. No square roots and four divisions per
+/// factorisation: in WebAssembly the chain of `sqrt` and `div` of the `L Lᵀ` form was the
+/// smoother's and the NEES's largest single cost.
 #[derive(Debug, Clone, Copy)]
 pub struct Cholesky {
+    /// L below the diagonal (its unit diagonal is not stored).
     l: Mat4,
-    inv_diag: [f64; NX],
+    d: [f64; NX],
+    inv_d: [f64; NX],
 }
 
 impl Cholesky {
@@ -164,35 +168,42 @@ impl Cholesky {
     /// (or not finite).
     pub fn new(p: &Mat4) -> Option<Self> {
         let mut l = Mat4::zeros();
-        let mut inv_diag = [0.0; NX];
+        let mut d = [0.0; NX];
+        let mut inv_d = [0.0; NX];
         for j in 0..NX {
-            let mut d = p[(j, j)];
+            // (L D) of row j, the products every entry of column j needs.
+            let mut ld = [0.0; NX];
+            let mut dj = p[(j, j)];
             for k in 0..j {
-                d -= l[(j, k)] * l[(j, k)];
+                ld[k] = l[(j, k)] * d[k];
+                dj -= ld[k] * l[(j, k)];
             }
-            if !(d > 0.0 && d.is_finite()) {
+            if !(dj > 0.0 && dj.is_finite()) {
                 return None;
             }
-            let djj = d.sqrt();
-            l[(j, j)] = djj;
-            inv_diag[j] = 1.0 / djj;
+            d[j] = dj;
+            inv_d[j] = 1.0 / dj;
             for i in (j + 1)..NX {
                 let mut v = p[(i, j)];
                 for k in 0..j {
-                    v -= l[(i, k)] * l[(j, k)];
+                    v -= l[(i, k)] * ld[k];
                 }
-                l[(i, j)] = v * inv_diag[j];
+                l[(i, j)] = v * inv_d[j];
             }
         }
-        Some(Cholesky { l, inv_diag })
+        Some(Cholesky { l, d, inv_d })
     }
 
-    /// The lower-triangular factor L.
-    pub fn l(&self) -> &Mat4 {
-        &self.l
+    /// The usual lower-triangular factor `L √D` of `P = (L √D)(L √D)ᵀ`.
+    pub fn lower(&self) -> Mat4 {
+        Mat4::from_fn(|i, j| match i.cmp(&j) {
+            std::cmp::Ordering::Greater => self.l[(i, j)] * self.d[j].sqrt(),
+            std::cmp::Ordering::Equal => self.d[j].sqrt(),
+            std::cmp::Ordering::Less => 0.0,
+        })
     }
 
-    /// `L⁻¹ b` (forward substitution).
+    /// `L⁻¹ b` (forward substitution, unit diagonal).
     fn forward(&self, b: &State) -> [f64; NX] {
         let l = &self.l;
         let mut y = [0.0; NX];
@@ -201,29 +212,30 @@ impl Cholesky {
             for k in 0..i {
                 v -= l[(i, k)] * y[k];
             }
-            y[i] = v * self.inv_diag[i];
+            y[i] = v;
         }
         y
     }
 
-    /// `P⁻¹ b`: forward substitution, then back substitution with Lᵀ.
+    /// `P⁻¹ b`: forward substitution, D⁻¹, then back substitution with Lᵀ.
     pub fn solve(&self, b: &State) -> State {
         let l = &self.l;
         let y = self.forward(b);
         let mut x = State::zeros();
         for i in (0..NX).rev() {
-            let mut v = y[i];
+            let mut v = y[i] * self.inv_d[i];
             for k in (i + 1)..NX {
                 v -= l[(k, i)] * x[k];
             }
-            x[i] = v * self.inv_diag[i];
+            x[i] = v;
         }
         x
     }
 
-    /// `eᵀ P⁻¹ e = |L⁻¹ e|²`, one forward substitution.
+    /// `eᵀ P⁻¹ e = Σ yᵢ² / dᵢ` with `y = L⁻¹ e`, one forward substitution.
     pub fn quadratic_form_inv(&self, e: &State) -> f64 {
-        self.forward(e).iter().map(|y| y * y).sum()
+        let y = self.forward(e);
+        (0..NX).map(|i| y[i] * y[i] * self.inv_d[i]).sum()
     }
 }
 
@@ -347,7 +359,8 @@ pub fn update_sparse(
     if !inn.accepted {
         return Ok(inn);
     }
-    let k = ph / s;
+    // One division: the gain is the reciprocal of s times Ph.
+    let k = ph * (1.0 / s);
     est.x += k * y;
     // The Joseph form (I − khᵀ)P(I − khᵀ)ᵀ + k r kᵀ expanded for a symmetric P, with hᵀPh + r = s:
     // P⁺ = P − k(Ph)ᵀ − (Ph)kᵀ + s·kkᵀ, evaluated on the upper triangle and mirrored, so P⁺ is
@@ -612,7 +625,7 @@ mod tests {
     fn cholesky_solve_and_quadratic_form_match_nalgebra() {
         let p = covariance();
         let c = Cholesky::new(&p).unwrap();
-        let l = *c.l();
+        let l = c.lower();
         assert_relative_eq!(l * l.transpose(), p, max_relative = 1e-14);
         assert_relative_eq!(
             l,
