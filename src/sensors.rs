@@ -16,6 +16,7 @@ use crate::model::BiasProcess;
 use rand::SeedableRng;
 use rand_distr::{Distribution, StandardNormal};
 use rand_pcg::Pcg64;
+use std::sync::Arc;
 
 /// SplitMix64 finaliser: spreads nearby integers over the whole 64-bit range.
 fn splitmix64(mut z: u64) -> u64 {
@@ -25,10 +26,14 @@ fn splitmix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Standard-normal noise from a portable generator.
+/// Standard-normal noise from a portable generator, optionally with the start of its stream
+/// recorded ([`Noise::recorded`]).
 #[derive(Debug, Clone)]
 pub struct Noise {
     rng: Pcg64,
+    /// Draws made in advance, handed out first (from `next`), before `rng` continues the stream.
+    recorded: Arc<[f64]>,
+    next: usize,
 }
 
 impl Noise {
@@ -36,12 +41,33 @@ impl Noise {
     pub fn new(seed: u64, stream: u64) -> Self {
         Noise {
             rng: Pcg64::seed_from_u64(splitmix64(seed ^ splitmix64(stream.wrapping_add(1)))),
+            recorded: Arc::from([]),
+            next: 0,
+        }
+    }
+
+    /// The stream [`Noise::new`]`(seed, stream)` with its first `n` draws made now and kept:
+    /// every clone of the result hands them out again from the first, then continues the
+    /// stream, so each clone gives exactly the numbers of a new stream without drawing them.
+    pub fn recorded(seed: u64, stream: u64, n: usize) -> Self {
+        let mut live = Noise::new(seed, stream);
+        let recorded: Arc<[f64]> = (0..n).map(|_| live.standard()).collect();
+        Noise {
+            rng: live.rng,
+            recorded,
+            next: 0,
         }
     }
 
     /// One N(0, 1) draw.
     pub fn standard(&mut self) -> f64 {
-        StandardNormal.sample(&mut self.rng)
+        match self.recorded.get(self.next) {
+            Some(&z) => {
+                self.next += 1;
+                z
+            }
+            None => StandardNormal.sample(&mut self.rng),
+        }
     }
 
     /// One N(0, variance) draw.
@@ -224,5 +250,19 @@ mod tests {
         let bp = BiasProcess::RandomWalk { psd: 1e-30 };
         let mut baro = Barometer::new(1e-30, 0.05, bp, Noise::new(1, 0), Noise::new(1, 1));
         assert!((baro.read(1000.0) - 1050.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_recorded_stream_replays_then_continues_exactly() {
+        let live: Vec<f64> = {
+            let mut n = Noise::new(3, 2);
+            (0..20).map(|_| n.standard()).collect()
+        };
+        let rec = Noise::recorded(3, 2, 8);
+        for _ in 0..2 {
+            let mut replay = rec.clone();
+            let got: Vec<f64> = (0..20).map(|_| replay.standard()).collect();
+            assert_eq!(got, live);
+        }
     }
 }

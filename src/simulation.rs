@@ -182,24 +182,116 @@ pub struct Metrics {
 /// The convergence band for [`Metrics::convergence_time`] (m).
 pub const CONVERGENCE_BAND: f64 = 3.0;
 
+/// What a run draws that only its seed, its sample times and its trajectory decide: the true
+/// altitude, climb rate and acceleration at every sample, and the start of the five noise
+/// streams (every sensor draws at every sample, whatever its parameters). The dashboard keeps
+/// one, so moving a sensor-noise, bias, fault or filter slider replays them instead of
+/// computing them again ([`generate_with`]); the samples are the same, bit for bit.
+#[derive(Debug, Clone, Default)]
+pub struct Draws {
+    key: Option<DrawsKey>,
+    truth: Vec<[f64; 3]>,
+    noise: Vec<Noise>,
+}
+
+/// What [`Draws`] depend on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct DrawsKey {
+    seed: u64,
+    n: usize,
+    dt: f64,
+    base_altitude: f64,
+    amplitude: f64,
+    omega: f64,
+}
+
+/// The number of noise streams of a run: GPS 1, GPS 2, baro noise, baro bias, accelerometer.
+const STREAMS: u64 = 5;
+
+impl Draws {
+    /// Runs longer than this many samples are drawn as they go, not kept.
+    pub const MAX_SAMPLES: usize = 1 << 18;
+
+    /// Makes the draws of `p` (validated) unless they are already made or the run is too long
+    /// to keep them; returns whether they were already there.
+    fn prepare(&mut self, p: &Params) -> bool {
+        let s = &p.scenario;
+        let key = DrawsKey {
+            seed: s.seed,
+            n: p.samples(),
+            dt: s.dt,
+            base_altitude: s.base_altitude,
+            amplitude: s.amplitude,
+            omega: s.omega,
+        };
+        if self.key == Some(key) {
+            return true;
+        }
+        *self = Draws::default();
+        if key.n <= Self::MAX_SAMPLES {
+            self.truth = (0..key.n).map(|k| trajectory(p, k)).collect();
+            self.noise = (0..STREAMS)
+                .map(|i| Noise::recorded(key.seed, i, key.n))
+                .collect();
+            self.key = Some(key);
+        }
+        false
+    }
+
+    /// The truth `[h, v, a]` at sample `k` of `p`.
+    fn truth(&self, p: &Params, k: usize) -> [f64; 3] {
+        self.truth
+            .get(k)
+            .copied()
+            .unwrap_or_else(|| trajectory(p, k))
+    }
+
+    /// Noise stream `i` of `p`'s seed, from its start.
+    fn noise(&self, p: &Params, i: u64) -> Noise {
+        self.noise
+            .get(i as usize)
+            .cloned()
+            .unwrap_or_else(|| Noise::new(p.scenario.seed, i))
+    }
+}
+
+/// The true `[h, v, a]` of `p`'s flight at sample `k` (`t = k·dt`).
+fn trajectory(p: &Params, k: usize) -> [f64; 3] {
+    let s = &p.scenario;
+    let t = k as f64 * s.dt;
+    let (sn, cs) = (s.omega * t).sin_cos();
+    [
+        s.base_altitude + s.amplitude * sn,
+        s.amplitude * s.omega * cs,
+        -s.amplitude * s.omega * s.omega * sn,
+    ]
+}
+
 /// Generates the truth and the sensor streams for `p` (validated first).
 pub fn generate(p: &Params) -> Result<Vec<Sample>> {
+    generate_with(p, &mut Draws::default()).map(|(samples, _)| samples)
+}
+
+/// [`generate`] with the truth and noise draws of `draws`, made first if they are not yet `p`'s
+/// (or not kept at all for very long runs). Returns the samples and whether the draws were
+/// reused.
+pub fn generate_with(p: &Params, draws: &mut Draws) -> Result<(Vec<Sample>, bool)> {
     p.validate()?;
+    let reused = draws.prepare(p);
     let s = &p.scenario;
     let se = &p.sensors;
-    let seed = s.seed;
     let mut gps = [
-        Gps::new(se.gps_var[0], Noise::new(seed, 0)),
-        Gps::new(se.gps_var[1], Noise::new(seed, 1)),
+        Gps::new(se.gps_var[0], draws.noise(p, 0)),
+        Gps::new(se.gps_var[1], draws.noise(p, 1)),
     ];
     let mut baro = Barometer::new(
         se.baro_var,
         se.baro_scale,
         p.sensor_bias()?,
-        Noise::new(seed, 2),
-        Noise::new(seed, 3),
+        draws.noise(p, 2),
+        draws.noise(p, 3),
     );
-    let mut accel = Accelerometer::new(se.accel_var, Noise::new(seed, 4));
+    let mut accel = Accelerometer::new(se.accel_var, draws.noise(p, 4));
     let on = se.enabled.as_array();
     let plane = p.atmosphere.reference;
     let gravity: GravityModel = p.atmosphere.gravity;
@@ -207,10 +299,7 @@ pub fn generate(p: &Params) -> Result<Vec<Sample>> {
     let mut out = Vec::with_capacity(n);
     for k in 0..n {
         let t = k as f64 * s.dt;
-        let (sn, cs) = (s.omega * t).sin_cos();
-        let h = s.base_altitude + s.amplitude * sn;
-        let v = s.amplitude * s.omega * cs;
-        let a = -s.amplitude * s.omega * s.omega * sn;
+        let [h, v, a] = draws.truth(p, k);
         if k > 0 {
             baro.step(s.dt);
         }
@@ -242,7 +331,7 @@ pub fn generate(p: &Params) -> Result<Vec<Sample>> {
             accel: reading(3),
         });
     }
-    Ok(out)
+    Ok((out, reused))
 }
 
 /// Runs the filter of `p` over `samples` (in time order) and smooths the result.
@@ -427,42 +516,49 @@ pub fn same_samples(a: &Params, b: &Params) -> bool {
 }
 
 /// The samples of `p`: those of `previous` when they are the same ([`same_samples`]; the
-/// dashboard's filter sliders then skip the sensor simulation), else newly generated. Returns
-/// whether they were reused.
-pub fn samples_for(p: &Params, previous: Option<&Run>) -> Result<(Vec<Sample>, bool)> {
+/// dashboard's filter sliders then skip the sensor simulation), else generated with `draws`
+/// ([`generate_with`]). Returns whether the samples, and whether the draws, were reused.
+pub fn samples_for(
+    p: &Params,
+    previous: Option<&Run>,
+    draws: &mut Draws,
+) -> Result<(Vec<Sample>, bool, bool)> {
     match previous {
         Some(r) if same_samples(&r.params, p) => {
             p.validate()?;
-            Ok((r.samples.clone(), true))
+            Ok((r.samples.clone(), true, true))
         }
-        _ => Ok((generate(p)?, false)),
+        _ => generate_with(p, draws).map(|(samples, reused)| (samples, false, reused)),
     }
 }
 
 /// Runs the whole experiment: generate, filter, smooth, measure.
 pub fn simulate(p: &Params) -> Result<Run> {
-    simulate_timed(p, None, &|| 0.0).map(|(run, _)| run)
+    simulate_timed(p, None, &mut Draws::default(), &|| 0.0).map(|(run, _)| run)
 }
 
-/// How long the phases of [`simulate_timed`] took, by its clock (ms), and whether the sensor
-/// samples were reused.
+/// How long the phases of [`simulate_timed`] took, by its clock (ms), and what was reused.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Phases {
     /// Generating (or reusing) the sensor samples, filtering and smoothing, the metrics.
     pub ms: [f64; 3],
     /// Whether the samples were `previous`'s ([`samples_for`]).
     pub reused_samples: bool,
+    /// Whether the truth and noise draws were reused ([`Draws`]).
+    pub reused_draws: bool,
 }
 
-/// [`simulate`], reusing the samples of `previous` where [`samples_for`] allows, with each
-/// phase timed by `clock` (ms; the dashboard passes the browser's `performance.now`).
+/// [`simulate`], reusing the samples of `previous` and the draws of `draws` where
+/// [`samples_for`] allows, with each phase timed by `clock` (ms; the dashboard passes the
+/// browser's `performance.now`).
 pub fn simulate_timed(
     p: &Params,
     previous: Option<&Run>,
+    draws: &mut Draws,
     clock: &dyn Fn() -> f64,
 ) -> Result<(Run, Phases)> {
     let t0 = clock();
-    let (samples, reused_samples) = samples_for(p, previous)?;
+    let (samples, reused_samples, reused_draws) = samples_for(p, previous, draws)?;
     let t1 = clock();
     let output = run_filter(p, &samples)?;
     let t2 = clock();
@@ -477,6 +573,7 @@ pub fn simulate_timed(
     let phases = Phases {
         ms: [t1 - t0, t2 - t1, t3 - t2],
         reused_samples,
+        reused_draws,
     };
     Ok((run, phases))
 }
@@ -513,25 +610,85 @@ mod tests {
     #[test]
     fn reused_samples_give_the_run_a_fresh_simulation_gives() {
         let first = simulate(&Params::default()).unwrap();
+        let mut draws = Draws::default();
         // What the filter assumes: the samples are reused, and the run is the fresh one.
         let mut p = Params::default();
         p.filter.jerk_psd = 3e-3;
         p.filter.gps_var[0] = 40.0;
-        let (samples, reused) = samples_for(&p, Some(&first)).unwrap();
+        let (samples, reused, _) = samples_for(&p, Some(&first), &mut draws).unwrap();
         assert!(reused);
         let output = run_filter(&p, &samples).unwrap();
         assert_eq!(output, simulate(&p).unwrap().output);
         // What the sensors do: new samples.
         let mut q = Params::default();
         q.sensors.gps_var[0] = 40.0;
-        let (samples, reused) = samples_for(&q, Some(&first)).unwrap();
+        let (samples, reused, _) = samples_for(&q, Some(&first), &mut draws).unwrap();
         assert!(!reused);
         assert_eq!(samples, simulate(&q).unwrap().samples);
         assert_ne!(samples, first.samples);
         // An invalid filter parameter is refused even when the samples could be reused.
         let mut bad = Params::default();
         bad.filter.jerk_psd = -1.0;
-        assert!(samples_for(&bad, Some(&first)).is_err());
+        assert!(samples_for(&bad, Some(&first), &mut draws).is_err());
+    }
+
+    #[test]
+    fn replayed_draws_give_exactly_the_samples_of_a_fresh_run() {
+        use crate::params::{Fault, FaultKind, FaultSensor};
+        let mut draws = Draws::default();
+        let base = Params::default();
+        let (_, reused) = generate_with(&base, &mut draws).unwrap();
+        assert!(!reused);
+        // Everything a sensor slider, toggle or fault changes keeps the draws.
+        let mut changes: Vec<Params> = Vec::new();
+        let mut p = base.clone();
+        p.sensors.gps_var[1] = 3.0;
+        p.sensors.baro_var = 1e-6;
+        changes.push(p.clone());
+        p.sensors.baro_scale = 0.02;
+        p.sensors.accel_var = 4.0;
+        changes.push(p.clone());
+        p.sensors.bias_tau = None;
+        p.sensors.bias_var = 9.0;
+        changes.push(p.clone());
+        p.sensors.enabled.gps1 = false;
+        p.sensors.fault = Fault {
+            sensor: FaultSensor::Baro,
+            kind: FaultKind::Ramp,
+            start: 20.0,
+            end: 90.0,
+            magnitude: 0.5,
+        };
+        changes.push(p);
+        for p in &changes {
+            let (samples, reused) = generate_with(p, &mut draws).unwrap();
+            assert!(reused);
+            assert_eq!(samples, generate(p).unwrap());
+        }
+        // The seed, the sample times and the trajectory make new draws.
+        let mut q = base.clone();
+        q.scenario.seed = 2;
+        changes.push(q.clone());
+        q.scenario.dt = 0.05;
+        changes.push(q.clone());
+        q.scenario.duration = 120.0;
+        changes.push(q.clone());
+        q.scenario.omega = 0.3;
+        changes.push(q);
+        for p in &changes[4..] {
+            let (samples, reused) = generate_with(p, &mut draws).unwrap();
+            assert!(!reused);
+            assert_eq!(samples, generate(p).unwrap());
+        }
+        // A run too long to keep its draws is drawn as it goes, with the same numbers.
+        let mut long = base.clone();
+        long.scenario.dt = 200.0 / (Draws::MAX_SAMPLES as f64 + 10.0);
+        for _ in 0..2 {
+            let (samples, reused) = generate_with(&long, &mut draws).unwrap();
+            assert!(!reused);
+            assert_eq!(samples.len(), long.samples());
+            assert_eq!(samples[..50], generate(&long).unwrap()[..50]);
+        }
     }
 
     #[test]

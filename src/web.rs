@@ -13,7 +13,7 @@ use crate::montecarlo::MonteCarlo;
 use crate::params::Params;
 use crate::plot::figures::{self, FigureKind, SIMULATION_FIGURES};
 use crate::plot::{draw, Figure, Frame, Style};
-use crate::simulation::{simulate, simulate_timed, Run};
+use crate::simulation::{simulate, simulate_timed, Draws, Run};
 use plotters::prelude::{DrawingBackend, IntoDrawingArea};
 use plotters_backend::{
     BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind,
@@ -287,6 +287,8 @@ struct UpdateSummary<'a> {
     phases_ms: [f64; 3],
     /// Whether the sensor samples were the last run's (only what the filter assumes changed).
     reused_samples: bool,
+    /// Whether the truth and noise draws were the last run's (same seed, times and trajectory).
+    reused_draws: bool,
     /// Building the figures' data and drawing them.
     draw_ms: f64,
     /// The part of `draw_ms` spent building (decimating) the figures' data.
@@ -306,6 +308,9 @@ struct Hover {
 pub struct Dashboard {
     canvases: Vec<String>,
     run: Option<Run>,
+    /// The truth and noise draws of the last run, replayed while only parameters that do not
+    /// change them move.
+    draws: Draws,
     frames: Vec<Option<Frame>>,
     mc: Option<MonteCarlo>,
     mc_canvases: Vec<String>,
@@ -326,6 +331,7 @@ impl Dashboard {
         Ok(Dashboard {
             canvases,
             run: None,
+            draws: Draws::default(),
             frames: vec![None; SIMULATION_FIGURES.len()],
             mc: None,
             mc_canvases,
@@ -339,7 +345,7 @@ impl Dashboard {
         let p = params_from(params)?;
         // A change to what the filter assumes keeps the last run's sensor samples.
         let t0 = now_ms();
-        let (run, phases) = simulate_timed(&p, self.run.as_ref(), &now_ms)?;
+        let (run, phases) = simulate_timed(&p, self.run.as_ref(), &mut self.draws, &now_ms)?;
         let t1 = now_ms();
         self.run = Some(run);
         let build_ms = self.redraw_all(scale)?;
@@ -351,6 +357,7 @@ impl Dashboard {
             simulate_ms: t1 - t0,
             phases_ms: phases.ms,
             reused_samples: phases.reused_samples,
+            reused_draws: phases.reused_draws,
             draw_ms: t2 - t1,
             build_ms,
             frames: &self.frames,
