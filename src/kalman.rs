@@ -45,6 +45,14 @@ pub fn symmetrize<const N: usize>(p: &mut Mat<N>) {
     }
 }
 
+/// Whether every entry of `x` and `p` is finite: a NaN or ±∞ anywhere makes their sum
+/// non-finite (so would entries near `f64::MAX`, which are a numerical failure too). One pass
+/// without branches: `x` plus the columns of `p`, then the rows.
+#[inline]
+pub fn all_finite<const N: usize>(x: &Vector<N>, p: &Mat<N>) -> bool {
+    (x + p.column_sum()).sum().is_finite()
+}
+
 /// The outcome of one scalar measurement update.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(rename_all = "camelCase")]
@@ -73,9 +81,7 @@ impl<const N: usize> Estimate<N> {
     }
 
     fn check(&self, what: &str) -> Result<()> {
-        // A NaN or ±∞ anywhere makes the sum non-finite (so would entries near f64::MAX, which
-        // are a numerical failure too); one pass, no branches.
-        if (self.x.sum() + self.p.sum()).is_finite() {
+        if all_finite(&self.x, &self.p) {
             Ok(())
         } else {
             Err(Error::NonFinite(what.to_string()))
@@ -282,6 +288,25 @@ mod tests {
         let inn = est.update(1.0, &h, 1.0, Some(3.0)).unwrap();
         assert!(inn.accepted);
         assert_relative_eq!(est.x[0], 0.5);
+    }
+
+    #[test]
+    fn all_finite_sees_a_nan_or_infinity_anywhere() {
+        let x = Vector::<4>::new(1.0, -2.0, 3.0, 4.0);
+        let p = Mat::<4>::identity() * 5.0;
+        assert!(all_finite(&x, &p));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for i in 0..4 {
+                let mut y = x;
+                y[i] = bad;
+                assert!(!all_finite(&y, &p));
+                for j in 0..4 {
+                    let mut q = p;
+                    q[(i, j)] = bad;
+                    assert!(!all_finite(&x, &q), "{bad} at ({i}, {j})");
+                }
+            }
+        }
     }
 
     #[test]

@@ -143,7 +143,7 @@ pub fn predict_structured(est: &mut Estimate<NX>, dt: f64, phi: f64, q: &Mat4) -
     }
     *p += q;
     crate::kalman::symmetrize(p);
-    if (est.x.sum() + est.p.sum()).is_finite() {
+    if crate::kalman::all_finite(&est.x, &est.p) {
         Ok(())
     } else {
         Err(Error::NonFinite("the predicted state".into()))
@@ -287,7 +287,7 @@ pub fn smooth_step(
             p[(j, i)] = v;
         }
     }
-    if (x.sum() + p.sum()).is_finite() {
+    if crate::kalman::all_finite(&x, &p) {
         Ok(Estimate { x, p })
     } else {
         Err(Error::NonFinite("the smoothed state".into()))
@@ -374,7 +374,7 @@ pub fn update_sparse(
             p[(j, i)] = v;
         }
     }
-    if (est.x.sum() + est.p.sum()).is_finite() {
+    if crate::kalman::all_finite(&est.x, &est.p) {
         Ok(inn)
     } else {
         Err(Error::NonFinite("the updated state".into()))
