@@ -161,13 +161,41 @@ fn now_ms() -> f64 {
 /// plotters' web font code measures every label by adding a styled `<span>` to the document and
 /// reading its layout, which forces a synchronous page layout per label (about 15 ms for the five
 /// figures) and needs inline style attributes. Measuring on the canvas costs microseconds.
+///
+/// It also strokes runs of straight lines of one opaque colour and width (the grid, the ticks,
+/// the frame: a few hundred per figure) as one path, where plotters-canvas sets the style,
+/// builds a path and strokes it for every line; the pixels are the same.
 struct MeasuredCanvas {
     inner: CanvasBackend,
     context: web_sys::CanvasRenderingContext2d,
+    /// Lines waiting to be stroked together.
+    lines: Option<LineRun>,
 }
+
+/// Straight lines of one colour and width: `(x0, y0, x1, y1)` each.
+type LineRun = (BackendColor, u32, Vec<(f64, f64, f64, f64)>);
 
 type CanvasErr = <CanvasBackend as DrawingBackend>::ErrorType;
 type DrawResult<T> = Result<T, DrawingErrorKind<CanvasErr>>;
+
+impl MeasuredCanvas {
+    /// Strokes the waiting lines, if any, as one path.
+    fn flush(&mut self) {
+        let Some((color, width, lines)) = self.lines.take() else {
+            return;
+        };
+        let (r, g, b) = color.rgb;
+        self.context
+            .set_stroke_style_str(&format!("rgba({r},{g},{b},{})", color.alpha));
+        self.context.set_line_width(f64::from(width));
+        self.context.begin_path();
+        for (x0, y0, x1, y1) in lines {
+            self.context.move_to(x0, y0);
+            self.context.line_to(x1, y1);
+        }
+        self.context.stroke();
+    }
+}
 
 impl DrawingBackend for MeasuredCanvas {
     type ErrorType = CanvasErr;
@@ -179,9 +207,11 @@ impl DrawingBackend for MeasuredCanvas {
         self.inner.ensure_prepared()
     }
     fn present(&mut self) -> DrawResult<()> {
+        self.flush();
         self.inner.present()
     }
     fn draw_pixel(&mut self, p: BackendCoord, c: BackendColor) -> DrawResult<()> {
+        self.flush();
         self.inner.draw_pixel(p, c)
     }
     fn draw_line<S: BackendStyle>(
@@ -190,7 +220,38 @@ impl DrawingBackend for MeasuredCanvas {
         b: BackendCoord,
         s: &S,
     ) -> DrawResult<()> {
-        self.inner.draw_line(a, b, s)
+        let color = s.color();
+        if color.alpha != 1.0 {
+            // Translucent lines that cross would blend differently in one path.
+            self.flush();
+            return self.inner.draw_line(a, b, s);
+        }
+        let width = s.stroke_width();
+        // As plotters-canvas: horizontal and vertical lines sit on pixel centres.
+        let (mut x0, mut y0, mut x1, mut y1) = (
+            f64::from(a.0),
+            f64::from(a.1),
+            f64::from(b.0),
+            f64::from(b.1),
+        );
+        if a.0 == b.0 {
+            x0 -= 0.5;
+            x1 -= 0.5;
+        }
+        if a.1 == b.1 {
+            y0 -= 0.5;
+            y1 -= 0.5;
+        }
+        match &mut self.lines {
+            Some((c, w, lines)) if c.rgb == color.rgb && c.alpha == color.alpha && *w == width => {
+                lines.push((x0, y0, x1, y1))
+            }
+            _ => {
+                self.flush();
+                self.lines = Some((color, width, vec![(x0, y0, x1, y1)]));
+            }
+        }
+        Ok(())
     }
     fn draw_rect<S: BackendStyle>(
         &mut self,
@@ -199,6 +260,7 @@ impl DrawingBackend for MeasuredCanvas {
         s: &S,
         fill: bool,
     ) -> DrawResult<()> {
+        self.flush();
         self.inner.draw_rect(a, b, s, fill)
     }
     fn draw_path<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
@@ -206,6 +268,7 @@ impl DrawingBackend for MeasuredCanvas {
         path: I,
         s: &S,
     ) -> DrawResult<()> {
+        self.flush();
         self.inner.draw_path(path, s)
     }
     fn draw_circle<S: BackendStyle>(
@@ -215,6 +278,7 @@ impl DrawingBackend for MeasuredCanvas {
         s: &S,
         fill: bool,
     ) -> DrawResult<()> {
+        self.flush();
         self.inner.draw_circle(c, r, s, fill)
     }
     fn fill_polygon<S: BackendStyle, I: IntoIterator<Item = BackendCoord>>(
@@ -222,6 +286,7 @@ impl DrawingBackend for MeasuredCanvas {
         v: I,
         s: &S,
     ) -> DrawResult<()> {
+        self.flush();
         self.inner.fill_polygon(v, s)
     }
     fn draw_text<T: BackendTextStyle>(
@@ -230,6 +295,7 @@ impl DrawingBackend for MeasuredCanvas {
         s: &T,
         pos: BackendCoord,
     ) -> DrawResult<()> {
+        self.flush();
         self.inner.draw_text(text, s, pos)
     }
     fn estimate_text_size<T: BackendTextStyle>(&self, text: &str, s: &T) -> DrawResult<(u32, u32)> {
@@ -247,6 +313,7 @@ impl DrawingBackend for MeasuredCanvas {
         Ok((w.ceil().max(0.0) as u32, s.size().ceil().max(0.0) as u32))
     }
     fn blit_bitmap(&mut self, pos: BackendCoord, size: (u32, u32), src: &[u8]) -> DrawResult<()> {
+        self.flush();
         self.inner.blit_bitmap(pos, size, src)
     }
 }
@@ -267,7 +334,12 @@ fn draw_on(canvas_id: &str, fig: &Figure, scale: f64) -> Result<Frame, JsValue> 
         .ok_or_else(|| js_err(format!("canvas `{canvas_id}` has no 2D context")))?;
     let inner = CanvasBackend::with_canvas_object(el)
         .ok_or_else(|| js_err(format!("canvas `{canvas_id}` cannot be drawn on")))?;
-    let area = MeasuredCanvas { inner, context }.into_drawing_area();
+    let area = MeasuredCanvas {
+        inner,
+        context,
+        lines: None,
+    }
+    .into_drawing_area();
     Ok(draw(&area, fig, &Style { scale })?)
 }
 
