@@ -88,12 +88,36 @@ impl<X: Fn(usize) -> f64> Columns<X> {
             }
         };
         for &(start, end) in &self.runs {
+            // The column's extremes of every line, with no test of each value but whether it
+            // is finite (missing values count as NaN, which no comparison lets in), so the hot
+            // loop has no branches to mispredict.
             let mut ext = [EMPTY; K];
+            let mut gap = [false; K];
             for i in start..end {
-                for (j, v) in y(i).into_iter().enumerate() {
-                    match v {
+                let ys = y(i);
+                for j in 0..K {
+                    let v = ys[j].unwrap_or(f64::NAN);
+                    gap[j] |= !(v.abs() < f64::INFINITY);
+                    let e = &mut ext[j];
+                    if v < e.lo.1 {
+                        e.lo = (i, v);
+                    }
+                    if v > e.hi.1 {
+                        e.hi = (i, v);
+                    }
+                }
+            }
+            for j in 0..K {
+                if !gap[j] {
+                    flush(&mut seg[j], &mut ext[j]);
+                    continue;
+                }
+                // A missing or non-finite value in this column of line `j`: the column again,
+                // value by value, ending the segment at each gap.
+                let mut e = EMPTY;
+                for i in start..end {
+                    match y(i)[j] {
                         Some(v) if v.is_finite() => {
-                            let e = &mut ext[j];
                             if v < e.lo.1 {
                                 e.lo = (i, v);
                             }
@@ -102,16 +126,14 @@ impl<X: Fn(usize) -> f64> Columns<X> {
                             }
                         }
                         _ => {
-                            flush(&mut seg[j], &mut ext[j]);
+                            flush(&mut seg[j], &mut e);
                             if !seg[j].is_empty() {
                                 segments[j].push(std::mem::take(&mut seg[j]));
                             }
                         }
                     }
                 }
-            }
-            for j in 0..K {
-                flush(&mut seg[j], &mut ext[j]);
+                flush(&mut seg[j], &mut e);
             }
         }
         for j in 0..K {
