@@ -97,7 +97,7 @@ impl<X: Fn(usize) -> f64> Columns<X> {
                 let ys = y(i);
                 for j in 0..K {
                     let v = ys[j].unwrap_or(f64::NAN);
-                    gap[j] |= !(v.abs() < f64::INFINITY);
+                    gap[j] |= !v.is_finite();
                     let e = &mut ext[j];
                     if v < e.lo.1 {
                         e.lo = (i, v);
