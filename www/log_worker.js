@@ -16,9 +16,25 @@ let session = null;
 let sessionFiles = []; // the File objects of the loaded log (read again for another column map)
 
 // At most `length` bytes of file i from `offset`, read synchronously when the Rust reader asks
-// for them: each file is parsed as it is read, a chunk at a time, and never held whole.
+// for them: each file is parsed as it is read, a chunk at a time, and never held whole in the
+// wasm memory. Every FileReaderSync call costs a round trip to the browser's blob store (about
+// 2 ms here), so the file is read in blocks of BLOCK bytes, kept on the JavaScript side, and
+// the reader's small chunks are served from the current block.
+const BLOCK = 8 * 1024 * 1024;
 const reader = new FileReaderSync();
-const chunks = (files) => (i, offset, length) => new Uint8Array(reader.readAsArrayBuffer(files[i].slice(offset, offset + length)));
+const chunks = (files) => {
+  let block = { index: -1, start: 0, bytes: new Uint8Array(0) };
+  return (i, offset, length) => {
+    const end = block.start + block.bytes.length;
+    // Outside the block, unless the block already reaches the end of the file: read the next one.
+    if (block.index !== i || offset < block.start || (offset + length > end && end < files[i].size)) {
+      const stop = Math.min(files[i].size, offset + Math.max(BLOCK, length));
+      block = { index: i, start: offset, bytes: new Uint8Array(reader.readAsArrayBuffer(files[i].slice(offset, stop))) };
+    }
+    const from = offset - block.start;
+    return block.bytes.subarray(from, from + length);
+  };
+};
 
 const ops = {
   init() { return null; },

@@ -529,7 +529,7 @@ impl<'a> Table<'a> {
 }
 
 /// How many bytes [`Window`] reads from a streamed file at a time.
-const CHUNK: usize = 256 * 1024;
+const CHUNK: usize = 64 * 1024;
 
 /// The body of a table as the csv reader reads it: the bytes in memory (the whole body, or the
 /// first part of a streamed file), then, for a streamed file, the rest read in chunks. It keeps
