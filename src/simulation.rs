@@ -15,7 +15,7 @@ use crate::kalman::{Estimate, Innovation};
 use crate::model::{
     smooth_step, AltitudeFilter, Measurement, ProcessModel, SensorKind, StepCache, NX,
 };
-use crate::params::Params;
+use crate::params::{AtmosphereParams, Params};
 use crate::sensors::{Accelerometer, Barometer, Gps, Noise};
 use serde::Serialize;
 
@@ -187,11 +187,20 @@ pub const CONVERGENCE_BAND: f64 = 3.0;
 /// streams (every sensor draws at every sample, whatever its parameters). The dashboard keeps
 /// one, so moving a sensor-noise, bias, fault or filter slider replays them instead of
 /// computing them again ([`generate_with`]); the samples are the same, bit for bit.
+///
+/// It also keeps the barometer's last conversions (indicated altitude → pressure → altitude,
+/// the two transcendental steps that cost most of a sample): a reading that comes out the same,
+/// as every one does while only another sensor's or the filter's parameters move, is not
+/// converted again.
 #[derive(Debug, Clone, Default)]
 pub struct Draws {
     key: Option<DrawsKey>,
     truth: Vec<[f64; 3]>,
     noise: Vec<Noise>,
+    /// Per sample, the last indicated baro altitude converted, its pressure and the altitude
+    /// back from it, under `baro_atmosphere`.
+    baro: Vec<Option<(f64, f64, f64)>>,
+    baro_atmosphere: Option<AtmosphereParams>,
 }
 
 /// What [`Draws`] depend on.
@@ -236,6 +245,41 @@ impl Draws {
             self.key = Some(key);
         }
         false
+    }
+
+    /// Readies the barometer's conversions for `p` (forgotten when the atmosphere changed).
+    fn prepare_baro(&mut self, p: &Params) {
+        if self.key.is_none() {
+            return;
+        }
+        if self.baro_atmosphere.as_ref() != Some(&p.atmosphere)
+            || self.baro.len() != self.truth.len()
+        {
+            self.baro = vec![None; self.truth.len()];
+            self.baro_atmosphere = Some(p.atmosphere.clone());
+        }
+    }
+
+    /// The baro reading `indicated` at sample `k` as (altitude, pressure): the kept conversion
+    /// when the reading is the one converted last time, else `convert(indicated)`, kept.
+    fn baro(
+        &mut self,
+        k: usize,
+        indicated: f64,
+        convert: impl FnOnce(f64) -> Result<(f64, f64)>,
+    ) -> Result<(f64, f64)> {
+        match self.baro.get(k) {
+            Some(Some((was, alt, pressure))) if was.to_bits() == indicated.to_bits() => {
+                Ok((*alt, *pressure))
+            }
+            _ => {
+                let (alt, pressure) = convert(indicated)?;
+                if let Some(slot) = self.baro.get_mut(k) {
+                    *slot = Some((indicated, alt, pressure));
+                }
+                Ok((alt, pressure))
+            }
+        }
     }
 
     /// The truth `[h, v, a]` at sample `k` of `p`.
@@ -292,6 +336,7 @@ pub fn generate_with(p: &Params, draws: &mut Draws) -> Result<(Vec<Sample>, bool
         draws.noise(p, 3),
     );
     let mut accel = Accelerometer::new(se.accel_var, draws.noise(p, 4));
+    draws.prepare_baro(p);
     let on = se.enabled.as_array();
     let plane = p.atmosphere.reference;
     let gravity: GravityModel = p.atmosphere.gravity;
@@ -314,11 +359,11 @@ pub fn generate_with(p: &Params, draws: &mut Draws) -> Result<(Vec<Sample>, bool
         };
         let (baro_alt, baro_pressure) = match reading(2) {
             Some(indicated) => {
-                let pressure = plane.pressure_at(gravity.geopotential(indicated))?;
-                (
-                    Some(gravity.geometric(plane.altitude(pressure)?)),
-                    Some(pressure),
-                )
+                let (alt, pressure) = draws.baro(k, indicated, |indicated| {
+                    let pressure = plane.pressure_at(gravity.geopotential(indicated))?;
+                    Ok((gravity.geometric(plane.altitude(pressure)?), pressure))
+                })?;
+                (Some(alt), Some(pressure))
             }
             None => (None, None),
         };
@@ -675,6 +720,15 @@ mod tests {
         changes.push(q.clone());
         q.scenario.omega = 0.3;
         changes.push(q);
+        // Another atmosphere keeps the draws but converts the same readings again.
+        let mut a = changes[3].clone();
+        a.atmosphere.reference.temperature = 300.0;
+        let (samples, reused) = generate_with(&a, &mut draws).unwrap();
+        assert!(reused);
+        assert_eq!(samples, generate(&a).unwrap());
+        let (samples, reused) = generate_with(&changes[3], &mut draws).unwrap();
+        assert!(reused);
+        assert_eq!(samples, generate(&changes[3]).unwrap());
         for p in &changes[4..] {
             let (samples, reused) = generate_with(p, &mut draws).unwrap();
             assert!(!reused);
