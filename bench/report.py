@@ -94,9 +94,13 @@ def main():
         w("|---|---|---|---|---|---|")
         for r in page["results"]:
             w(f"| {r['rate']} | {r['samples']} | {r['medianMs']:.1f} | {r['p95Ms']:.1f} | {r['simulateMedianMs']:.1f} | {r['drawMedianMs']:.1f} |")
-        if page.get("filterSlider"):
-            fs = page["filterSlider"]
-            w(f"\nA filter-only slider (the jerk density) at 100 Hz keeps the sensor samples and only re-runs filter, smoother and drawing: {fs['medianMs']:.1f} ms median, {fs['p95Ms']:.1f} ms p95.\n")
+        if page.get("sliders100"):
+            w("\nThe table moves a GPS noise variance: the truth, the noise draws and the baro readings stay as they were (`simulation::Draws`), only the GPS readings, the filter, the smoother and the plots are redone. Other sliders at 100 Hz reuse less:\n")
+            w("| slider at 100 Hz | median (ms) | p95 (ms) |")
+            w("|---|---|---|")
+            for sl in page["sliders100"]:
+                w(f"| {sl['name']} | {sl['medianMs']:.1f} | {sl['p95Ms']:.1f} |")
+            w("")
         if page.get("logSlider"):
             ls = page["logSlider"]
             w(f"\nLog panel ({ls['log']}): a filter slider re-fuses, smooths and redraws the loaded log in {ls['medianMs']:.1f} ms median, {ls['p95Ms']:.1f} ms p95.")

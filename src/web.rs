@@ -15,8 +15,9 @@ use crate::plot::figures::{self, FigureKind, SIMULATION_FIGURES};
 use crate::plot::{draw, Figure, Frame, Style};
 use crate::simulation::{simulate, simulate_timed, Draws, Run};
 use plotters::prelude::{DrawingBackend, IntoDrawingArea};
+use plotters_backend::text_anchor::{HPos, VPos};
 use plotters_backend::{
-    BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind,
+    BackendColor, BackendCoord, BackendStyle, BackendTextStyle, DrawingErrorKind, FontTransform,
 };
 use plotters_canvas::CanvasBackend;
 use serde::Serialize;
@@ -170,6 +171,11 @@ struct MeasuredCanvas {
     context: web_sys::CanvasRenderingContext2d,
     /// Lines waiting to be stroked together.
     lines: Option<LineRun>,
+    /// The text state last set on the context (font, fill colour, alignment, baseline), so
+    /// that a label sets only what differs from the one before; `None` where unknown.
+    font: std::cell::RefCell<Option<String>>,
+    text_fill: Option<String>,
+    text_anchor: Option<(&'static str, &'static str)>,
 }
 
 /// Straight lines of one colour and width: `(x0, y0, x1, y1)` each.
@@ -179,8 +185,20 @@ type CanvasErr = <CanvasBackend as DrawingBackend>::ErrorType;
 type DrawResult<T> = Result<T, DrawingErrorKind<CanvasErr>>;
 
 impl MeasuredCanvas {
-    /// Strokes the waiting lines, if any, as one path.
+    /// Sets the context's font to `font` unless it is already (`&self`: text is measured
+    /// through a shared reference too).
+    fn set_font(&self, font: String) {
+        let mut current = self.font.borrow_mut();
+        if current.as_ref() != Some(&font) {
+            self.context.set_font(&font);
+            *current = Some(font);
+        }
+    }
+
+    /// Strokes the waiting lines, if any, as one path. Called before every other drawing call;
+    /// those may set the fill colour, so the text's is forgotten.
     fn flush(&mut self) {
+        self.text_fill = None;
         let Some((color, width, lines)) = self.lines.take() else {
             return;
         };
@@ -289,17 +307,75 @@ impl DrawingBackend for MeasuredCanvas {
         self.flush();
         self.inner.fill_polygon(v, s)
     }
+    /// As plotters-canvas draws text, but setting only the parts of the text state that
+    /// changed since the last label (each setter parses a string on the browser's side).
     fn draw_text<T: BackendTextStyle>(
         &mut self,
         text: &str,
         s: &T,
         pos: BackendCoord,
     ) -> DrawResult<()> {
+        let color = s.color();
+        if color.alpha == 0.0 {
+            return Ok(());
+        }
+        // Lines drawn before the text must be under it.
+        let fill = self.text_fill.take();
         self.flush();
-        self.inner.draw_text(text, s, pos)
+        let (r, g, b) = color.rgb;
+        let want = format!("rgba({r},{g},{b},{})", color.alpha);
+        if fill.as_ref() != Some(&want) {
+            self.context.set_fill_style_str(&want);
+        }
+        self.text_fill = Some(want);
+        let anchor = (
+            match s.anchor().v_pos {
+                VPos::Top => "top",
+                VPos::Center => "middle",
+                VPos::Bottom => "bottom",
+            },
+            match s.anchor().h_pos {
+                HPos::Left => "start",
+                HPos::Right => "end",
+                HPos::Center => "center",
+            },
+        );
+        if self.text_anchor != Some(anchor) {
+            self.context.set_text_baseline(anchor.0);
+            self.context.set_text_align(anchor.1);
+            self.text_anchor = Some(anchor);
+        }
+        self.set_font(format!(
+            "{} {}px {}",
+            s.style().as_str(),
+            s.size(),
+            s.family().as_str()
+        ));
+        let turn = match s.transform() {
+            FontTransform::None => 0.0,
+            FontTransform::Rotate90 => 0.5,
+            FontTransform::Rotate180 => 1.0,
+            FontTransform::Rotate270 => 1.5,
+        } * std::f64::consts::PI;
+        let err = |e: JsValue| DrawingErrorKind::FontError(js_message(&e).into());
+        if turn == 0.0 {
+            return self
+                .context
+                .fill_text(text, f64::from(pos.0), f64::from(pos.1))
+                .map_err(err);
+        }
+        // The state set above is saved with the transform and comes back with `restore`.
+        self.context.save();
+        let drawn = self
+            .context
+            .translate(f64::from(pos.0), f64::from(pos.1))
+            .and_then(|()| self.context.rotate(turn))
+            .and_then(|()| self.context.fill_text(text, 0.0, 0.0));
+        self.context.restore();
+        drawn.map_err(err)
     }
     fn estimate_text_size<T: BackendTextStyle>(&self, text: &str, s: &T) -> DrawResult<(u32, u32)> {
-        self.context.set_font(&format!(
+        self.set_font(format!(
             "{} {}px {}",
             s.style().as_str(),
             s.size(),
@@ -338,6 +414,9 @@ fn draw_on(canvas_id: &str, fig: &Figure, scale: f64) -> Result<Frame, JsValue> 
         inner,
         context,
         lines: None,
+        font: Default::default(),
+        text_fill: None,
+        text_anchor: None,
     }
     .into_drawing_area();
     Ok(draw(&area, fig, &Style { scale })?)

@@ -49,10 +49,17 @@ for (const [label, dt] of [['10 Hz', '0.1'], ['100 Hz', '0.01'], ['1 kHz', '0.00
   results.push({ rate: label, samples: n, medianMs: quantile(of('ms'), 0.5), p95Ms: quantile(of('ms'), 0.95),
     simulateMedianMs: quantile(of('simulateMs'), 0.5), drawMedianMs: quantile(of('drawMs'), 0.5) });
 }
-// A filter-only slider at 100 Hz (the jerk density): the sensor samples are reused.
+// Other sliders at 100 Hz, each reusing less of the last run: the jerk density (what the filter
+// assumes: the sensor samples stay), the baro noise variance (every baro reading changes, so
+// its pressure round trip is redone) and the seed (the truth and every noise draw are new).
 await setSampleInterval(page, '0.01');
-const filterOnly = (await timeMoves(page, 'c-filter-jerkPsd-r', 350)).map((m) => m.ms);
-const filterSlider = { rate: '100 Hz', medianMs: quantile(filterOnly, 0.5), p95Ms: quantile(filterOnly, 0.95) };
+const sliders100 = [];
+for (const [name, id, base] of [['jerk density (filter only: samples kept)', 'c-filter-jerkPsd-r', 350],
+  ['baro noise variance (baro readings converted again)', 'c-sensors-baroVar-r', 400],
+  ['random seed (truth and noise drawn again)', 'c-scenario-seed-r', 300]]) {
+  const ms = (await timeMoves(page, id, base)).map((m) => m.ms);
+  sliders100.push({ name, medianMs: quantile(ms, 0.5), p95Ms: quantile(ms, 0.95) });
+}
 // Monte Carlo: 100 runs of the paper preset (10 Hz).
 await setSampleInterval(page, '0.1');
 await page.fill('#mc-runs', '100');
@@ -96,12 +103,12 @@ const size = { wasmBytes: wasm.length, wasmGzipBytes: gz('pkg/altfuse_bg.wasm'),
 await browser.close();
 srv.close();
 
-const out = { date: new Date().toISOString(), chromium: '/usr/bin/chromium', moves: MOVES, results, filterSlider, size, mc, ingest, fit, logSlider };
+const out = { date: new Date().toISOString(), chromium: '/usr/bin/chromium', moves: MOVES, results, sliders100, size, mc, ingest, fit, logSlider };
 if (process.argv[2]) fs.writeFileSync(process.argv[2], JSON.stringify(out, null, 2));
 console.log('| rate | samples | input→redraw median (ms) | p95 (ms) | simulate median (ms) | draw median (ms) |');
 console.log('|---|---|---|---|---|---|');
 for (const r of results) console.log(`| ${r.rate} | ${r.samples} | ${r.medianMs.toFixed(1)} | ${r.p95Ms.toFixed(1)} | ${r.simulateMedianMs.toFixed(1)} | ${r.drawMedianMs.toFixed(1)} |`);
-console.log(`filter-only slider (jerk density) at 100 Hz: median ${filterSlider.medianMs.toFixed(1)} ms, p95 ${filterSlider.p95Ms.toFixed(1)} ms`);
+for (const sl of sliders100) console.log(`100 Hz, ${sl.name}: median ${sl.medianMs.toFixed(1)} ms, p95 ${sl.p95Ms.toFixed(1)} ms`);
 console.log(`Monte Carlo: ${mc.runs} runs in ${mc.ms.toFixed(0)} ms (${(mc.runs / mc.ms * 1000).toFixed(1)} runs/s)`);
 for (const i of ingest) console.log(`ingest ${i.label}: ${(i.bytes / 1e6).toFixed(1)} MB, hand-off ${i.handOffMs.toFixed(0)} ms + read/parse/fuse/draw ${i.readParseFuseDrawMs.toFixed(0)} ms (fuse ${i.fuseMs?.toFixed(0)} ms) = ${i.mbPerS.toFixed(1)} MB/s, wasm memory ${(i.wasmMemoryBytes / 1e6).toFixed(0)} MB`);
 if (logSlider) console.log(`log panel (${logSlider.log}): slider → re-fused and redrawn, median ${logSlider.medianMs.toFixed(1)} ms, p95 ${logSlider.p95Ms.toFixed(1)} ms`);
