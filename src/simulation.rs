@@ -459,33 +459,40 @@ fn normalised_error(est: &Estimate<NX>, truth: &[f64; 4]) -> Result<f64> {
     Ok(l.quadratic_form_inv(&e))
 }
 
-/// RMSE over the samples where `err` has a value; None if it never has.
-fn rmse(
+/// The RMSE of each of `K` errors over the samples where it has a value (None if it never
+/// has), all in one pass: `err(i, sample)` gives sample `i`'s `K` errors.
+fn rmse<const K: usize>(
     samples: &[Sample],
     settle: f64,
-    err: impl Fn(usize, &Sample) -> Option<f64>,
-) -> Option<Rmse> {
-    let (mut all, mut n_all, mut late, mut n_late) = (0.0, 0usize, 0.0, 0usize);
+    err: impl Fn(usize, &Sample) -> [Option<f64>; K],
+) -> [Option<Rmse>; K] {
+    // Per error: sum of squares and count, over all samples and after `settle`.
+    let mut acc = [(0.0, 0usize, 0.0, 0usize); K];
     for (i, s) in samples.iter().enumerate() {
-        let Some(e) = err(i, s) else { continue };
-        all += e * e;
-        n_all += 1;
-        if s.t >= settle {
-            late += e * e;
-            n_late += 1;
+        let late = s.t >= settle;
+        for (a, e) in acc.iter_mut().zip(err(i, s)) {
+            let Some(e) = e else { continue };
+            a.0 += e * e;
+            a.1 += 1;
+            if late {
+                a.2 += e * e;
+                a.3 += 1;
+            }
         }
     }
-    if n_all == 0 {
-        return None;
-    }
-    let overall = (all / n_all as f64).sqrt();
-    Some(Rmse {
-        overall,
-        after_settle: if n_late > 0 {
-            (late / n_late as f64).sqrt()
-        } else {
-            overall
-        },
+    acc.map(|(all, n_all, late, n_late)| {
+        if n_all == 0 {
+            return None;
+        }
+        let overall = (all / n_all as f64).sqrt();
+        Some(Rmse {
+            overall,
+            after_settle: if n_late > 0 {
+                (late / n_late as f64).sqrt()
+            } else {
+                overall
+            },
+        })
     })
 }
 
@@ -498,15 +505,24 @@ pub fn metrics(p: &Params, samples: &[Sample], out: &FilterRun) -> Metrics {
         overall: 0.0,
         after_settle: 0.0,
     };
+    let [estimate, smoothed, gps1, gps2, baro, gps_mean] = rmse(samples, settle, |i, s| {
+        let h = s.truth[0];
+        [
+            Some(f[i].x[0] - h),
+            Some(sm[i].x[0] - h),
+            s.gps[0].map(|z| z - h),
+            s.gps[1].map(|z| z - h),
+            s.baro.map(|z| z - h),
+            s.gps[0].zip(s.gps[1]).map(|(a, b)| 0.5 * (a + b) - h),
+        ]
+    });
     let rmse = RmseTable {
-        estimate: rmse(samples, settle, |i, s| Some(f[i].x[0] - s.truth[0])).unwrap_or(zero),
-        smoothed: rmse(samples, settle, |i, s| Some(sm[i].x[0] - s.truth[0])).unwrap_or(zero),
-        gps1: rmse(samples, settle, |_, s| s.gps[0].map(|z| z - s.truth[0])),
-        gps2: rmse(samples, settle, |_, s| s.gps[1].map(|z| z - s.truth[0])),
-        baro: rmse(samples, settle, |_, s| s.baro.map(|z| z - s.truth[0])),
-        gps_mean: rmse(samples, settle, |_, s| {
-            Some(0.5 * (s.gps[0]? + s.gps[1]?) - s.truth[0])
-        }),
+        estimate: estimate.unwrap_or(zero),
+        smoothed: smoothed.unwrap_or(zero),
+        gps1,
+        gps2,
+        baro,
+        gps_mean,
     };
     let nis = |j: usize| {
         let (sum, n) = out
