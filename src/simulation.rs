@@ -394,6 +394,7 @@ pub fn run_filter(p: &Params, samples: &[Sample]) -> Result<FilterRun> {
     let mut dts = Vec::with_capacity(n);
     let mut innovations = Vec::with_capacity(n);
     let mut nees = Vec::with_capacity(n);
+    let mut filtered = Vec::with_capacity(n);
     for s in samples {
         dts.push(filter.advance(s.t)?);
         priors.push(*filter.estimate());
@@ -406,11 +407,12 @@ pub fn run_filter(p: &Params, samples: &[Sample]) -> Result<FilterRun> {
         innovations.push(inn);
         let post = *filter.estimate();
         nees.push(normalised_error(&post, &s.truth)?);
+        filtered.push(Summary::from(&post));
         posts.push(post);
     }
     let smoothed = smooth(&model, &priors, &posts, &dts)?;
     Ok(FilterRun {
-        filtered: posts.iter().map(Summary::from).collect(),
+        filtered,
         smoothed,
         innovations,
         nees,
