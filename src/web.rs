@@ -524,13 +524,12 @@ impl Dashboard {
     /// rest of the time is the drawing).
     fn redraw_all(&mut self, scale: f64) -> Result<f64, JsValue> {
         let Some(run) = &self.run else { return Ok(0.0) };
-        let mut build_ms = 0.0;
-        for (i, kind) in SIMULATION_FIGURES.iter().enumerate() {
-            let id = &self.canvases[i];
-            let t0 = now_ms();
-            let fig = figures::build(*kind, run, canvas_width(id));
-            build_ms += now_ms() - t0;
-            self.frames[i] = Some(draw_on(id, &fig, scale)?);
+        let widths: Vec<usize> = self.canvases.iter().map(|id| canvas_width(id)).collect();
+        let t0 = now_ms();
+        let figs = figures::build_all(&SIMULATION_FIGURES, run, &widths);
+        let build_ms = now_ms() - t0;
+        for (i, fig) in figs.iter().enumerate() {
+            self.frames[i] = Some(draw_on(&self.canvases[i], fig, scale)?);
         }
         Ok(build_ms)
     }

@@ -54,15 +54,47 @@ pub const SIMULATION_FIGURES: [FigureKind; 5] = [
 /// Builds figure `kind` of `run` for a plot `columns` pixels wide.
 pub fn build(kind: FigureKind, run: &Run, columns: usize) -> Figure {
     let s = &run.samples;
-    let f = &run.output.filtered;
-    let sm = &run.output.smoothed;
-    let n = s.len();
-    let x_range = (
+    let cols = Columns::new(s.len(), |i: usize| s[i].t, time_range(run), columns);
+    build_on(kind, run, &cols)
+}
+
+/// Builds every figure `kinds[j]` of `run` for a plot `columns[j]` pixels wide, splitting the
+/// time axis into pixel columns once for all the figures of the same width.
+pub fn build_all(kinds: &[FigureKind], run: &Run, columns: &[usize]) -> Vec<Figure> {
+    let s = &run.samples;
+    let mut splits: Vec<(usize, Columns<_>)> = Vec::new();
+    kinds
+        .iter()
+        .zip(columns)
+        .map(|(&kind, &width)| {
+            let at = match splits.iter().position(|(w, _)| *w == width) {
+                Some(at) => at,
+                None => {
+                    let cols = Columns::new(s.len(), |i: usize| s[i].t, time_range(run), width);
+                    splits.push((width, cols));
+                    splits.len() - 1
+                }
+            };
+            build_on(kind, run, &splits[at].1)
+        })
+        .collect()
+}
+
+/// The time axis of `run`: its first and last sample.
+fn time_range(run: &Run) -> (f64, f64) {
+    let s = &run.samples;
+    (
         s.first().map_or(0.0, |v| v.t),
         s.last().map_or(1.0, |v| v.t),
-    );
-    // One split of the time axis into pixel columns, shared by every series of the figure.
-    let cols = Columns::new(n, |i: usize| s[i].t, x_range, columns);
+    )
+}
+
+/// Builds figure `kind` of `run` over the pixel columns `cols` of its time axis.
+fn build_on(kind: FigureKind, run: &Run, cols: &Columns<impl Fn(usize) -> f64>) -> Figure {
+    let s = &run.samples;
+    let f = &run.output.filtered;
+    let sm = &run.output.smoothed;
+    let x_range = time_range(run);
     let band = |label: &str, mid: &dyn Fn(usize) -> f64, half: &dyn Fn(usize) -> f64| Band {
         label: label.into(),
         color: palette::ESTIMATE,
@@ -350,5 +382,15 @@ mod tests {
         let fig = build(FigureKind::Variance, &run, 10_000);
         let first = fig.lines[0].segments[0][0];
         assert_eq!(first, (0.0, run.output.filtered[0].var[0].log10()));
+    }
+
+    #[test]
+    fn building_all_at_once_gives_each_figure_as_built_alone() {
+        let run = simulate(&Params::default()).unwrap();
+        let widths = [600, 900, 600, 900, 333];
+        let all = build_all(&SIMULATION_FIGURES, &run, &widths);
+        for ((kind, width), fig) in SIMULATION_FIGURES.iter().zip(widths).zip(&all) {
+            assert_eq!(*fig, build(*kind, &run, width));
+        }
     }
 }
