@@ -401,15 +401,14 @@ pub struct StepCache(Option<(f64, f64, Mat4)>);
 
 impl StepCache {
     /// `(φ, Q)` for a step of `dt` seconds under `model`.
-    pub fn get(&mut self, model: &ProcessModel, dt: f64) -> (f64, Mat4) {
-        match self.0 {
-            Some((cdt, phi, q)) if (dt - cdt).abs() <= 1e-9 * cdt => (phi, q),
-            _ => {
-                let (phi, q) = (model.bias.discrete(dt).0, model.q(dt));
-                self.0 = Some((dt, phi, q));
-                (phi, q)
-            }
+    pub fn get(&mut self, model: &ProcessModel, dt: f64) -> (f64, &Mat4) {
+        if !matches!(self.0, Some((cdt, _, _)) if (dt - cdt).abs() <= 1e-9 * cdt) {
+            self.0 = None;
         }
+        let (_, phi, q) = self
+            .0
+            .get_or_insert_with(|| (dt, model.bias.discrete(dt).0, model.q(dt)));
+        (*phi, q)
     }
 }
 
@@ -483,7 +482,7 @@ impl AltitudeFilter {
         }
         if dt > 0.0 {
             let (phi, q) = self.cache.get(&self.model, dt);
-            predict_structured(&mut self.est, dt, phi, &q)?;
+            predict_structured(&mut self.est, dt, phi, q)?;
         }
         self.t = Some(t);
         Ok(dt)
