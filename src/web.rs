@@ -431,7 +431,6 @@ fn canvas_width(canvas_id: &str) -> usize {
 #[serde(rename_all = "camelCase")]
 struct UpdateSummary<'a> {
     metrics: &'a crate::simulation::Metrics,
-    params: &'a Params,
     simulate_ms: f64,
     /// The parts of `simulate_ms`: generating the sensor samples, filtering and smoothing, the
     /// metrics.
@@ -444,7 +443,6 @@ struct UpdateSummary<'a> {
     draw_ms: f64,
     /// The part of `draw_ms` spent building (decimating) the figures' data.
     build_ms: f64,
-    frames: &'a [Option<Frame>],
 }
 
 #[derive(Serialize)]
@@ -490,8 +488,8 @@ impl Dashboard {
     }
 
     /// Simulates with `params`, redraws every figure at device-pixel ratio `scale`, and returns
-    /// `{metrics, params, simulateMs, drawMs, frames}`. On error nothing is replaced: the last
-    /// good run and plots stay.
+    /// `{metrics, simulateMs, phasesMs, reusedSamples, reusedDraws, drawMs, buildMs}`. On error
+    /// nothing is replaced: the last good run and plots stay.
     pub fn update(&mut self, params: JsValue, scale: f64) -> Result<JsValue, JsValue> {
         let p = params_from(params)?;
         // A change to what the filter assumes keeps the last run's sensor samples.
@@ -504,14 +502,12 @@ impl Dashboard {
         let run = self.run.as_ref().ok_or_else(|| js_err("no run"))?;
         to_js(&UpdateSummary {
             metrics: &run.metrics,
-            params: &run.params,
             simulate_ms: t1 - t0,
             phases_ms: phases.ms,
             reused_samples: phases.reused_samples,
             reused_draws: phases.reused_draws,
             draw_ms: t2 - t1,
             build_ms,
-            frames: &self.frames,
         })
     }
 
