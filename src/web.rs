@@ -46,9 +46,19 @@ fn js_err(msg: impl std::fmt::Display) -> JsValue {
     js_sys::Error::new(&msg.to_string()).into()
 }
 
-/// Figures for [`LogView::draw`], as JSON text.
-fn figures_json(figures: &[Figure]) -> Result<String, JsValue> {
-    serde_json::to_string(figures).map_err(|e| js_err(format!("log figures: {e}")))
+/// Figures for [`LogView::draw`] ([`crate::plot::packed`]): `{figures, points}`, the
+/// skeleton as JSON text and the points as a `Float64Array` the worker hands over without a copy.
+fn figures_packed(figures: &[Figure]) -> Result<JsValue, JsValue> {
+    let (skeleton, points) = crate::plot::packed::pack(figures);
+    let out = js_sys::Object::new();
+    let json = serde_json::to_string(&skeleton).map_err(|e| js_err(format!("log figures: {e}")))?;
+    js_sys::Reflect::set(&out, &"figures".into(), &json.into())?;
+    js_sys::Reflect::set(
+        &out,
+        &"points".into(),
+        &js_sys::Float64Array::from(&points[..]),
+    )?;
+    Ok(out.into())
 }
 
 fn to_js<T: Serialize>(v: &T) -> Result<JsValue, JsValue> {
@@ -655,11 +665,13 @@ impl LogView {
         self.canvases.iter().map(|id| canvas_width(id)).collect()
     }
 
-    /// Draws `figures` (as returned by [`LogSession::fuse`] or [`LogSession::figures`]) at
+    /// Draws the packed figures `{figures, points}` of [`LogSession::fuse`],
+    /// [`LogSession::figures`] or [`LogSession::set_window`] (`figures` and `points` here) at
     /// device-pixel ratio `scale`; returns the drawing time in ms.
-    pub fn draw(&mut self, figures: &str, scale: f64) -> Result<f64, JsValue> {
-        let figs: Vec<Figure> =
+    pub fn draw(&mut self, figures: &str, points: &[f64], scale: f64) -> Result<f64, JsValue> {
+        let skeleton =
             serde_json::from_str(figures).map_err(|e| js_err(format!("log figures: {e}")))?;
+        let figs = crate::plot::packed::unpack(skeleton, points)?;
         if figs.len() != self.canvases.len() {
             return Err(js_err(format!(
                 "{} log figures for {} canvases",
@@ -784,11 +796,8 @@ struct FuseReport<'a> {
     window: (f64, f64),
     full: (f64, f64),
     fuse_ms: f64,
-    /// Building the figures (reduced to the canvases' columns) and writing them as JSON.
+    /// Building the figures (reduced to the canvases' columns) and packing them.
     figures_ms: f64,
-    /// The figures as JSON text: a string crosses from the worker to the page far faster than
-    /// thousands of small arrays.
-    figures: String,
 }
 
 #[wasm_bindgen]
@@ -909,11 +918,11 @@ impl LogSession {
         let t1 = now_ms();
         self.track = Some(track);
         self.params = p;
-        let figures = figures_json(&self.build_figures(&widths)?)?;
+        let figures = figures_packed(&self.build_figures(&widths)?)?;
         let t2 = now_ms();
         let track = self.track.as_ref().ok_or_else(|| js_err("no track"))?;
         let full = crate::plot::log_figures::full_range(track);
-        to_js(&FuseReport {
+        let report = to_js(&FuseReport {
             summary: &track.summary,
             sensors: &track.sensors,
             warnings: &track.warnings,
@@ -921,22 +930,24 @@ impl LogSession {
             full,
             fuse_ms: t1 - t0,
             figures_ms: t2 - t1,
-            figures,
-        })
+        })?;
+        // `{…, figures: {figures, points}}`, as setWindow and figures return them.
+        js_sys::Reflect::set(&report, &"figures".into(), &figures)?;
+        Ok(report)
     }
 
     /// Shows the time window [t0, t1] (s) (`t1 <= t0`: the whole log) and returns the figures
     /// for it.
     #[wasm_bindgen(js_name = setWindow)]
-    pub fn set_window(&mut self, t0: f64, t1: f64, widths: Vec<usize>) -> Result<String, JsValue> {
+    pub fn set_window(&mut self, t0: f64, t1: f64, widths: Vec<usize>) -> Result<JsValue, JsValue> {
         self.window = (t1 > t0 && t0.is_finite() && t1.is_finite()).then_some((t0, t1));
-        figures_json(&self.build_figures(&widths)?)
+        figures_packed(&self.build_figures(&widths)?)
     }
 
     /// The figures of the current track and window, reduced to `widths` pixel columns (after a
     /// resize).
-    pub fn figures(&self, widths: Vec<usize>) -> Result<String, JsValue> {
-        figures_json(&self.build_figures(&widths)?)
+    pub fn figures(&self, widths: Vec<usize>) -> Result<JsValue, JsValue> {
+        figures_packed(&self.build_figures(&widths)?)
     }
 
     fn build_figures(&self, widths: &[usize]) -> Result<Vec<Figure>, JsValue> {

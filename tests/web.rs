@@ -284,9 +284,17 @@ fn malformed_corpus_through_the_wasm_log_session() {
         match result {
             Ok(report) => {
                 // The figures the session returns draw on the page's canvases.
-                let figures = js_sys::Reflect::get(&report, &"figures".into()).unwrap();
-                view.draw(&figures.as_string().expect("figures as JSON text"), 1.0)
-                    .unwrap();
+                let packed = js_sys::Reflect::get(&report, &"figures".into()).unwrap();
+                let part = |k: &str| js_sys::Reflect::get(&packed, &k.into()).unwrap();
+                let points = js_sys::Float64Array::new(&part("points")).to_vec();
+                view.draw(
+                    &part("figures")
+                        .as_string()
+                        .expect("the skeleton as JSON text"),
+                    &points,
+                    1.0,
+                )
+                .unwrap();
                 fused += 1;
             }
             Err(e) => {

@@ -267,17 +267,30 @@ function refreshControls() {
 }
 
 // ---- errors ------------------------------------------------------------------------------------
+// The controls marked invalid and whether the global error shows, so that clearing after every
+// good run touches only those (writing each control's message box would be ~40 DOM changes per
+// slider move).
+const invalidPaths = new Set();
+let globalErrorShown = false;
 function clearErrors() {
-  for (const c of controls.values()) { c.el.classList.remove('invalid'); c.err.textContent = ''; }
-  $('global-error').classList.remove('shown');
-  $('global-error').textContent = '';
+  for (const path of invalidPaths) {
+    const c = controls.get(path);
+    if (c) { c.el.classList.remove('invalid'); c.err.textContent = ''; }
+  }
+  invalidPaths.clear();
+  if (globalErrorShown) {
+    $('global-error').classList.remove('shown');
+    $('global-error').textContent = '';
+    globalErrorShown = false;
+  }
 }
 function markInvalid(path, msg) {
   const c = controls.get(path);
-  if (c) { c.el.classList.add('invalid'); c.err.textContent = msg; } else showGlobalError(msg);
+  if (c) { c.el.classList.add('invalid'); c.err.textContent = msg; invalidPaths.add(path); } else showGlobalError(msg);
 }
 function showGlobalError(msg) {
   const g = $('global-error');
+  globalErrorShown = true;
   g.textContent = msg;
   g.classList.add('shown');
 }
@@ -697,7 +710,7 @@ async function fuseLog(started) {
     const asked = performance.now();
     const r = await ask(logWorker, 'fuse', { params: logParams(), widths: logView.widths() });
     r.answerMs = performance.now() - asked;
-    r.drawMs = logView.draw(r.figures, dpr());
+    r.drawMs = logView.draw(r.figures.figures, r.figures.points, dpr());
     delete r.figures;
     clearErrors();
     const s = r.summary;
@@ -723,7 +736,7 @@ async function refigure(op, args = {}) {
   if (!logWorker || !logLoaded) return;
   try {
     const figs = await ask(logWorker, op, { ...args, widths: logView.widths() });
-    logView.draw(figs, dpr());
+    logView.draw(figs.figures, figs.points, dpr());
   } catch (e) { logStatus(e.message, true); }
 }
 

@@ -88,7 +88,9 @@ onmessage = async (e) => {
     const f = ops[op];
     if (!f) throw new Error(`unknown request ${op}`);
     const value = await f(id, args);
-    postMessage({ id, ok: true, value, memory: wasm.memory.buffer.byteLength });
+    // Packed figures' points move to the page instead of being copied.
+    const points = value && (value.points || (value.figures && value.figures.points));
+    postMessage({ id, ok: true, value, memory: wasm.memory.buffer.byteLength }, points instanceof Float64Array ? [points.buffer] : []);
   } catch (err) {
     postMessage({ id, ok: false, error: err && err.message ? err.message : String(err) });
   }

@@ -10,6 +10,7 @@
 pub mod decimate;
 pub mod figures;
 pub mod log_figures;
+pub mod packed;
 
 pub use decimate::{decimate, decimate_band, log10_line, simplify, Columns};
 

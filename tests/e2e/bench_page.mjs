@@ -12,7 +12,7 @@ const quantile = (xs, q) => { const s = [...xs].sort((a, b) => a - b); return s[
 // Moves slider `id` MOVES times (a fresh frame before each, so the handler runs at once) and
 // returns, per move, the ms from the input event to the redraw and the page's own summary. The
 // simulation redraws before the event returns; the log panel answers from its worker, so with
-// `waitRedraw` the time runs until the redraw counter moves.
+// `waitRedraw` the time is the page's own `lastRedrawMs` of the redraw that follows.
 async function timeMoves(page, id, base, waitRedraw = false) {
   return page.evaluate(async ([id, base, moves, waitRedraw]) => {
     const el = document.getElementById(id);
@@ -23,9 +23,15 @@ async function timeMoves(page, id, base, waitRedraw = false) {
       el.value = String(base + (i % 2) * 250 + i);
       const t0 = performance.now();
       el.dispatchEvent(new Event('input', { bubbles: true }));
-      while (waitRedraw && window.altfuse.redraws === n) await new Promise((r) => setTimeout(r, 0));
+      let ms = performance.now() - t0;
+      if (waitRedraw) {
+        // Polling sees the redraw only at its next timer tick (≥ 4 ms apart once nested): take
+        // the page's own time from the input event to the end of the redraw instead.
+        while (window.altfuse.redraws === n) await new Promise((r) => setTimeout(r, 0));
+        ms = window.altfuse.lastRedrawMs;
+      }
       const s = window.altfuse.lastSummary;
-      out.push({ ms: performance.now() - t0, simulateMs: s.simulateMs, drawMs: s.drawMs });
+      out.push({ ms, simulateMs: s.simulateMs, drawMs: s.drawMs });
     }
     return out;
   }, [id, base, MOVES, waitRedraw]);
@@ -46,8 +52,12 @@ for (const [label, dt] of [['10 Hz', '0.1'], ['100 Hz', '0.01'], ['1 kHz', '0.00
   const moves = await timeMoves(page, 'c-sensors-gpsVar-0-r', 400);
   const of = (k) => moves.map((m) => m[k]);
   const n = await page.evaluate(() => window.altfuse.lastSummary.metrics.samples);
+  // The seed slider reuses nothing (new truth, new draws): its simulate time is the whole run,
+  // as the native benchmark's.
+  const fresh = (await timeMoves(page, 'c-scenario-seed-r', 300)).map((m) => m.simulateMs);
   results.push({ rate: label, samples: n, medianMs: quantile(of('ms'), 0.5), p95Ms: quantile(of('ms'), 0.95),
-    simulateMedianMs: quantile(of('simulateMs'), 0.5), drawMedianMs: quantile(of('drawMs'), 0.5) });
+    simulateMedianMs: quantile(of('simulateMs'), 0.5), drawMedianMs: quantile(of('drawMs'), 0.5),
+    freshSimulateMedianMs: quantile(fresh, 0.5) });
 }
 // Other sliders at 100 Hz, each reusing less of the last run: the jerk density (what the filter
 // assumes: the sensor samples stay), the baro noise variance (every baro reading changes, so
