@@ -77,13 +77,14 @@ def main():
     w("")
 
     w("## 3. Whole runs, native (criterion) and in WebAssembly (headless Chromium)\n")
+    w("Both sides run the whole experiment afresh: natively `simulation::simulate`; in the page the seed slider, which reuses nothing (new truth, new noise draws).\n")
     w("| rate | samples | native simulate (ms) | of which filter + smoother (ms) | figures (ms) | wasm simulate (ms) | wasm ÷ native |")
     w("|---|---|---|---|---|---|---|")
     pr = {r["rate"].replace(" ", ""): r for r in page["results"]} if page else {}
     for r in ["10Hz", "100Hz", "1kHz"]:
         sim, fs, fig = crit("paper_run/simulate", r), crit("paper_run/filter_smooth", r), crit("paper_run/build_figures", r)
         p = pr.get(r)
-        wasm = p["simulateMedianMs"] if p else None
+        wasm = p.get("freshSimulateMedianMs") if p else None
         cells = [f"{v / 1e6:.2f}" if v else "—" for v in (sim, fs, fig)]
         ratio = f"{wasm / (sim / 1e6):.2f}×" if (wasm and sim) else "—"
         w(f"| {r} | {samples[r]} | {cells[0]} | {cells[1]} | {cells[2]} | {wasm:.2f} | {ratio} |" if wasm else f"| {r} | {samples[r]} | {cells[0]} | {cells[1]} | {cells[2]} | — | — |")
