@@ -173,6 +173,9 @@ pub struct Metrics {
     pub max_abs_error_after_settle: f64,
     /// Mean NEES of the filtered state over the run (4 for a consistent filter).
     pub mean_nees: f64,
+    /// Mean NEES over the samples after settling (the initial error forgotten); None if the
+    /// run ends before.
+    pub mean_nees_after_settle: Option<f64>,
     /// Number of measurements the innovation gate rejected.
     pub rejected: usize,
     /// Filter's σ_h at the end of the run (m).
@@ -542,6 +545,12 @@ pub fn metrics(p: &Params, samples: &[Sample], out: &FilterRun) -> Metrics {
         .filter(|i| !i.accepted)
         .count();
     let mean_nees = out.nees.iter().sum::<f64>() / out.nees.len().max(1) as f64;
+    let (late_nees, n_late) = samples
+        .iter()
+        .zip(&out.nees)
+        .filter(|(s, _)| s.t >= settle)
+        .fold((0.0, 0usize), |(sum, n), (_, e)| (sum + e, n + 1));
+    let mean_nees_after_settle = (n_late > 0).then(|| late_nees / n_late as f64);
     let mut convergence_time = None;
     for (i, s) in samples.iter().enumerate().rev() {
         if (f[i].x[0] - s.truth[0]).abs() >= CONVERGENCE_BAND {
@@ -567,6 +576,7 @@ pub fn metrics(p: &Params, samples: &[Sample], out: &FilterRun) -> Metrics {
         convergence_time,
         max_abs_error_after_settle,
         mean_nees,
+        mean_nees_after_settle,
         rejected,
         final_sigma_h: f.last().map_or(0.0, |e| e.var[0].sqrt()),
     }

@@ -109,6 +109,10 @@ fn same_seed_same_run_other_seed_other_run() {
     // A consistent filter started at the truth has mean NEES ≈ 4 (χ²(4)); the paper's far start
     // makes it far larger: the filter is overconfident at first, by design of the preset.
     assert!(a.metrics.mean_nees > 100.0);
+    // Once the start is forgotten it is near 4 (about 5: the white-jerk model is a little
+    // optimistic about the sinusoid, see tests/consistency.rs).
+    let late = a.metrics.mean_nees_after_settle.unwrap();
+    assert!(late > 2.0 && late < 10.0, "{late}");
 }
 
 #[test]

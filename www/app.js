@@ -352,7 +352,7 @@ function renderMetrics(m) {
   row(tbody, 'barometer alone (with bias)', m.rmse.baro, m.meanNis.baro);
   row(tbody, 'accelerometer', null, m.meanNis.accel);
   const conv = m.convergenceTime === null ? 'never within 3 m' : `within 3 m from t = ${fmt(m.convergenceTime)} s`;
-  $('metrics-extra').textContent = `${m.samples} samples · converges ${conv} · max |error| after ${fmt(m.settle)} s: ${fmt(m.maxAbsErrorAfterSettle)} m · final σh ${fmt(m.finalSigmaH)} m · mean NEES ${fmt(m.meanNees)} (4 if consistent) · gate rejections ${m.rejected}`;
+  $('metrics-extra').textContent = `${m.samples} samples · converges ${conv} · max |error| after ${fmt(m.settle)} s: ${fmt(m.maxAbsErrorAfterSettle)} m · final σh ${fmt(m.finalSigmaH)} m · mean NEES ${m.meanNeesAfterSettle === null ? fmt(m.meanNees) : `after ${fmt(m.settle)} s ${fmt(m.meanNeesAfterSettle)}, over the run ${fmt(m.meanNees)}`} (4 if consistent) · gate rejections ${m.rejected}`;
 }
 
 // ---- URL state ---------------------------------------------------------------------------------
