@@ -14,6 +14,32 @@ pub struct Columns<X: Fn(usize) -> f64> {
     runs: Vec<(usize, usize)>,
 }
 
+/// The extremes of one line in the current column so far: (index, value) of the minimum and of
+/// the maximum; [`Extremes::EMPTY`] until the column has a value.
+#[derive(Clone, Copy)]
+struct Extremes {
+    lo: (usize, f64),
+    hi: (usize, f64),
+}
+
+impl Extremes {
+    const EMPTY: Extremes = Extremes {
+        lo: (usize::MAX, f64::INFINITY),
+        hi: (usize::MAX, f64::NEG_INFINITY),
+    };
+
+    /// Takes value `v` of sample `i` in: two compares, and a NaN changes nothing.
+    #[inline]
+    fn see(&mut self, i: usize, v: f64) {
+        if v < self.lo.1 {
+            self.lo = (i, v);
+        }
+        if v > self.hi.1 {
+            self.hi = (i, v);
+        }
+    }
+}
+
 impl<X: Fn(usize) -> f64> Columns<X> {
     /// Groups the samples `0..n` at times `x(i)` (normally increasing; any order works, at the
     /// cost of more runs).
@@ -65,19 +91,8 @@ impl<X: Fn(usize) -> f64> Columns<X> {
         let mut segments: [Vec<Vec<(f64, f64)>>; K] = std::array::from_fn(|_| Vec::new());
         let mut seg: [Vec<(f64, f64)>; K] =
             std::array::from_fn(|_| Vec::with_capacity(2 * self.runs.len()));
-        // Per line, the extremes of the current column so far, (index, value) of the minimum and
-        // of the maximum; `EMPTY` until the column has a value, so the hot loop is two compares.
-        const EMPTY: Extremes = Extremes {
-            lo: (usize::MAX, f64::INFINITY),
-            hi: (usize::MAX, f64::NEG_INFINITY),
-        };
-        #[derive(Clone, Copy)]
-        struct Extremes {
-            lo: (usize, f64),
-            hi: (usize, f64),
-        }
         let flush = |seg: &mut Vec<(f64, f64)>, ext: &mut Extremes| {
-            let Extremes { lo, hi } = std::mem::replace(ext, EMPTY);
+            let Extremes { lo, hi } = std::mem::replace(ext, Extremes::EMPTY);
             if lo.0 == usize::MAX {
                 return;
             }
@@ -91,20 +106,14 @@ impl<X: Fn(usize) -> f64> Columns<X> {
             // The column's extremes of every line, with no test of each value but whether it
             // is finite (missing values count as NaN, which no comparison lets in), so the hot
             // loop has no branches to mispredict.
-            let mut ext = [EMPTY; K];
+            let mut ext = [Extremes::EMPTY; K];
             let mut gap = [false; K];
             for i in start..end {
                 let ys = y(i);
                 for j in 0..K {
                     let v = ys[j].unwrap_or(f64::NAN);
                     gap[j] |= !v.is_finite();
-                    let e = &mut ext[j];
-                    if v < e.lo.1 {
-                        e.lo = (i, v);
-                    }
-                    if v > e.hi.1 {
-                        e.hi = (i, v);
-                    }
+                    ext[j].see(i, v);
                 }
             }
             for j in 0..K {
@@ -114,17 +123,10 @@ impl<X: Fn(usize) -> f64> Columns<X> {
                 }
                 // A missing or non-finite value in this column of line `j`: the column again,
                 // value by value, ending the segment at each gap.
-                let mut e = EMPTY;
+                let mut e = Extremes::EMPTY;
                 for i in start..end {
                     match y(i)[j] {
-                        Some(v) if v.is_finite() => {
-                            if v < e.lo.1 {
-                                e.lo = (i, v);
-                            }
-                            if v > e.hi.1 {
-                                e.hi = (i, v);
-                            }
-                        }
+                        Some(v) if v.is_finite() => e.see(i, v),
                         _ => {
                             flush(&mut seg[j], &mut e);
                             if !seg[j].is_empty() {
