@@ -192,6 +192,12 @@ struct MeasuredCanvas {
 type LineRun = (BackendColor, u32, Vec<(f64, f64, f64, f64)>);
 
 type CanvasErr = <CanvasBackend as DrawingBackend>::ErrorType;
+
+/// A colour as the canvas takes it (the string plotters-canvas writes).
+fn css_color(c: BackendColor) -> String {
+    let (r, g, b) = c.rgb;
+    format!("rgba({r},{g},{b},{})", c.alpha)
+}
 type DrawResult<T> = Result<T, DrawingErrorKind<CanvasErr>>;
 
 impl MeasuredCanvas {
@@ -212,9 +218,7 @@ impl MeasuredCanvas {
         let Some((color, width, lines)) = self.lines.take() else {
             return;
         };
-        let (r, g, b) = color.rgb;
-        self.context
-            .set_stroke_style_str(&format!("rgba({r},{g},{b},{})", color.alpha));
+        self.context.set_stroke_style_str(&css_color(color));
         self.context.set_line_width(f64::from(width));
         self.context.begin_path();
         for (x0, y0, x1, y1) in lines {
@@ -332,8 +336,7 @@ impl DrawingBackend for MeasuredCanvas {
         // Lines drawn before the text must be under it.
         let fill = self.text_fill.take();
         self.flush();
-        let (r, g, b) = color.rgb;
-        let want = format!("rgba({r},{g},{b},{})", color.alpha);
+        let want = css_color(color);
         if fill.as_ref() != Some(&want) {
             self.context.set_fill_style_str(&want);
         }
