@@ -1266,33 +1266,22 @@ pub fn read_logs(files: &[InputFile], map: &ColumnMap) -> Result<FlightLog> {
     read_logs_with_progress(files, map, &|_| {})
 }
 
-/// [`read_logs`], reporting how far it is for a progress bar (the browser reads logs in a Web
-/// Worker): `progress(x)` with `x` the files read so far, fractional within a file (2.25: two
-/// files read and a quarter of the third's rows).
+/// [`read_logs`], reporting how far it is for a progress bar: `progress(x)` with `x` the files
+/// read so far, fractional within a file (2.25: two files read and a quarter of the third's
+/// rows). The CLI and the browser's worker read from streams instead
+/// ([`read_logs_streaming`]).
 pub fn read_logs_with_progress(
     files: &[InputFile],
     map: &ColumnMap,
     progress: &dyn Fn(f64),
 ) -> Result<FlightLog> {
     let names: Vec<&str> = files.iter().map(|f| f.name).collect();
-    read_logs_loading(
+    read_logs_impl(
         &names,
-        &mut |i| Ok(Cow::Borrowed(files[i].bytes)),
+        &mut |i| Ok(Loaded::Whole(Cow::Borrowed(files[i].bytes))),
         map,
         progress,
     )
-}
-
-/// [`read_logs_with_progress`] for files whose bytes `load(i)` supplies one at a time: each
-/// file's bytes are dropped once it is parsed, so only the largest file and the parsed samples
-/// are in memory together. An error from `load` stops the read.
-pub fn read_logs_loading<'a>(
-    names: &[&str],
-    load: &mut dyn FnMut(usize) -> Result<Cow<'a, [u8]>>,
-    map: &ColumnMap,
-    progress: &dyn Fn(f64),
-) -> Result<FlightLog> {
-    read_logs_impl(names, &mut |i| load(i).map(Loaded::Whole), map, progress)
 }
 
 /// One file's content for [`read_logs_streaming`]: a reader from its first byte, and its size.
