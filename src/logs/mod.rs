@@ -1321,13 +1321,13 @@ enum Loaded<'a> {
 /// The first bytes of a stream, as many as [`table::head_is_enough`] asks for (the whole file
 /// when it is shorter), and whether the stream ended there.
 fn read_head(name: &str, reader: &mut dyn std::io::Read) -> Result<(Vec<u8>, bool)> {
-    let mut head = Vec::with_capacity(65_536 + 4096);
+    let mut head = Vec::with_capacity(table::SNIFF_BYTES + 4096);
     loop {
         if table::head_is_enough(&head) {
             return Ok((head, false));
         }
         let old = head.len();
-        head.resize(old + 65_536, 0);
+        head.resize(old + table::SNIFF_BYTES, 0);
         let n = loop {
             match reader.read(&mut head[old..]) {
                 Ok(n) => break n,

@@ -231,14 +231,18 @@ fn is_point_number(cell: &[u8]) -> bool {
     cell.contains(&b'.') && parse_number(cell.trim_ascii()).is_some_and(f64::is_finite)
 }
 
+/// How much of a table's start its format is recognised from (the decimal comma, the row
+/// estimate): a streamed file is read this far before it is opened ([`head_is_enough`]).
+pub(crate) const SNIFF_BYTES: usize = 64 * 1024;
+
 /// Whether the first rows of a `;`-separated body (after its header line) write numbers with a
-/// decimal comma: more cells like `1,5` than cells like `1.5` in the first 64 KiB (the cells
-/// with a point are then errors that name their line and column).
+/// decimal comma: more cells like `1,5` than cells like `1.5` in the first [`SNIFF_BYTES`] (the
+/// cells with a point are then errors that name their line and column).
 fn detect_decimal_comma(body: &[u8], delimiter: u8) -> bool {
     if delimiter != b';' {
         return false;
     }
-    let head = &body[..body.len().min(65_536)];
+    let head = &body[..body.len().min(SNIFF_BYTES)];
     let (mut comma, mut point) = (0usize, 0usize);
     for line in head.split(|&b| b == b'\n').skip(1) {
         for cell in line.split(|&b| b == delimiter) {
@@ -613,7 +617,7 @@ impl<'a> Window<'a> {
     /// About how many rows a body of `len` bytes has, from the length of its first lines
     /// (0 when unknown).
     fn row_estimate(&self, len: usize) -> usize {
-        let head = &self.buf[..self.buf.len().min(65_536)];
+        let head = &self.buf[..self.buf.len().min(SNIFF_BYTES)];
         let lines = head.iter().filter(|&&b| b == b'\n').count();
         if lines < 2 || len == 0 {
             return 0;
@@ -647,8 +651,8 @@ impl Read for Window<'_> {
 }
 
 /// Whether the first bytes of a file are enough for [`Table::open_stream`] to sniff its format
-/// as it would from the whole file: the header line complete and 64 KiB after its start (the
-/// decimal-comma detection reads that much), past any byte-order mark and blank lines. Never for
+/// as it would from the whole file: the header line complete and [`SNIFF_BYTES`] after its start
+/// (the decimal-comma detection reads that much), past any byte-order mark and blank lines. Never for
 /// UTF-16 text, which is decoded whole.
 pub(crate) fn head_is_enough(head: &[u8]) -> bool {
     if utf16_bom(head).is_some() {
@@ -658,7 +662,7 @@ pub(crate) fn head_is_enough(head: &[u8]) -> bool {
     let Some(start) = body.iter().position(|b| !b.is_ascii_whitespace()) else {
         return false;
     };
-    body.len() >= start + 65_536 && body[start..].contains(&b'\n')
+    body.len() >= start + SNIFF_BYTES && body[start..].contains(&b'\n')
 }
 
 fn reader(body: Window<'_>, delimiter: u8) -> csv::Reader<Window<'_>> {
