@@ -18,6 +18,12 @@ after(async () => { await browser?.close(); srv?.close(); });
 
 const csvs = (dir) => fs.readdirSync(path.join(LOGS, dir)).filter((f) => f.endsWith('.csv')).map((f) => path.join(LOGS, dir, f));
 const settled = (page) => page.waitForFunction(() => window.altfuse.idle(), null, { timeout: 30000 });
+// Drops the CSVs of shared log `dir` on the log panel and waits for the redraw that follows.
+async function loadLog(page, dir) {
+  const redraws = await page.evaluate(() => window.altfuse.redraws);
+  await page.setInputFiles('#log-files', csvs(dir));
+  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+}
 
 for (const dir of CASES) {
   test(`upload and fuse ${dir}`, { skip: !fs.existsSync(LOGS) && 'shared flight logs not found' }, async () => {
@@ -25,9 +31,7 @@ for (const dir of CASES) {
     const requests = [];
     page.on('request', (r) => requests.push(r.url()));
     await page.click('#tab-log');
-    const redraws = await page.evaluate(() => window.altfuse.redraws);
-    await page.setInputFiles('#log-files', csvs(dir));
-    await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+    await loadLog(page, dir);
     const status = await page.$eval('#log-status', (e) => e.textContent);
     assert.doesNotMatch(status, /Could not|failed/, status);
     assert.match(status, /epochs/);
@@ -65,9 +69,7 @@ for (const dir of CASES) {
 test('fitting the noise raises the innovation log-likelihood', { skip: !fs.existsSync(LOGS) && 'shared flight logs not found' }, async () => {
   const { page, context } = await openPage(browser, srv.url);
   await page.click('#tab-log');
-  const redraws = await page.evaluate(() => window.altfuse.redraws);
-  await page.setInputFiles('#log-files', csvs('ap_copter346_pixhawk1_log0039'));
-  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+  await loadLog(page, 'ap_copter346_pixhawk1_log0039');
   await page.click('#log-fit');
   await page.waitForFunction(() => window.altfuse.lastFit, null, { timeout: 120000 });
   const f = await page.evaluate(() => window.altfuse.lastFit);
@@ -79,9 +81,7 @@ test('fitting the noise raises the innovation log-likelihood', { skip: !fs.exist
 test('a file that is not a log gives a message and keeps the loaded log', { skip: !fs.existsSync(LOGS) && 'shared flight logs not found' }, async () => {
   const { page, context } = await openPage(browser, srv.url);
   await page.click('#tab-log');
-  const redraws = await page.evaluate(() => window.altfuse.redraws);
-  await page.setInputFiles('#log-files', csvs('ap_copter346_pixhawk1_log0039'));
-  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+  await loadLog(page, 'ap_copter346_pixhawk1_log0039');
   const h = await canvasHash(page, 'plot-log-altitude');
   await page.setInputFiles('#log-files', { name: 'notes.csv', mimeType: 'text/csv', buffer: Buffer.from('\u0000\u0001binary garbage\u00ff') });
   await page.waitForFunction(() => document.getElementById('log-status').classList.contains('error'), null, { timeout: 30000 });
@@ -93,9 +93,7 @@ test('a file that is not a log gives a message and keeps the loaded log', { skip
 test('the column-mapping panel changes how a generic table is read', { skip: !fs.existsSync(LOGS) && 'shared flight logs not found' }, async () => {
   const { page, context, errors } = await openPage(browser, srv.url);
   await page.click('#tab-log');
-  const redraws = await page.evaluate(() => window.altfuse.redraws);
-  await page.setInputFiles('#log-files', csvs('ap_plane_f3a_kd0aij_merged_csv'));
-  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+  await loadLog(page, 'ap_plane_f3a_kd0aij_merged_csv');
   assert.equal(await page.isHidden('#log-mapping'), false);
   await page.click('#log-mapping summary');
   const before = await page.$eval('#log-status', (e) => e.textContent);
@@ -148,9 +146,7 @@ test('a large log is read off the main thread with progress, and cancelling keep
   const requests = [];
   page.on('request', (r) => requests.push(r.url()));
   await page.click('#tab-log');
-  let redraws = await page.evaluate(() => window.altfuse.redraws);
-  await page.setInputFiles('#log-files', csvs('ap_copter346_pixhawk1_log0039'));
-  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+  await loadLog(page, 'ap_copter346_pixhawk1_log0039');
   const h = await canvasHash(page, 'plot-log-altitude');
   const status = await page.$eval('#log-status', (e) => e.textContent);
   const big = bigTable(4_000_000); // ~150 MB
@@ -165,7 +161,7 @@ test('a large log is read off the main thread with progress, and cancelling keep
   // The bar moves within the one file, as its rows are read.
   await page.waitForFunction(() => document.getElementById('log-progress').value > 0.05, null, { timeout: 60000 });
   // The page answers while the worker parses: a slider still re-fuses the loaded log.
-  redraws = await page.evaluate(() => window.altfuse.redraws);
+  const redraws = await page.evaluate(() => window.altfuse.redraws);
   await page.$eval('#c-filter-jerkPsd-r', (el) => { el.value = '800'; el.dispatchEvent(new Event('input', { bubbles: true })); });
   await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 30000 });
   assert.equal(await page.isHidden('#log-progress-row'), false, 'the read finished too soon to cancel it');
@@ -179,9 +175,7 @@ test('a large log is read off the main thread with progress, and cancelling keep
   const maxGap = await page.evaluate(() => { clearInterval(window.__tick); return window.__gaps.max; });
   assert.ok(maxGap < 500, `the main thread was blocked for ${maxGap.toFixed(0)} ms`);
   // And the page still reads a log after the cancel.
-  redraws = await page.evaluate(() => window.altfuse.redraws);
-  await page.setInputFiles('#log-files', csvs('ap_copter346_pixhawk1_log0039'));
-  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+  await loadLog(page, 'ap_copter346_pixhawk1_log0039');
   assert.match(await page.$eval('#log-status', (e) => e.textContent), /epochs/);
   assert.ok(status.length > 0);
   // Reading and fusing made no request (the cancel started a fresh worker from the page's own files).
@@ -194,9 +188,7 @@ test('a large log is read off the main thread with progress, and cancelling keep
 test('a 1 GB file is refused with a message, and the page stays usable', { skip: !fs.existsSync(LOGS) && 'shared flight logs not found' }, async () => {
   const { page, context, errors } = await openPage(browser, srv.url);
   await page.click('#tab-log');
-  const redraws = await page.evaluate(() => window.altfuse.redraws);
-  await page.setInputFiles('#log-files', csvs('ap_copter346_pixhawk1_log0039'));
-  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+  await loadLog(page, 'ap_copter346_pixhawk1_log0039');
   const h = await canvasHash(page, 'plot-log-altitude');
   const dir = fs.mkdtempSync(path.join(ROOT, 'target/e2e-'));
   const huge = path.join(dir, 'huge_flight.csv');
