@@ -899,15 +899,17 @@ fn smooth(epochs: &mut [FusedEpoch], stored: &[Stored], model: &ProcessModel) ->
         e.p_hh_smooth = Some(s.p[(0, 0)]);
     };
     set(&mut epochs[n - 1], &next);
+    // As the filter's own (and the simulation's smoother): φ and Q once per step length.
+    let mut cache = crate::model::StepCache::default();
     for k in (0..n - 1).rev() {
         let post = unpack(&epochs[k], &stored[k]);
         let s1 = &stored[k + 1];
         if s1.new_segment || s1.dt <= 0.0 {
             next = post;
         } else {
-            let (phi, q) = (model.bias.discrete(s1.dt).0, model.q(s1.dt));
+            let (phi, q) = cache.get(model, s1.dt);
             let mut prior = post;
-            crate::model::predict_structured(&mut prior, s1.dt, phi, &q)?;
+            crate::model::predict_structured(&mut prior, s1.dt, phi, q)?;
             next = crate::model::smooth_step(&post, &prior, &next, s1.dt, phi).map_err(
                 |e| match e {
                     Error::NotPositiveDefinite(_) => Error::NotPositiveDefinite(format!(
