@@ -290,7 +290,16 @@ pub fn check_logs_input(data: &[u8]) -> Outcome {
             return Outcome::Refused(msg);
         }
     };
-    assert_eq!(log.files.len(), files.len(), "one report per input file");
+    // Every input file has its report, first in the order given; a binary log adds one more per
+    // table read from it (`log_0039.bin_GPS`), named after the file.
+    let mut named = log.files.iter().map(|r| r.name.as_str()).peekable();
+    for f in &files {
+        assert_eq!(named.next(), Some(f.name), "a report per input file, in order");
+        while named.peek().is_some_and(|n| n.len() > f.name.len() && n.starts_with(f.name)) {
+            named.next();
+        }
+    }
+    assert_eq!(named.next(), None, "a report that belongs to no input file");
     check_flight_log(&log);
     let streams = log.gps.len() + log.baro.len() + log.accel.len();
     match fuse(&log, &Params::default()) {
