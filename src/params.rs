@@ -422,9 +422,14 @@ impl Params {
         D::Error: std::fmt::Display,
     {
         serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
+            let at_root = e.path().iter().next().is_none();
+            // A key that is the empty string prints as nothing: name it as JSON writes it.
+            let path = match e.path().to_string() {
+                p if p.is_empty() => "\"\"".to_owned(),
+                p => p,
+            };
             let inner = e.into_inner().to_string();
-            Error::Params(if path == "." || path.is_empty() {
+            Error::Params(if at_root {
                 inner
             } else {
                 format!("`{path}`: {inner}")

@@ -121,6 +121,9 @@ fn parse_errors_name_the_json_path_as_well_as_line_and_column() {
             r#"{"fusion": {"initVar": [1, 2, null, 4]}}"#,
             "`fusion.initVar[2]`",
         ),
+        // Found by the fuzzer: a key that is the empty string printed as no path at all.
+        (r#"{"": {}}"#, "`\"\"`"),
+        (r#"{"filter": {"": 1}}"#, "`filter.`"),
     ];
     for (json, path) in cases {
         let msg = Params::from_json(json).unwrap_err().to_string();
