@@ -294,8 +294,15 @@ pub fn check_logs_input(data: &[u8]) -> Outcome {
     // table read from it (`log_0039.bin_GPS`), named after the file.
     let mut named = log.files.iter().map(|r| r.name.as_str()).peekable();
     for f in &files {
-        assert_eq!(named.next(), Some(f.name), "a report per input file, in order");
-        while named.peek().is_some_and(|n| n.len() > f.name.len() && n.starts_with(f.name)) {
+        assert_eq!(
+            named.next(),
+            Some(f.name),
+            "a report per input file, in order"
+        );
+        while named
+            .peek()
+            .is_some_and(|n| n.len() > f.name.len() && n.starts_with(f.name))
+        {
             named.next();
         }
     }
