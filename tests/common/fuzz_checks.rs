@@ -452,7 +452,12 @@ pub fn check_params_input(data: &[u8]) -> Outcome {
             ]
             .iter()
             .any(|k| msg.contains(k));
-            if data_error && !msg.starts_with("parameters: invalid type") {
+            // An unknown, duplicate or missing key of the top-level object has no path above
+            // it: the message names the key itself.
+            let top_level_key = msg.starts_with("parameters: unknown field `")
+                || msg.starts_with("parameters: duplicate field `")
+                || msg.starts_with("parameters: missing field `");
+            if data_error && !top_level_key && !msg.starts_with("parameters: invalid type") {
                 assert!(
                     msg.starts_with("parameters: `"),
                     "Params::from_json: the error names no field path: {msg}"
