@@ -2,31 +2,24 @@
 //! vehicle_air_data, 5 Hz vehicle_gps_position) into a folder, for the benchmarks:
 //! `cargo run --release --example synth_log -- OUT_DIR [SECONDS]`. Deterministic (fixed seed).
 //!
-//! The flight: climb to 60 m over two minutes, a slow 20 m oscillation, descend at the end.
+//! The flight is [`flight::Flight`], the one `synth_ulog` writes as a `.ulg`.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
-use altfuse::atmosphere::ReferencePlane;
+#[path = "flight.rs"]
+mod flight;
+
 use altfuse::sensors::Noise;
+use flight::Flight;
 use std::fmt::Write as _;
 use std::io::Write;
-
-fn height(t: f64, dur: f64) -> f64 {
-    let up = (t / 120.0).min(1.0);
-    let down = ((dur - t) / 120.0).clamp(0.0, 1.0);
-    60.0 * up.min(down) + 20.0 * (t / 90.0).sin() * up.min(down)
-}
 
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let dir = std::path::PathBuf::from(args.get(1).expect("usage: synth_log OUT_DIR [SECONDS]"));
     let dur: f64 = args.get(2).map_or(3600.0, |s| s.parse().unwrap());
     std::fs::create_dir_all(&dir).unwrap();
-    let plane = ReferencePlane {
-        temperature: 293.15,
-        pressure: 99_000.0,
-        altitude: 0.0,
-    };
-    let (t0, msl) = (10_000_000u64, 250.0);
+    let flight = Flight::new(dur);
+    let t0 = flight.t0_us;
     let mut noise = Noise::new(42, 0);
     let write = |name: &str, text: &str| {
         let mut f = std::fs::File::create(dir.join(name)).unwrap();
@@ -37,39 +30,37 @@ fn main() {
     let n = (dur * 200.0) as u64;
     for k in 0..n {
         let t = k as f64 / 200.0;
-        let (h0, h1, h2) = (height(t - 0.01, dur), height(t, dur), height(t + 0.01, dur));
-        let a = (h2 - 2.0 * h1 + h0) / 1e-4;
-        let fz = -(a + 9.80665) + noise.gaussian(0.04);
+        let [fx, fy, fz] = flight.specific_force(t, &mut noise);
         let _ = writeln!(
             s,
-            "{},0.0005,-0.0006,0.0029,5000,0,{:.6},{:.6},{:.6},5000",
+            "{},0.0005,-0.0006,0.0029,5000,0,{fx:.6},{fy:.6},{fz:.6},5000",
             t0 + k * 5000,
-            noise.gaussian(0.01),
-            noise.gaussian(0.01),
-            fz
         );
     }
     write("synth_sensor_combined_0.csv", &s);
 
     let mut s = String::from("timestamp,baro_alt_meter,baro_temp_celcius,baro_pressure_pa,rho\n");
     for k in 0..(dur * 50.0) as u64 {
-        let t = k as f64 / 50.0;
-        let h = height(t, dur) + noise.gaussian(0.25) + 2.0 * (t / 600.0).sin();
-        let p = plane.pressure_at(h).unwrap();
-        let _ = writeln!(s, "{},{:.4},35.5,{:.2},1.18", t0 + k * 20_000, h + msl, p);
+        let (h, p) = flight.baro(k as f64 / 50.0, &mut noise);
+        let _ = writeln!(
+            s,
+            "{},{:.4},35.5,{:.2},1.18",
+            t0 + k * 20_000,
+            h + flight.msl,
+            p
+        );
     }
     write("synth_vehicle_air_data_0.csv", &s);
 
     let mut s = String::from("timestamp,time_utc_usec,lat,lon,alt,alt_ellipsoid,s_variance_m_s,c_variance_rad,eph,epv,hdop,vdop,noise_per_ms,jamming_indicator,vel_m_s,vel_n_m_s,vel_e_m_s,vel_d_m_s,cog_rad,timestamp_time_relative,fix_type,vel_ned_valid,satellites_used\n");
     for k in 0..(dur * 5.0) as u64 {
-        let t = k as f64 / 5.0;
-        let alt_mm = ((height(t, dur) + msl + noise.gaussian(1.0)) * 1000.0).round() as i64;
+        let alt_mm = flight.gps_alt_mm(k as f64 / 5.0, &mut noise);
         let _ = writeln!(
             s,
             "{},0,298044569,1065397053,{},{},0.16,0.73,0.6,1.0,0.6,0.9,100,10,0,0,0,0,0,0,3,1,16",
             t0 + k * 200_000,
             alt_mm,
-            alt_mm - 26_000
+            alt_mm + (flight.geoid * 1000.0) as i64
         );
     }
     write("synth_vehicle_gps_position_0.csv", &s);
