@@ -216,6 +216,10 @@ fn finalize(raw: &Raw, axis: &TimeAxis) -> (Vec<Row>, Vec<Dropped>) {
 /// Which of the rows belong to a longest run of non-decreasing times (one, when there are
 /// several), found in O(n log n) by patience sorting.
 fn longest_in_order(rows: &[(usize, Row)]) -> Vec<bool> {
+    // A log's rows are nearly always in order already: then the run is all of them.
+    if rows.windows(2).all(|w| w[0].1 .0 <= w[1].1 .0) {
+        return vec![true; rows.len()];
+    }
     // tails[l]: the row ending the best run of length l + 1 found so far (smallest end time).
     let mut tails: Vec<usize> = Vec::new();
     let mut prev: Vec<Option<usize>> = vec![None; rows.len()];

@@ -58,15 +58,30 @@ struct Plan {
     offset: usize,
 }
 
+/// What one subscribed message id becomes, worked out at its first data record.
+struct Sub {
+    /// Its topic and instance, as the records name them.
+    topic: String,
+    multi: u8,
+    /// Its data records so far.
+    count: usize,
+    /// Its table (an index into `State::tables`) and how its fields fill it; `None` for a topic
+    /// that is only counted.
+    table: Option<(usize, Vec<Plan>)>,
+}
+
 #[derive(Default)]
 struct State {
     /// Byte offset of the record being parsed.
     at: u64,
-    tables: BTreeMap<(String, u8), MemTable>,
-    plans: HashMap<u16, Option<Vec<Plan>>>,
+    /// The tables, in the order they were met; `by_name` finds one by topic and instance.
+    tables: Vec<MemTable>,
+    by_name: BTreeMap<(String, u8), usize>,
+    subs: HashMap<u16, Sub>,
+    /// Topic, instance and count of subscriptions whose id was later given to another topic.
+    retired: Vec<(String, u8, usize)>,
     /// The size of each data record id the parser accepted.
     sizes: HashMap<u16, usize>,
-    counts: BTreeMap<String, usize>,
     parameters: BTreeMap<String, f64>,
     info: BTreeMap<String, String>,
     messages: usize,
@@ -93,48 +108,87 @@ impl State {
     fn data(&mut self, file: &str, m: &DataMessage) {
         let topic = m.flattened_format.message_name();
         let multi = m.multi_id.value();
-        *self.counts.entry(format!("{topic}_{multi}")).or_default() += 1;
-        self.sizes.insert(m.msg_id, m.data.len());
-        let at = self.at;
-        let tables = &mut self.tables;
-        let plan = self.plans.entry(m.msg_id).or_insert_with(|| {
-            if !TABLES.contains(&topic) {
-                return None;
-            }
-            let t = tables.entry((topic.to_owned(), multi)).or_insert_with(|| {
-                MemTable::new(
-                    format!("{file}_{topic}_{multi}"),
-                    format!("{topic}_{multi}"),
-                )
+        if self.sizes.get(&m.msg_id) != Some(&m.data.len()) {
+            self.sizes.insert(m.msg_id, m.data.len());
+        }
+        // Once per message id (again if the id is subscribed anew to another topic): its
+        // table and the plan of its fields, so that each record costs one look-up.
+        let fresh = self
+            .subs
+            .get(&m.msg_id)
+            .is_none_or(|s| s.topic != topic || s.multi != multi);
+        if fresh {
+            let table = TABLES.contains(&topic).then(|| {
+                let tables = &mut self.tables;
+                let ti = *self
+                    .by_name
+                    .entry((topic.to_owned(), multi))
+                    .or_insert_with(|| {
+                        tables.push(MemTable::new(
+                            format!("{file}_{topic}_{multi}"),
+                            format!("{topic}_{multi}"),
+                        ));
+                        tables.len() - 1
+                    });
+                let t = &mut tables[ti];
+                t.column("timestamp");
+                let plan = m
+                    .flattened_format
+                    .field_iter()
+                    .filter(|f| {
+                        !f.flattened_field_name.starts_with("_padding")
+                            && f.field_type != FlattenedFieldType::Char
+                    })
+                    .map(|f| Plan {
+                        col: t.column(&f.flattened_field_name),
+                        ty: f.field_type.clone(),
+                        offset: usize::from(f.offset),
+                    })
+                    .collect();
+                (ti, plan)
             });
-            t.column("timestamp");
-            let plan = m
-                .flattened_format
-                .field_iter()
-                .filter(|f| {
-                    !f.flattened_field_name.starts_with("_padding")
-                        && f.field_type != FlattenedFieldType::Char
-                })
-                .map(|f| Plan {
-                    col: t.column(&f.flattened_field_name),
-                    ty: f.field_type.clone(),
-                    offset: usize::from(f.offset),
-                })
-                .collect();
-            Some(plan)
-        });
-        let Some(plan) = plan else {
+            // The counts are by topic instance: an id given anew to another topic leaves its
+            // earlier records counted under their own.
+            if let Some(old) = self.subs.remove(&m.msg_id) {
+                self.retired.push((old.topic, old.multi, old.count));
+            }
+            self.subs.insert(
+                m.msg_id,
+                Sub {
+                    topic: topic.to_owned(),
+                    multi,
+                    count: 0,
+                    table,
+                },
+            );
+        }
+        let Some(sub) = self.subs.get_mut(&m.msg_id) else {
             return;
         };
-        let Some(t) = tables.get_mut(&(topic.to_owned(), multi)) else {
+        sub.count += 1;
+        let Some((ti, plan)) = &sub.table else {
             return;
         };
-        t.push_row(at);
-        for p in plan.iter() {
+        let Some(t) = self.tables.get_mut(*ti) else {
+            return;
+        };
+        t.push_row(self.at);
+        for p in plan {
             if let Some(v) = m.data.get(p.offset..).and_then(|b| value(&p.ty, b)) {
                 t.set(p.col, v);
             }
         }
+    }
+
+    /// Records per `topic_multiid`, over every subscription.
+    fn counts(&self) -> BTreeMap<String, usize> {
+        let mut counts = BTreeMap::new();
+        let subs = self.subs.values().map(|s| (&s.topic, s.multi, s.count));
+        let retired = self.retired.iter().map(|(t, m, c)| (t, *m, *c));
+        for (topic, multi, count) in subs.chain(retired) {
+            *counts.entry(format!("{topic}_{multi}")).or_default() += count;
+        }
+        counts
     }
 }
 
@@ -302,9 +356,15 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
         log.warnings.push(e);
     }
     let st = state.into_inner();
-    log.counts = st.counts;
+    log.counts = st.counts();
     log.parameters = st.parameters;
-    log.tables = st.tables.into_values().collect();
+    // In topic and instance order.
+    let mut tables: Vec<Option<MemTable>> = st.tables.into_iter().map(Some).collect();
+    log.tables = st
+        .by_name
+        .values()
+        .filter_map(|&i| tables.get_mut(i).and_then(Option::take))
+        .collect();
     let info = |k: &str| st.info.get(k).filter(|v| !v.is_empty()).cloned();
     log.firmware = match (info("sys_name"), info("ver_sw_release").or(info("ver_sw"))) {
         (Some(n), Some(v)) => Some(format!("{n} {v}")),
