@@ -10,7 +10,7 @@ export PATH := $(HOME)/.cargo/bin:$(PATH)
 # Page tests and the site build share one target dir; wasm and native builds do not collide.
 WASM_PKG := target/wasm-pkg
 
-.PHONY: serve dist test setup setup-build lint native-test wasm-test e2e-test site bench fuzz
+.PHONY: serve dist test setup setup-build lint native-test wasm-test e2e-test site bench bench-ulog bench-ulog-runs fuzz
 
 setup:
 	scripts/setup.sh all
@@ -79,7 +79,30 @@ bench: setup site
 	$(BENCH_VENV)/bin/python benches/baselines_logs.py target/bench/synth > target/bench/baselines_logs.json
 	cargo bench --bench filter --bench filter_step -- --warm-up-time 1 --measurement-time 3
 	SYNTH_DIR=$(CURDIR)/target/bench/synth node benches/page.mjs target/bench/page.json
+	$(MAKE) bench-ulog-runs
 	$(BENCH_VENV)/bin/python benches/report.py
+
+# The native-log benchmarks (issue 12) alone: the synthetic hour as a PX4 .ulg (checked with
+# pyulog first), read and fused natively against pyulog + pandas, `altfuse batch` over 200
+# copies of tests/data with 1 and with every core, and the .ulg dropped on the page. Like every
+# make here, run it holding the build lock (`flock /tmp/cargo.lock make bench-ulog`): then no
+# build runs beside the timings. `make bench` runs it too.
+BATCH_COPIES ?= 200
+bench-ulog: setup site
+	$(MAKE) bench-ulog-runs
+	$(BENCH_VENV)/bin/python benches/report.py
+
+bench-ulog-runs:
+	cargo build --release --bin altfuse --example synth_ulog --example fuse_timing
+	mkdir -p target/bench
+	test -x $(BENCH_VENV)/bin/python || python3 -m venv $(BENCH_VENV)
+	$(BENCH_VENV)/bin/pip install -q numpy pandas pyulog
+	target/release/examples/synth_ulog target/bench/synth.ulg 3600
+	$(BENCH_VENV)/bin/python benches/check_synth_ulog.py target/bench/synth.ulg 3600
+	for i in 1 2 3; do $(BENCH_VENV)/bin/python benches/ingest_native.py "synthetic 1-hour PX4 .ulg" target/bench/synth.ulg; done > target/bench/ulog_native.jsonl
+	for i in 1 2 3; do $(BENCH_VENV)/bin/python benches/baselines_ulog.py target/bench/synth.ulg; done > target/bench/ulog_pyulog.jsonl
+	$(BENCH_VENV)/bin/python benches/batch_cli.py $(BATCH_COPIES) > target/bench/batch.json
+	node benches/page_ingest.mjs "synthetic 1-hour PX4 .ulg" target/bench/synth.ulg target/bench/page_ulog.json
 
 # Fuzzing (not part of `make test`; the inputs it found are, in fuzz/regressions/): each
 # cargo-fuzz target for FUZZ_SECONDS on nightly, seeded from the heads of the logs in tests/data

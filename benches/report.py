@@ -30,7 +30,7 @@ def sh(cmd):
 
 
 def main():
-    base = json.loads((OUT / "baselines.json").read_text())
+    base = json.loads((OUT / "baselines.json").read_text()) if (OUT / "baselines.json").exists() else []
     page = json.loads((OUT / "page.json").read_text()) if (OUT / "page.json").exists() else None
     rates = {0.1: "10Hz", 0.01: "100Hz", 0.001: "1kHz"}
     samples = {"10Hz": 2001, "100Hz": 20001, "1kHz": 200001}
@@ -134,11 +134,65 @@ def main():
         s = page["size"]
         w("## 7. Size\n")
         w(f"Release `.wasm`: {s['wasmBytes'] / 1024:.0f} KiB raw, {s['wasmGzipBytes'] / 1024:.0f} KiB gzip; the whole page (HTML, CSS, JS, wasm): {s['pageGzipBytes'] / 1024:.0f} KiB gzip (target < 500 KB).\n")
+    ulog_section(w)
     extra = ROOT / "benches" / "NOTES.md"
     if extra.exists():
         w(extra.read_text())
     (ROOT / "BENCHMARKS.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
+
+
+def jsonl(name):
+    f = OUT / name
+    return [json.loads(l) for l in f.read_text().splitlines() if l.strip()] if f.exists() else []
+
+
+def median_of(rows, key):
+    xs = sorted(r[key] for r in rows)
+    return xs[len(xs) // 2] if xs else None
+
+
+def ulog_section(w):
+    """Section 8: the native flight-log benchmarks (`make bench-ulog`)."""
+    nat, py = jsonl("ulog_native.jsonl"), jsonl("ulog_pyulog.jsonl")
+    batch = jsonl("batch.json")
+    page = json.loads((OUT / "page_ulog.json").read_text()) if (OUT / "page_ulog.json").exists() else None
+    if not (nat or py or batch or page):
+        return
+    w("## 8. Native flight logs: a synthetic 1-hour PX4 `.ulg`, and the batch\n")
+    size = (nat or py or [{"bytes": page["bytes"] if page else 0}])[0]["bytes"]
+    w(f"`target/bench/synth.ulg` ({size / 1e6:.1f} MB), written by `benches/tools/synth_ulog.rs` (PX4 v1.11 formats, info, parameters, logged strings; "
+      "`sensor_combined` 200 Hz, `vehicle_air_data` 50 Hz, `vehicle_gps_position` 10 Hz, `vehicle_attitude` 50 Hz, `vehicle_local_position` 10 Hz, "
+      "`vehicle_global_position` 5 Hz) and checked with pyulog before it is timed (`benches/check_synth_ulog.py`: counts, info, parameters and values "
+      "against the flight computed again in Python). Medians of 3 runs, each timing run holding the build lock.\n")
+    w("| what | time (s) | MB/s | peak memory | target |")
+    w("|---|---|---|---|---|")
+    if nat:
+        rd, fu = median_of(nat, "parse_s"), median_of(nat, "fuse_s")
+        rss = median_of(nat, "peak_rss_bytes")
+        w(f"| altfuse, reading (`read_logs_streaming`: records → tables → streams) | {rd:.3f} | **{size / 1e6 / rd:.0f}** | | ≥ 150 MB/s |")
+        w(f"| altfuse, fusing + smoothing ({nat[0].get('label', '')}) | {fu:.3f} | | | |")
+        w(f"| altfuse, read + fuse + smooth | {rd + fu:.3f} | {size / 1e6 / (rd + fu):.0f} | {rss / 1e6:.0f} MB RSS ({rss / size:.1f}× the file) | |")
+    if py:
+        pp, pf, pt = median_of(py, "parse_s"), median_of(py, "frames_s"), median_of(py, "total_s")
+        w(f"| pyulog {sh(sys.executable + ' -m pip show pyulog | grep Version').replace('Version: ', '')} parse of the same topics + pandas DataFrames | {pp:.3f} + {pf:.3f} = {pt:.3f} | {size / 1e6 / pt:.0f} | {median_of(py, 'peak_rss_bytes') / 1e6:.0f} MB RSS | |")
+        if nat:
+            w(f"\naltfuse reads the file **{pt / rd:.1f}×** as fast as pyulog + pandas make their DataFrames, and reads, fuses and smooths it {pt / (rd + fu):.1f}× as fast.\n")
+    if page:
+        mem = page["wasmMemoryBytes"] + page["workerJsHeapPeakBytes"]
+        w(f"**In Chromium** (the file given to the log panel's file input, as a user drops it; `benches/page_ingest.mjs`): file → drawn plots "
+          f"**{page['totalMs'] / 1000:.2f} s** (target < 2 s; the page's own time from the input's change to the end of the redraw: hand-off to the worker "
+          f"{page['handOffMs'] / 1000:.2f} s, reading + parsing + fusing in the worker and drawing {page['readParseFuseDrawMs'] / 1000:.2f} s, of which fusing "
+          f"{(page['fuseMs'] or 0) / 1000:.2f} s and drawing {(page['drawMs'] or 0) / 1000:.2f} s). Worker memory: its wasm memory after the load "
+          f"{page['wasmMemoryBytes'] / 1e6:.0f} MB (wasm memory never shrinks: this is its peak) + its JS heap's peak over the load "
+          f"{page['workerJsHeapPeakBytes'] / 1e6:.1f} MB (CDP `Runtime.getHeapUsage` on the worker, every 50 ms) = {mem / 1e6:.0f} MB, "
+          f"**{mem / page['bytes']:.2f}×** the file (target ≤ 2×).\n")
+    if batch:
+        b = batch[0]
+        w(f"**`altfuse batch`** on {b['copies']} copies of the shared logs in `tests/data` ({b['flights']} flights, symbolic links, so the page cache "
+          f"holds one copy; `benches/batch_cli.py`): `--threads 1` {b['t1_s']:.2f} s, `--threads {b['cores']}` {b['tn_s']:.2f} s: "
+          f"**{b['speedup']:.2f}×** on {b['cores']} cores ({b['speedup'] / b['cores'] * 100:.0f} % of linear); both summaries "
+          f"{'agree' if b['same_rows'] else 'DIFFER'}; {b['failed']} error rows.\n")
 
 
 if __name__ == "__main__":

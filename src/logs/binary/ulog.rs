@@ -44,6 +44,62 @@ const TABLES: [&str; 9] = [
     "vehicle_global_position",
 ];
 
+/// The columns the PX4 topic readers (`logs::px4`) read from the topics that carry most of a
+/// log's values (`sensor_combined` at up to 400 Hz, the 40 fields of `vehicle_local_position`):
+/// only these are kept as values, which makes reading a log about twice as fast and its tables
+/// less than half as large. The topics' other fields keep their header (for recognition, and the
+/// report), after the kept ones, and read as empty. Every other topic keeps every field.
+/// `tests::kept_columns_are_those_the_readers_use` reads the real ULogs both ways.
+const KEPT: [(&str, &[&str]); 3] = [
+    (
+        "sensor_combined",
+        &[
+            "timestamp",
+            "accelerometer_timestamp_relative",
+            "accelerometer_m_s2[0]",
+            "accelerometer_m_s2[1]",
+            "accelerometer_m_s2[2]",
+        ],
+    ),
+    (
+        "vehicle_attitude",
+        &[
+            "timestamp",
+            "timestamp_sample",
+            "q[0]",
+            "q[1]",
+            "q[2]",
+            "q[3]",
+        ],
+    ),
+    (
+        "vehicle_local_position",
+        &[
+            "timestamp",
+            "timestamp_sample",
+            "z",
+            "ref_alt",
+            "z_valid",
+            "z_global",
+        ],
+    ),
+];
+
+/// Whether field `field` of `topic` is kept as values ([`KEPT`]).
+fn kept(topic: &str, field: &str) -> bool {
+    if cfg!(test) && KEEP_ALL.with(std::cell::Cell::get) {
+        return true;
+    }
+    KEPT.iter()
+        .find(|(t, _)| *t == topic)
+        .is_none_or(|(_, fields)| fields.contains(&field))
+}
+
+thread_local! {
+    /// Unit tests only: keep every field (to compare with [`KEPT`]).
+    static KEEP_ALL: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 /// The ULog record types.
 const TYPES: &[u8] = b"BFIMPQARDLCSO";
 
@@ -77,6 +133,8 @@ struct State {
     /// The tables, in the order they were met; `by_name` finds one by topic and instance.
     tables: Vec<MemTable>,
     by_name: BTreeMap<(String, u8), usize>,
+    /// Per table, the headers of the fields not kept ([`KEPT`]), added after the others.
+    bare: Vec<Vec<String>>,
     subs: HashMap<u16, Sub>,
     /// Topic, instance and count of subscriptions whose id was later given to another topic.
     retired: Vec<(String, u8, usize)>,
@@ -119,7 +177,7 @@ impl State {
             .is_none_or(|s| s.topic != topic || s.multi != multi);
         if fresh {
             let table = TABLES.contains(&topic).then(|| {
-                let tables = &mut self.tables;
+                let (tables, bare) = (&mut self.tables, &mut self.bare);
                 let ti = *self
                     .by_name
                     .entry((topic.to_owned(), multi))
@@ -128,23 +186,29 @@ impl State {
                             format!("{file}_{topic}_{multi}"),
                             format!("{topic}_{multi}"),
                         ));
+                        bare.push(Vec::new());
                         tables.len() - 1
                     });
                 let t = &mut tables[ti];
                 t.column("timestamp");
-                let plan = m
-                    .flattened_format
-                    .field_iter()
-                    .filter(|f| {
-                        !f.flattened_field_name.starts_with("_padding")
-                            && f.field_type != FlattenedFieldType::Char
-                    })
-                    .map(|f| Plan {
-                        col: t.column(&f.flattened_field_name),
+                let mut plan = Vec::new();
+                for f in m.flattened_format.field_iter() {
+                    let name = &f.flattened_field_name;
+                    if name.starts_with("_padding") || f.field_type == FlattenedFieldType::Char {
+                        continue;
+                    }
+                    if !kept(topic, name) {
+                        if !bare[ti].contains(name) {
+                            bare[ti].push(name.clone());
+                        }
+                        continue;
+                    }
+                    plan.push(Plan {
+                        col: t.column(name),
                         ty: f.field_type.clone(),
                         offset: usize::from(f.offset),
-                    })
-                    .collect();
+                    });
+                }
                 (ti, plan)
             });
             // The counts are by topic instance: an id given anew to another topic leaves its
@@ -359,7 +423,19 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
     log.counts = st.counts();
     log.parameters = st.parameters;
     // In topic and instance order.
-    let mut tables: Vec<Option<MemTable>> = st.tables.into_iter().map(Some).collect();
+    let mut tables: Vec<Option<MemTable>> = st
+        .tables
+        .into_iter()
+        .zip(st.bare)
+        .map(|(mut t, bare)| {
+            for h in bare {
+                if !t.headers.contains(&h) {
+                    t.headers.push(h);
+                }
+            }
+            Some(t)
+        })
+        .collect();
     log.tables = st
         .by_name
         .values()
@@ -376,4 +452,54 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
             .push(format!("ULog: {} logged messages", st.messages));
     }
     Ok(log)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::KEEP_ALL;
+    use crate::logs::{read_logs, ColumnMap, FlightLog, InputFile};
+
+    fn read(path: &str, keep_all: bool) -> FlightLog {
+        let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        KEEP_ALL.with(|k| k.set(keep_all));
+        let log = read_logs(
+            &[InputFile {
+                name: "log.ulg",
+                bytes: &bytes,
+            }],
+            &ColumnMap::new(),
+        );
+        KEEP_ALL.with(|k| k.set(false));
+        log.unwrap_or_else(|e| panic!("{path}: {e}"))
+    }
+
+    /// The fields left out of `KEPT`'s topics change nothing the readers make of a real log: the
+    /// streams, the report and the parameters are those of reading every field.
+    #[test]
+    fn kept_columns_are_those_the_readers_use() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
+        let mut ulgs: Vec<String> = std::fs::read_dir(dir)
+            .expect("tests/data")
+            .flat_map(|d| {
+                std::fs::read_dir(d.expect("entry").path())
+                    .into_iter()
+                    .flatten()
+            })
+            .map(|e| e.expect("entry").path().display().to_string())
+            .filter(|p| p.ends_with(".ulg"))
+            .collect();
+        ulgs.sort();
+        assert!(
+            ulgs.len() >= 2,
+            "the real ULogs of tests/data are missing: {ulgs:?}"
+        );
+        for path in &ulgs {
+            let (some, all) = (read(path, false), read(path, true));
+            assert!(
+                !some.baro.is_empty() && !some.accel.is_empty(),
+                "{path}: no streams"
+            );
+            assert_eq!(some, all, "{path}");
+        }
+    }
 }
