@@ -185,7 +185,7 @@ def ulog_section(w):
           f"{page['handOffMs'] / 1000:.2f} s, reading + parsing + fusing in the worker and drawing {page['readParseFuseDrawMs'] / 1000:.2f} s, of which fusing "
           f"{(page['fuseMs'] or 0) / 1000:.2f} s and drawing {(page['drawMs'] or 0) / 1000:.2f} s). Worker memory: its wasm memory after the load "
           f"{page['wasmMemoryBytes'] / 1e6:.0f} MB (wasm memory never shrinks: this is its peak) + its JS heap's peak over the load "
-          f"{page['workerJsHeapPeakBytes'] / 1e6:.1f} MB (CDP `Runtime.getHeapUsage` on the worker, every 50 ms) = {mem / 1e6:.0f} MB, "
+          f"{page['workerJsHeapPeakBytes'] / 1e6:.1f} MB (CDP `Runtime.getHeapUsage` on the worker, every 50 ms; its `usedSize` leaves out ArrayBuffer backing stores such as the worker's 8 MiB read block) = {mem / 1e6:.0f} MB, "
           f"**{mem / page['bytes']:.2f}×** the file (target ≤ 2×).\n")
     if batch:
         b = batch[0]

@@ -441,7 +441,8 @@ mod tests {
     fn floats_widen_as_numpy_writes_them() {
         // numpy 2.4's `str(numpy.float32(x))` (what ulog2csv writes) of an exact tie between two
         // 8-digit decimals: the even one. The standard library's formatter writes 5.9726563.
-        assert_eq!(f32_as_written(5.972_656_25), 5.972_656_2);
+        // 5.97265625 exactly, halfway between 5.9726562 and 5.9726563.
+        assert_eq!(f32_as_written(f32::from_bits(0x40BF_2000)), 5.972_656_2);
         // Every 997th bit pattern (all exponents, both signs, subnormals included), then the
         // ends, against the standard library's shortest decimal (Grisu, Dragon fallback) read
         // back by its parser: equal, except at an exact tie of two shortest decimals, which
