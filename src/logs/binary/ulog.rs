@@ -44,6 +44,62 @@ const TABLES: [&str; 9] = [
     "vehicle_global_position",
 ];
 
+/// The columns the PX4 topic readers (`logs::px4`) read from the topics that carry most of a
+/// log's values (`sensor_combined` at up to 400 Hz, the 40 fields of `vehicle_local_position`):
+/// only these are kept as values, which makes reading a log about twice as fast and its tables
+/// less than half as large. The topics' other fields keep their header (for recognition, and the
+/// report), after the kept ones, and read as empty. Every other topic keeps every field.
+/// `tests::kept_columns_are_those_the_readers_use` reads the real ULogs both ways.
+const KEPT: [(&str, &[&str]); 3] = [
+    (
+        "sensor_combined",
+        &[
+            "timestamp",
+            "accelerometer_timestamp_relative",
+            "accelerometer_m_s2[0]",
+            "accelerometer_m_s2[1]",
+            "accelerometer_m_s2[2]",
+        ],
+    ),
+    (
+        "vehicle_attitude",
+        &[
+            "timestamp",
+            "timestamp_sample",
+            "q[0]",
+            "q[1]",
+            "q[2]",
+            "q[3]",
+        ],
+    ),
+    (
+        "vehicle_local_position",
+        &[
+            "timestamp",
+            "timestamp_sample",
+            "z",
+            "ref_alt",
+            "z_valid",
+            "z_global",
+        ],
+    ),
+];
+
+/// Whether field `field` of `topic` is kept as values ([`KEPT`]).
+fn kept(topic: &str, field: &str) -> bool {
+    if cfg!(test) && KEEP_ALL.with(std::cell::Cell::get) {
+        return true;
+    }
+    KEPT.iter()
+        .find(|(t, _)| *t == topic)
+        .is_none_or(|(_, fields)| fields.contains(&field))
+}
+
+thread_local! {
+    /// Unit tests only: keep every field (to compare with [`KEPT`]).
+    static KEEP_ALL: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 /// The ULog record types.
 const TYPES: &[u8] = b"BFIMPQARDLCSO";
 
@@ -58,15 +114,32 @@ struct Plan {
     offset: usize,
 }
 
+/// What one subscribed message id becomes, worked out at its first data record.
+struct Sub {
+    /// Its topic and instance, as the records name them.
+    topic: String,
+    multi: u8,
+    /// Its data records so far.
+    count: usize,
+    /// Its table (an index into `State::tables`) and how its fields fill it; `None` for a topic
+    /// that is only counted.
+    table: Option<(usize, Vec<Plan>)>,
+}
+
 #[derive(Default)]
 struct State {
     /// Byte offset of the record being parsed.
     at: u64,
-    tables: BTreeMap<(String, u8), MemTable>,
-    plans: HashMap<u16, Option<Vec<Plan>>>,
+    /// The tables, in the order they were met; `by_name` finds one by topic and instance.
+    tables: Vec<MemTable>,
+    by_name: BTreeMap<(String, u8), usize>,
+    /// Per table, the headers of the fields not kept ([`KEPT`]), added after the others.
+    bare: Vec<Vec<String>>,
+    subs: HashMap<u16, Sub>,
+    /// Topic, instance and count of subscriptions whose id was later given to another topic.
+    retired: Vec<(String, u8, usize)>,
     /// The size of each data record id the parser accepted.
     sizes: HashMap<u16, usize>,
-    counts: BTreeMap<String, usize>,
     parameters: BTreeMap<String, f64>,
     info: BTreeMap<String, String>,
     messages: usize,
@@ -93,48 +166,93 @@ impl State {
     fn data(&mut self, file: &str, m: &DataMessage) {
         let topic = m.flattened_format.message_name();
         let multi = m.multi_id.value();
-        *self.counts.entry(format!("{topic}_{multi}")).or_default() += 1;
-        self.sizes.insert(m.msg_id, m.data.len());
-        let at = self.at;
-        let tables = &mut self.tables;
-        let plan = self.plans.entry(m.msg_id).or_insert_with(|| {
-            if !TABLES.contains(&topic) {
-                return None;
-            }
-            let t = tables.entry((topic.to_owned(), multi)).or_insert_with(|| {
-                MemTable::new(
-                    format!("{file}_{topic}_{multi}"),
-                    format!("{topic}_{multi}"),
-                )
+        if self.sizes.get(&m.msg_id) != Some(&m.data.len()) {
+            self.sizes.insert(m.msg_id, m.data.len());
+        }
+        // Once per message id (again if the id is subscribed anew to another topic): its
+        // table and the plan of its fields, so that each record costs one look-up.
+        let fresh = self
+            .subs
+            .get(&m.msg_id)
+            .is_none_or(|s| s.topic != topic || s.multi != multi);
+        if fresh {
+            let table = TABLES.contains(&topic).then(|| {
+                let (tables, bare) = (&mut self.tables, &mut self.bare);
+                let ti = *self
+                    .by_name
+                    .entry((topic.to_owned(), multi))
+                    .or_insert_with(|| {
+                        tables.push(MemTable::new(
+                            format!("{file}_{topic}_{multi}"),
+                            format!("{topic}_{multi}"),
+                        ));
+                        bare.push(Vec::new());
+                        tables.len() - 1
+                    });
+                let t = &mut tables[ti];
+                t.column("timestamp");
+                let mut plan = Vec::new();
+                for f in m.flattened_format.field_iter() {
+                    let name = &f.flattened_field_name;
+                    if name.starts_with("_padding") || f.field_type == FlattenedFieldType::Char {
+                        continue;
+                    }
+                    if !kept(topic, name) {
+                        if !bare[ti].contains(name) {
+                            bare[ti].push(name.clone());
+                        }
+                        continue;
+                    }
+                    plan.push(Plan {
+                        col: t.column(name),
+                        ty: f.field_type.clone(),
+                        offset: usize::from(f.offset),
+                    });
+                }
+                (ti, plan)
             });
-            t.column("timestamp");
-            let plan = m
-                .flattened_format
-                .field_iter()
-                .filter(|f| {
-                    !f.flattened_field_name.starts_with("_padding")
-                        && f.field_type != FlattenedFieldType::Char
-                })
-                .map(|f| Plan {
-                    col: t.column(&f.flattened_field_name),
-                    ty: f.field_type.clone(),
-                    offset: usize::from(f.offset),
-                })
-                .collect();
-            Some(plan)
-        });
-        let Some(plan) = plan else {
+            // The counts are by topic instance: an id given anew to another topic leaves its
+            // earlier records counted under their own.
+            if let Some(old) = self.subs.remove(&m.msg_id) {
+                self.retired.push((old.topic, old.multi, old.count));
+            }
+            self.subs.insert(
+                m.msg_id,
+                Sub {
+                    topic: topic.to_owned(),
+                    multi,
+                    count: 0,
+                    table,
+                },
+            );
+        }
+        let Some(sub) = self.subs.get_mut(&m.msg_id) else {
             return;
         };
-        let Some(t) = tables.get_mut(&(topic.to_owned(), multi)) else {
+        sub.count += 1;
+        let Some((ti, plan)) = &sub.table else {
             return;
         };
-        t.push_row(at);
-        for p in plan.iter() {
+        let Some(t) = self.tables.get_mut(*ti) else {
+            return;
+        };
+        t.push_row(self.at);
+        for p in plan {
             if let Some(v) = m.data.get(p.offset..).and_then(|b| value(&p.ty, b)) {
                 t.set(p.col, v);
             }
         }
+    }
+
+    /// Records per `topic_multiid`, over every subscription.
+    fn counts(&self) -> BTreeMap<String, usize> {
+        let mut counts = BTreeMap::new();
+        let subs = self.subs.values().map(|s| (&s.topic, s.multi, s.count));
+        let retired = self.retired.iter().map(|(t, m, c)| (t, *m, *c));
+        for (topic, multi, count) in subs.chain(retired) {
+            *counts.entry(format!("{topic}_{multi}")).or_default() += count;
+        }
+        counts
     }
 }
 
@@ -302,9 +420,27 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
         log.warnings.push(e);
     }
     let st = state.into_inner();
-    log.counts = st.counts;
+    log.counts = st.counts();
     log.parameters = st.parameters;
-    log.tables = st.tables.into_values().collect();
+    // In topic and instance order.
+    let mut tables: Vec<Option<MemTable>> = st
+        .tables
+        .into_iter()
+        .zip(st.bare)
+        .map(|(mut t, bare)| {
+            for h in bare {
+                if !t.headers.contains(&h) {
+                    t.headers.push(h);
+                }
+            }
+            Some(t)
+        })
+        .collect();
+    log.tables = st
+        .by_name
+        .values()
+        .filter_map(|&i| tables.get_mut(i).and_then(Option::take))
+        .collect();
     let info = |k: &str| st.info.get(k).filter(|v| !v.is_empty()).cloned();
     log.firmware = match (info("sys_name"), info("ver_sw_release").or(info("ver_sw"))) {
         (Some(n), Some(v)) => Some(format!("{n} {v}")),
@@ -316,4 +452,54 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
             .push(format!("ULog: {} logged messages", st.messages));
     }
     Ok(log)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::KEEP_ALL;
+    use crate::logs::{read_logs, ColumnMap, FlightLog, InputFile};
+
+    fn read(path: &str, keep_all: bool) -> FlightLog {
+        let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+        KEEP_ALL.with(|k| k.set(keep_all));
+        let log = read_logs(
+            &[InputFile {
+                name: "log.ulg",
+                bytes: &bytes,
+            }],
+            &ColumnMap::new(),
+        );
+        KEEP_ALL.with(|k| k.set(false));
+        log.unwrap_or_else(|e| panic!("{path}: {e}"))
+    }
+
+    /// The fields left out of `KEPT`'s topics change nothing the readers make of a real log: the
+    /// streams, the report and the parameters are those of reading every field.
+    #[test]
+    fn kept_columns_are_those_the_readers_use() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data");
+        let mut ulgs: Vec<String> = std::fs::read_dir(dir)
+            .expect("tests/data")
+            .flat_map(|d| {
+                std::fs::read_dir(d.expect("entry").path())
+                    .into_iter()
+                    .flatten()
+            })
+            .map(|e| e.expect("entry").path().display().to_string())
+            .filter(|p| p.ends_with(".ulg"))
+            .collect();
+        ulgs.sort();
+        assert!(
+            ulgs.len() >= 2,
+            "the real ULogs of tests/data are missing: {ulgs:?}"
+        );
+        for path in &ulgs {
+            let (some, all) = (read(path, false), read(path, true));
+            assert!(
+                !some.baro.is_empty() && !some.accel.is_empty(),
+                "{path}: no streams"
+            );
+            assert_eq!(some, all, "{path}");
+        }
+    }
 }
