@@ -40,6 +40,16 @@ fn split_type(h: &str) -> Option<(&str, &str)> {
     (ok_ty && !field.is_empty()).then_some((ty, field))
 }
 
+/// The message type of a `TYPE.field` column.
+pub(crate) fn type_of(h: &str) -> Option<&str> {
+    split_type(h).map(|(ty, _)| ty)
+}
+
+/// Whether this reader makes streams of message type `ty`.
+pub(crate) fn uses(ty: &str) -> bool {
+    spec(ty).is_some()
+}
+
 /// A mavlogdump tlog CSV: at least half the columns are `TYPE.field`.
 pub(crate) fn recognise(t: &Table) -> bool {
     let typed = t.headers.iter().filter(|h| split_type(h).is_some()).count();

@@ -40,6 +40,7 @@
 mod ardupilot;
 mod binary;
 mod combine;
+mod events;
 mod generic;
 mod map;
 mod mavlink;
@@ -122,7 +123,7 @@ fn read_file(
     body: Body<'_>,
     map: &ColumnMap,
     progress: &dyn Fn(f64),
-) -> Result<(FileReport, Vec<Raw>)> {
+) -> Result<(FileReport, Vec<Raw>, Vec<events::EventRaw>)> {
     let mut table = match body {
         Body::Whole(bytes) => Table::open(name, bytes)?,
         Body::Stream { head, rest, len } => Table::open_stream(name, head, rest, len)?,
@@ -137,7 +138,7 @@ fn read_table(
     table: &Table<'_>,
     map: &ColumnMap,
     given: Option<(LogFormat, Option<String>)>,
-) -> Result<(FileReport, Vec<Raw>)> {
+) -> Result<(FileReport, Vec<Raw>, Vec<events::EventRaw>)> {
     let name = table.name;
     let forced_generic = table
         .headers
@@ -197,13 +198,16 @@ fn read_table(
             and(rest)
         ));
     }
+    if let Some(ev) = events::read(&mut ctx, format, topic.as_deref())? {
+        return Ok((ctx.report, Vec::new(), ev));
+    }
     let raws = match (format, topic) {
         (LogFormat::MavlinkCsv, _) => mavlink::read(&mut ctx)?,
         (LogFormat::ArduPilotCsv, Some(t)) => ardupilot::read(&mut ctx, &t)?,
         (LogFormat::Px4Csv, Some(t)) => px4::read(&mut ctx, &t)?,
         _ => generic::read(&mut ctx)?,
     };
-    Ok((ctx.report, raws))
+    Ok((ctx.report, raws, Vec::new()))
 }
 
 /// Reads a set of log files (one flight) and combines them on one clock.
@@ -348,6 +352,7 @@ fn read_logs_impl<'a>(
     let mut all_names: Vec<String> = Vec::with_capacity(names.len());
     let mut reports = Vec::with_capacity(names.len());
     let mut raws: Vec<(usize, Raw)> = Vec::new();
+    let mut event_raws: Vec<(usize, events::EventRaw)> = Vec::new();
     let mut errors: Vec<Error> = Vec::new();
     let mut extra = Extracted::default();
     for (i, name) in names.iter().enumerate() {
@@ -382,6 +387,7 @@ fn read_logs_impl<'a>(
                     &mut all_names,
                     &mut reports,
                     &mut raws,
+                    &mut event_raws,
                     &mut extra,
                     only,
                 ),
@@ -414,11 +420,12 @@ fn read_logs_impl<'a>(
         };
         let fi = all_names.len() - 1;
         match read_file(name, body, map, &|f| progress(i as f64 + f)) {
-            Ok((mut report, file_raws)) => {
-                if file_raws.is_empty() && report.notes.is_empty() {
+            Ok((mut report, file_raws, file_events)) => {
+                if file_raws.is_empty() && file_events.is_empty() && report.notes.is_empty() {
                     report.notes.push("no usable columns".into());
                 }
                 raws.extend(file_raws.into_iter().map(|r| (fi, r)));
+                event_raws.extend(file_events.into_iter().map(|r| (fi, r)));
                 reports.push(report);
             }
             Err(e) => {
@@ -465,10 +472,12 @@ fn read_logs_impl<'a>(
     let mut notes = Vec::new();
     let offsets: Vec<bool> = reports.iter().map(|r| r.rows_are_offsets).collect();
     let clock = choose_clock(&raws, &names, &offsets, &mut notes, &mut warnings);
+    let clock_offsets = events::clock_offsets(&raws, &clock);
     let mut log = combine(&names, raws, clock, reports, warnings, notes)?;
     log.parameters = extra.parameters;
     log.firmware = extra.firmware;
     log.vehicle = extra.vehicle;
+    events::place(event_raws, &names, &clock_offsets, &mut log);
     Ok(log)
 }
 
@@ -491,6 +500,7 @@ fn read_binary(
     all_names: &mut Vec<String>,
     reports: &mut Vec<FileReport>,
     raws: &mut Vec<(usize, Raw)>,
+    event_raws: &mut Vec<(usize, events::EventRaw)>,
     extra: &mut Extracted,
     only: Option<&[&str]>,
 ) {
@@ -522,13 +532,15 @@ fn read_binary(
             ty,
             headers,
             values,
+            text,
             lines,
+            ..
         } = t;
         let topic = ty.rsplit_once('_').map_or(ty.as_str(), |(t, _)| t);
         if only.is_some_and(|o| !o.iter().any(|w| *w == ty || *w == topic)) {
             continue;
         }
-        let table = Table::memory(&tname, headers, values, lines);
+        let table = Table::memory(&tname, headers, values, text, lines);
         let given = match kind {
             BinaryKind::ULog => px4::recognise(&table).map(|t| (LogFormat::Px4Csv, Some(t))),
             BinaryKind::DataFlash => {
@@ -543,9 +555,10 @@ fn read_binary(
         let fi = all_names.len();
         all_names.push(tname.clone());
         match read_table(&table, map, Some(given)) {
-            Ok((mut report, file_raws)) => {
+            Ok((mut report, file_raws, file_events)) => {
                 report.rows_are_offsets = true;
                 raws.extend(file_raws.into_iter().map(|r| (fi, r)));
+                event_raws.extend(file_events.into_iter().map(|r| (fi, r)));
                 reports.push(report);
             }
             Err(e) => {

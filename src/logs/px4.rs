@@ -38,7 +38,10 @@ const USED: [&str; 9] = [
 ];
 
 /// Topics recognised as PX4 but without anything used here.
-const UNUSED: [&str; 20] = [
+const UNUSED: [&str; 22] = [
+    // read by `logs::events` (`logged_messages` is a binary ULog's logged strings)
+    "camera_capture",
+    "logged_messages",
     "airspeed",
     "airspeed_validated",
     "vehicle_land_detected",

@@ -41,6 +41,29 @@ pub(crate) enum CellKind {
     /// A number if it is one, else NaN counted as non-finite: never an error. Used only to see
     /// whether a column the reader does not use holds anything.
     Lenient,
+    /// Text, kept as it is (trimmed, control characters dropped, at most [`MAX_TEXT`]
+    /// characters) in [`Columns::text`]; its number is NaN. For logged messages and names.
+    Text,
+}
+
+/// The longest text cell kept (characters); a longer one is cut and ends with `…`.
+pub(crate) const MAX_TEXT: usize = 200;
+
+/// A text cell as it is kept: trimmed, control characters dropped, at most [`MAX_TEXT`]
+/// characters.
+pub(crate) fn clean_text(cell: &[u8]) -> String {
+    let text = String::from_utf8_lossy(cell);
+    let mut out: String = text
+        .trim()
+        .trim_end_matches('\0')
+        .chars()
+        .filter(|c| !c.is_control())
+        .take(MAX_TEXT + 1)
+        .collect();
+    if out.chars().count() > MAX_TEXT {
+        out = out.chars().take(MAX_TEXT).collect::<String>() + "…";
+    }
+    out
 }
 
 /// A CSV file whose header has been read.
@@ -79,6 +102,8 @@ enum Rows<'a> {
     Csv(csv::Reader<Window<'a>>),
     Memory {
         values: Vec<Vec<f64>>,
+        /// The text of the text columns (empty for a numeric one), per header.
+        text: Vec<Vec<String>>,
         lines: Vec<u64>,
     },
 }
@@ -108,6 +133,9 @@ pub(crate) struct Columns {
     /// One vector per requested column, one value per data row; NaN where the cell was empty,
     /// missing or non-finite.
     pub values: Vec<Vec<f64>>,
+    /// One vector per requested column of [`CellKind::Text`], one cell per row (empty for
+    /// the other kinds).
+    pub text: Vec<Vec<String>>,
     /// The 1-based line number of each data row.
     pub lines: Vec<u64>,
     /// Empty or missing cells, per requested column.
@@ -404,11 +432,16 @@ impl<'a> Table<'a> {
         name: &'a str,
         headers: Vec<String>,
         values: Vec<Vec<f64>>,
+        text: Vec<Vec<String>>,
         lines: Vec<u64>,
     ) -> Table<'a> {
         Table {
             name,
-            rows: RefCell::new(Some(Rows::Memory { values, lines })),
+            rows: RefCell::new(Some(Rows::Memory {
+                values,
+                text,
+                lines,
+            })),
             body_len: 0,
             headers,
             duplicates: Vec::new(),
@@ -437,6 +470,7 @@ impl<'a> Table<'a> {
     pub fn read(&self, specs: &[(usize, CellKind)]) -> Result<Columns> {
         let mut out = Columns {
             values: vec![Vec::new(); specs.len()],
+            text: vec![Vec::new(); specs.len()],
             empty: vec![0; specs.len()],
             non_finite: vec![0; specs.len()],
             ..Columns::default()
@@ -451,10 +485,19 @@ impl<'a> Table<'a> {
         })?;
         let mut rdr = match rows {
             Rows::Csv(rdr) => rdr,
-            Rows::Memory { mut values, lines } => {
+            Rows::Memory {
+                mut values,
+                mut text,
+                lines,
+            } => {
                 let n = lines.len();
                 out.lines = lines;
-                for (k, &(idx, _)) in specs.iter().enumerate() {
+                for (k, &(idx, kind)) in specs.iter().enumerate() {
+                    if kind == CellKind::Text {
+                        let mut t = text.get_mut(idx).map(std::mem::take).unwrap_or_default();
+                        t.resize(n, String::new());
+                        out.text[k] = t;
+                    }
                     let earlier = specs[..k].iter().position(|&(i, _)| i == idx);
                     let mut v = match earlier {
                         Some(e) => out.values[e].clone(),
@@ -515,6 +558,11 @@ impl<'a> Table<'a> {
             }
             out.lines.push(line);
             for (k, &(idx, kind)) in specs.iter().enumerate() {
+                if kind == CellKind::Text {
+                    out.text[k].push(rec.get(idx).map(clean_text).unwrap_or_default());
+                    out.values[k].push(f64::NAN);
+                    continue;
+                }
                 let value = match rec.get(idx) {
                     None => None,
                     Some([]) => None,
@@ -574,6 +622,7 @@ impl<'a> Table<'a> {
             CellKind::ClockTime => parse_clock_time(cell),
             CellKind::Date => parse_date(cell),
             CellKind::Lenient => Some(parse_number(cell).unwrap_or(f64::NAN)),
+            CellKind::Text => Some(f64::NAN),
         };
         parsed.ok_or_else(|| {
             let mut text = String::from_utf8_lossy(cell).into_owned();
@@ -586,7 +635,9 @@ impl<'a> Table<'a> {
                 }
                 CellKind::Number => "not a number",
                 CellKind::ClockTime => "not a clock time H:MM:SS",
-                CellKind::Date | CellKind::Lenient => "not a date M/D/YYYY or YYYY-MM-DD",
+                CellKind::Date | CellKind::Lenient | CellKind::Text => {
+                    "not a date M/D/YYYY or YYYY-MM-DD"
+                }
             };
             Error::input(
                 self.name,

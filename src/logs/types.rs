@@ -250,6 +250,137 @@ pub struct ReferenceSample {
     pub alt: f64,
 }
 
+/// One camera trigger (a photo), with what the autopilot logged beside it: ArduPilot `CAM`
+/// (the camera's feedback) and `TRIG` (the trigger command), PX4 `camera_capture`, MAVLink
+/// `CAMERA_FEEDBACK`. Values are as logged (converted to SI), `None` where the message has no
+/// such field or its value is not plausible.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhotoSample {
+    /// Time (s) from [`FlightLog::time_origin`].
+    pub t: f64,
+    /// The image index the log gives (ArduPilot `Img`, PX4 `seq`, MAVLink `img_idx`); `None`
+    /// where it logs none (ArduPilot 3.6 `CAM`): number the photos in time order then.
+    pub image: Option<u32>,
+    /// Latitude (degrees, WGS84).
+    pub lat: Option<f64>,
+    /// Longitude (degrees, WGS84).
+    pub lon: Option<f64>,
+    /// The autopilot's altitude (m MSL): ArduPilot `Alt`, PX4 `alt`, MAVLink `alt_msl`.
+    pub alt_msl: Option<f64>,
+    /// The autopilot's height above home (m): ArduPilot `RelAlt`, MAVLink `alt_rel`.
+    pub rel_alt: Option<f64>,
+    /// The GPS altitude (m MSL) ArduPilot logs beside it (`GPSAlt`).
+    pub gps_alt: Option<f64>,
+    /// The height above ground PX4 logs with it (`ground_distance`, m).
+    pub agl: Option<f64>,
+}
+
+/// The `orientation` of a rangefinder that looks down (MAV_SENSOR_ROTATION_PITCH_270, as
+/// ArduPilot `RNGFND1_ORIENT` = 25 and PX4 `ROTATION_DOWNWARD_FACING` = 25 name it).
+pub const ORIENTATION_DOWN: u8 = 25;
+
+/// One rangefinder sample: ArduPilot `RFND`, PX4 `distance_sensor`, MAVLink `DISTANCE_SENSOR`
+/// and `RANGEFINDER`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RangeSample {
+    /// Time (s) from [`FlightLog::time_origin`].
+    pub t: f64,
+    /// The measured distance (m) along the sensor's axis.
+    pub distance: f64,
+    /// The sensor's shortest valid distance (m), when logged.
+    pub min: Option<f64>,
+    /// The sensor's longest valid distance (m), when logged.
+    pub max: Option<f64>,
+    /// Signal quality in percent (0 = no signal, 100 = best), `None` when unknown (PX4 −1,
+    /// MAVLink 0) or not logged.
+    pub quality: Option<f64>,
+    /// The sensor's orientation (MAV_SENSOR_ORIENTATION; [`ORIENTATION_DOWN`] is down), when
+    /// logged.
+    pub orientation: Option<u8>,
+    /// ArduPilot's `RFND.Stat` (0 not connected, 1 no data, 2 too close, 3 too far, 4 good),
+    /// when logged.
+    pub status: Option<u8>,
+}
+
+impl RangeSample {
+    /// Whether the sensor looks down: orientation [`ORIENTATION_DOWN`], or not logged (then
+    /// the autopilots' default, down, is assumed).
+    pub fn downward(&self) -> bool {
+        self.orientation.is_none_or(|o| o == ORIENTATION_DOWN)
+    }
+}
+
+/// A flight mode the vehicle entered: ArduPilot `MODE`, PX4 `vehicle_status.nav_state`,
+/// MAVLink `HEARTBEAT.custom_mode` of the autopilot. Only changes are kept: each entry holds
+/// until the next one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModeChange {
+    /// Time (s) from [`FlightLog::time_origin`].
+    pub t: f64,
+    /// The mode's number as logged (ArduPilot's mode number, PX4's `nav_state`, MAVLink's
+    /// `custom_mode`).
+    pub number: u32,
+    /// Its name (`LOITER`, `AUTO_MISSION`), or `mode 12` where the vehicle type (which names
+    /// ArduPilot's numbers) is not known.
+    pub name: String,
+}
+
+/// The severity of a logged message, as MAVLink (`MAV_SEVERITY`) and PX4 number them.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Severity {
+    /// 0–3: emergency, alert, critical, error.
+    Error,
+    /// 4: warning.
+    Warning,
+    /// 5–6: notice, info; and a message logged without a severity (ArduPilot `MSG`).
+    Info,
+    /// 7: debug.
+    Debug,
+}
+
+impl Severity {
+    /// From `MAV_SEVERITY` (0 emergency … 7 debug); `None` (not logged) is info.
+    pub fn from_mav(level: Option<u8>) -> Severity {
+        match level {
+            Some(0..=3) => Severity::Error,
+            Some(4) => Severity::Warning,
+            Some(7..) => Severity::Debug,
+            _ => Severity::Info,
+        }
+    }
+}
+
+impl fmt::Display for Severity {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+            Severity::Info => "info",
+            Severity::Debug => "debug",
+        })
+    }
+}
+
+/// One text message the autopilot logged: ArduPilot `MSG`, ULog logged strings (`L`/`C`
+/// records), MAVLink `STATUSTEXT`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LogMessage {
+    /// Time (s) from [`FlightLog::time_origin`].
+    pub t: f64,
+    /// `MAV_SEVERITY` as logged (0 emergency … 7 debug); `None` for ArduPilot `MSG`.
+    pub level: Option<u8>,
+    /// The text (trimmed, at most 200 characters).
+    pub text: String,
+}
+
+impl LogMessage {
+    /// The severity class of [`LogMessage::level`].
+    pub fn severity(&self) -> Severity {
+        Severity::from_mav(self.level)
+    }
+}
+
 /// A kind of sample of a [`Stream`]: it has a time, and the stream says one thing about all of
 /// its samples ([`Sample::Meta`]).
 pub trait Sample: Copy {
@@ -307,6 +438,8 @@ sample! {
     AccelSample => AccelAxes, AccelStream, "One accelerometer (IMU); `meta` says which axes are real.";
     AttitudeSample => (), AttitudeStream, "The vehicle's attitude, from the best source in the set.";
     ReferenceSample => Datum, ReferenceStream, "The autopilot's own altitude estimate, to compare the fusion with; `meta` is its zero.";
+    PhotoSample => (), PhotoStream, "The camera triggers of one message type (`CAM`, `TRIG`, `camera_capture_0`, `CAMERA_FEEDBACK`).";
+    RangeSample => (), RangeStream, "One rangefinder (`RFND[0]`, `distance_sensor_0`, `DISTANCE_SENSOR`, `RANGEFINDER`).";
 }
 
 /// Sample count, span and rate of one stream.
@@ -361,6 +494,14 @@ pub struct FlightLog {
     pub attitude: Option<AttitudeStream>,
     /// The autopilot's own altitude estimates.
     pub reference: Vec<ReferenceStream>,
+    /// The flight modes, in time order: each holds until the next (see [`ModeChange`]).
+    pub modes: Vec<ModeChange>,
+    /// The text messages the autopilot logged, in time order.
+    pub messages: Vec<LogMessage>,
+    /// Camera triggers, one stream per message type.
+    pub photos: Vec<PhotoStream>,
+    /// Rangefinders, one stream per sensor.
+    pub ranges: Vec<RangeStream>,
     /// Human-readable warnings: rows dropped (how many, where, why), files left out.
     pub warnings: Vec<String>,
     /// Informational lines: clock chosen, units detected, sources preferred.
@@ -424,6 +565,10 @@ impl FlightLog {
             accel: Vec::new(),
             attitude: None,
             reference: Vec::new(),
+            modes: Vec::new(),
+            messages: Vec::new(),
+            photos: Vec::new(),
+            ranges: Vec::new(),
             warnings: Vec::new(),
             notes: Vec::new(),
             clock,
@@ -468,6 +613,13 @@ impl FlightLog {
         for r in &self.reference {
             line("reference", &r.name, r.stats());
         }
+        for r in &self.ranges {
+            line("range", &r.name, r.stats());
+        }
+        for p in &self.photos {
+            line("photos", &p.name, p.stats());
+        }
+        s.push_str(&self.events_report());
         for f in &self.files {
             let _ = writeln!(
                 s,

@@ -19,9 +19,10 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 /// The message types the ArduPilot reader makes streams of, kept as tables.
-const TABLES: [&str; 16] = [
+const TABLES: [&str; 21] = [
     "BARO", "BAR2", "BAR3", "GPS", "GPS2", "GPA", "GPA2", "IMU", "IMU2", "IMU3", "ATT", "NKF1",
-    "XKF1", "AHR2", "POS", "CTUN",
+    "XKF1", "AHR2", "POS", "CTUN", // the sensor streams
+    "MODE", "MSG", "CAM", "TRIG", "RFND", // the events (`logs::events`)
 ];
 
 const FMT_TYPE: u8 = 0x80;
@@ -223,6 +224,9 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
                 if let Some(x) = number(c, v) {
                     let col = t.column(label);
                     t.set(col, x);
+                } else if let FieldValue::String(text) = v {
+                    let col = t.text_column(label);
+                    t.set_text(col, text);
                 }
             }
         }

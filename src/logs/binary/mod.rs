@@ -42,8 +42,12 @@ pub(crate) struct MemTable {
     pub ty: String,
     /// The export's column names, in its order.
     pub headers: Vec<String>,
-    /// One column per header, NaN where a row has no value.
+    /// One column per header, NaN where a row has no value (and for a text column).
     pub values: Vec<Vec<f64>>,
+    /// The cells of each text column (a logged message), one per row; empty for a numeric one.
+    pub text: Vec<Vec<String>>,
+    /// Which columns are text.
+    is_text: Vec<bool>,
     /// The byte offset of each row's record in the file.
     pub lines: Vec<u64>,
 }
@@ -64,7 +68,26 @@ impl MemTable {
         }
         self.headers.push(header.to_owned());
         self.values.push(vec![f64::NAN; self.lines.len()]);
+        self.text.push(Vec::new());
+        self.is_text.push(false);
         self.headers.len() - 1
+    }
+
+    /// The index of a text column, added (empty text for the rows so far) when it is new.
+    fn text_column(&mut self, header: &str) -> usize {
+        let i = self.column(header);
+        if !self.is_text[i] {
+            self.is_text[i] = true;
+            self.text[i] = vec![String::new(); self.lines.len()];
+        }
+        i
+    }
+
+    /// Sets text column `col` of the last row (cleaned as a CSV text cell is).
+    fn set_text(&mut self, col: usize, value: &str) {
+        if let Some(v) = self.text.get_mut(col).and_then(|c| c.last_mut()) {
+            *v = super::table::clean_text(value.as_bytes());
+        }
     }
 
     /// Starts a row at byte offset `at` (every column NaN until set).
@@ -72,6 +95,9 @@ impl MemTable {
         self.lines.push(at);
         for v in &mut self.values {
             v.push(f64::NAN);
+        }
+        for (t, _) in self.text.iter_mut().zip(&self.is_text).filter(|(_, &is)| is) {
+            t.push(String::new());
         }
     }
 

@@ -126,6 +126,11 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
         stamp.copy_from_slice(&b[..8]);
         let stamp = u64::from_be_bytes(stamp);
         let body = &b[8 + payload.start..8 + payload.end];
+        // The sender: system and component id, after the length, (flags,) and sequence.
+        let (src_system, src_component) = match version {
+            MavlinkVersion::V1 => (b[8 + 3], b[8 + 4]),
+            MavlinkVersion::V2 => (b[8 + 5], b[8 + 6]),
+        };
         let parsed = MavMessage::parse(version, id, body);
         let total = 8 + len;
         let Ok(msg) = parsed else {
@@ -208,16 +213,52 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
                     .trim_end_matches('\0')
                     .to_owned();
                 super::firmware_from_text(&mut log, &text);
+                let t = row(&mut tables, &file, at, stamp, "STATUSTEXT");
+                columns!(t, "STATUSTEXT", d; nums: id, chunk_seq; codes: severity);
+                let c = t.text_column("STATUSTEXT.text");
+                t.set_text(c, &text);
             }
-            // Autopilot 8 = MAV_AUTOPILOT_INVALID: a ground station or a peripheral.
-            MavMessage::HEARTBEAT(d)
-                if log.vehicle.is_none() && log.firmware.is_none() && d.autopilot as u32 != 8 =>
-            {
-                log.vehicle = Some(
-                    format!("{:?}", d.mavtype)
-                        .trim_start_matches("MAV_TYPE_")
-                        .to_ascii_lowercase(),
-                );
+            MavMessage::CAMERA_FEEDBACK(d) => {
+                let t = row(&mut tables, &file, at, stamp, "CAMERA_FEEDBACK");
+                columns!(t, "CAMERA_FEEDBACK", d;
+                    nums: time_usec, lat, lng, alt_msl, alt_rel, roll, pitch, yaw, foc_len, img_idx, target_system, cam_idx, completed_captures;
+                    codes: );
+                let c = t.column("CAMERA_FEEDBACK.flags");
+                t.set(c, f64::from(d.flags as u8));
+            }
+            MavMessage::DISTANCE_SENSOR(d) => {
+                let t = row(&mut tables, &file, at, stamp, "DISTANCE_SENSOR");
+                columns!(t, "DISTANCE_SENSOR", d;
+                    nums: time_boot_ms, min_distance, max_distance, current_distance, id, covariance, signal_quality;
+                    codes: orientation);
+                let c = t.column("DISTANCE_SENSOR.type");
+                t.set(c, f64::from(d.mavtype as u32));
+            }
+            MavMessage::RANGEFINDER(d) => {
+                columns!(row(&mut tables, &file, at, stamp, "RANGEFINDER"), "RANGEFINDER", d;
+                nums: distance, voltage; codes: )
+            }
+            MavMessage::HEARTBEAT(d) => {
+                // Autopilot 8 = MAV_AUTOPILOT_INVALID: a ground station or a peripheral.
+                if log.vehicle.is_none() && log.firmware.is_none() && d.autopilot as u32 != 8 {
+                    log.vehicle = Some(
+                        format!("{:?}", d.mavtype)
+                            .trim_start_matches("MAV_TYPE_")
+                            .to_ascii_lowercase(),
+                    );
+                }
+                let t = row(&mut tables, &file, at, stamp, "HEARTBEAT");
+                columns!(t, "HEARTBEAT", d; nums: custom_mode, mavlink_version; codes: autopilot, system_status);
+                for (name, v) in [
+                    ("HEARTBEAT.type", d.mavtype as u32),
+                    ("HEARTBEAT.base_mode", u32::from(d.base_mode.bits())),
+                    // Not in a mavlogdump export: who sent it (the autopilot is component 1).
+                    ("HEARTBEAT.srcSystem", u32::from(src_system)),
+                    ("HEARTBEAT.srcComponent", u32::from(src_component)),
+                ] {
+                    let c = t.column(name);
+                    t.set(c, f64::from(v));
+                }
             }
             _ => {}
         }

@@ -22,6 +22,7 @@ use super::{f32_as_written, BinLog, MemTable, Skips, Source};
 use crate::error::{Error, Result};
 use px4_ulog::stream_parser::model::{
     DataMessage, FlattenedFieldType, InfoMessage, LoggedStringMessage, ParameterMessage,
+    TaggedLoggedStringMessage,
 };
 use px4_ulog::stream_parser::LogParser;
 use std::cell::RefCell;
@@ -32,7 +33,12 @@ use std::collections::HashMap;
 pub(super) const MAGIC: &[u8] = b"ULog\x01\x12\x35";
 
 /// The topics the PX4 reader makes streams of, kept as tables.
-const TABLES: [&str; 9] = [
+const TABLES: [&str; 12] = [
+    // the events (`logs::events`)
+    "vehicle_status",
+    "distance_sensor",
+    "camera_capture",
+    // the sensor streams
     "vehicle_air_data",
     "sensor_baro",
     "vehicle_gps_position",
@@ -69,7 +75,9 @@ struct State {
     counts: BTreeMap<String, usize>,
     parameters: BTreeMap<String, f64>,
     info: BTreeMap<String, String>,
-    messages: usize,
+    /// The logged strings (`L` records) as a table `logged_messages_0`: `timestamp`,
+    /// `log_level` (MAV_SEVERITY, from the ASCII digit), `message`.
+    messages: Option<MemTable>,
 }
 
 fn value(ty: &FlattenedFieldType, b: &[u8]) -> Option<f64> {
@@ -197,7 +205,29 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
             state.borrow_mut().info.insert(i.key.to_owned(), text);
         }
     };
-    let mut on_text = |_: &LoggedStringMessage| state.borrow_mut().messages += 1;
+    let on_string = |level: u8, timestamp: u64, text: &str| {
+        let mut st = state.borrow_mut();
+        let at = st.at;
+        let t = st.messages.get_or_insert_with(|| {
+            MemTable::new(
+                format!("{file}_logged_messages_0"),
+                "logged_messages_0".into(),
+            )
+        });
+        t.push_row(at);
+        let c = t.column("timestamp");
+        t.set(c, timestamp as f64);
+        // The level is an ASCII digit, '0' (emergency) … '7' (debug).
+        let c = t.column("log_level");
+        t.set(c, f64::from(level.wrapping_sub(b'0')));
+        let c = t.text_column("message");
+        t.set_text(c, text);
+    };
+    let mut on_text =
+        |m: &LoggedStringMessage| on_string(m.log_level, m.timestamp, m.logged_message);
+    let mut on_tagged = |m: &TaggedLoggedStringMessage| {
+        on_string(m.log_level, m.timestamp, m.logged_message)
+    };
     let mut warnings = Vec::new();
     let mut skips = Skips::default();
     let mut cut = None;
@@ -207,6 +237,7 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
         parser.set_parameter_message_callback(&mut on_param);
         parser.set_info_message_callback(&mut on_info);
         parser.set_logged_string_message_callback(&mut on_text);
+        parser.set_tagged_logged_string_message_callback(&mut on_tagged);
         if let Err(e) = parser.consume_bytes(&src.peek()[..16]) {
             return Err(Error::input(
                 &file,
@@ -305,15 +336,19 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
     log.counts = st.counts;
     log.parameters = st.parameters;
     log.tables = st.tables.into_values().collect();
+    let messages = st.messages.map_or(0, |t| {
+        let n = t.lines.len();
+        log.tables.push(t);
+        n
+    });
     let info = |k: &str| st.info.get(k).filter(|v| !v.is_empty()).cloned();
     log.firmware = match (info("sys_name"), info("ver_sw_release").or(info("ver_sw"))) {
         (Some(n), Some(v)) => Some(format!("{n} {v}")),
         (n, v) => n.or(v),
     };
     log.vehicle = info("ver_hw");
-    if st.messages > 0 {
-        log.notes
-            .push(format!("ULog: {} logged messages", st.messages));
+    if messages > 0 {
+        log.notes.push(format!("ULog: {messages} logged messages"));
     }
     Ok(log)
 }

@@ -1,0 +1,144 @@
+//! PX4 `vehicle_status`, `distance_sensor`, `camera_capture` and the logged strings of a ULog
+//! (the table `logged_messages_0`: `timestamp`, `log_level`, `message`), `timestamp` in µs since
+//! boot.
+
+use super::ardupilot::{photo, range_checks};
+use super::*;
+
+/// The topics read here.
+pub(crate) const TOPICS: [&str; 4] = [
+    "vehicle_status",
+    "distance_sensor",
+    "camera_capture",
+    "logged_messages",
+];
+
+/// The instance of a `<log>_<topic>_<n>` table (0 without one).
+fn instance(name: &str) -> u32 {
+    let stem = name.strip_suffix(".csv").unwrap_or(name);
+    stem.rsplit_once('_')
+        .and_then(|(_, n)| n.parse().ok())
+        .unwrap_or(0)
+}
+
+pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<EventRaw>> {
+    let name = format!("{topic}_{}", instance(ctx.table.name));
+    let (fields, text): (&[&str], _) = match topic {
+        "vehicle_status" => (&["timestamp", "nav_state"], None),
+        "distance_sensor" => (
+            &[
+                "timestamp",
+                "current_distance",
+                "min_distance",
+                "max_distance",
+                "signal_quality",
+                "orientation",
+            ],
+            None,
+        ),
+        "camera_capture" => (
+            &["timestamp", "seq", "lat", "lon", "alt", "ground_distance"],
+            None,
+        ),
+        _ => (&["timestamp", "log_level"], Some("message")),
+    };
+    let c = Cols::read(ctx, fields, text, topic)?;
+    if !c.has("timestamp") || (text.is_none() && !c.has(fields[1])) {
+        let missing = if c.has("timestamp") {
+            fields[1]
+        } else {
+            "timestamp"
+        };
+        return Err(Error::input(
+            ctx.table.name,
+            Some(1),
+            Some(missing),
+            format!("PX4 topic `{topic}` needs this column, which the header does not have"),
+        ));
+    }
+    let times: Vec<TimeAxis> = boot_axis(ctx, &c, "timestamp", Unit::Us)
+        .into_iter()
+        .collect();
+    let lines = c.lines.clone();
+    let n = c.rows();
+    let raw = |items| EventRaw {
+        name: name.clone(),
+        times: times.clone(),
+        lines: lines.clone(),
+        items,
+    };
+    Ok(vec![match topic {
+        "vehicle_status" => {
+            let nav: Vec<Option<u32>> = c.get("nav_state").iter().map(|&v| code(v, 255)).collect();
+            let bad: Vec<Option<&'static str>> = nav
+                .iter()
+                .map(|v| v.is_none().then_some("no nav_state in 0–255"))
+                .collect();
+            let numbers: Vec<u32> = nav.iter().map(|v| v.unwrap_or(0)).collect();
+            let names = numbers
+                .iter()
+                .map(|&k| {
+                    Some(
+                        modes::px4_nav_state(k)
+                            .map_or_else(|| modes::unnamed(k), str::to_owned),
+                    )
+                })
+                .collect();
+            let mut r = raw(Items::Modes { numbers, names });
+            r.name = "vehicle_status".into();
+            drop_rows(ctx, r, &bad)
+        }
+        "distance_sensor" => {
+            let (d, lo, hi, q, o) = (
+                c.get("current_distance"),
+                c.get("min_distance"),
+                c.get("max_distance"),
+                c.get("signal_quality"),
+                c.get("orientation"),
+            );
+            let r = raw(Items::Ranges(
+                (0..n)
+                    .map(|i| RangeSample {
+                        t: f64::NAN,
+                        distance: d[i],
+                        min: within(lo[i], RANGE_M),
+                        max: within(hi[i], RANGE_M),
+                        // −1: unknown.
+                        quality: within(q[i], (0.0, 100.0)),
+                        orientation: code(o[i], 255).map(|o| o as u8),
+                        status: None,
+                    })
+                    .collect(),
+            ));
+            let bad = range_checks(&r);
+            drop_rows(ctx, r, &bad)
+        }
+        "camera_capture" => {
+            let (seq, lat, lon, alt, agl) = (
+                c.get("seq"),
+                c.get("lat"),
+                c.get("lon"),
+                c.get("alt"),
+                c.get("ground_distance"),
+            );
+            raw(Items::Photos(
+                (0..n)
+                    .map(|i| photo(seq[i], lat[i], lon[i], alt[i], f64::NAN, f64::NAN, agl[i]))
+                    .collect(),
+            ))
+        }
+        _ => {
+            let levels = c
+                .get("log_level")
+                .iter()
+                .map(|&l| code(l, 7).map(|l| l as u8))
+                .collect();
+            let mut r = raw(Items::Messages {
+                levels,
+                text: c.text.clone(),
+            });
+            r.name = "logged_messages".into();
+            r
+        }
+    }])
+}
