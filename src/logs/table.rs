@@ -557,12 +557,29 @@ impl<'a> Table<'a> {
                 }
             }
             out.lines.push(line);
+            // mavlogdump does not quote a text with commas (`MSG.Message`, `STATUSTEXT.text`):
+            // the cells a row has beyond the header are the text's, and the columns after it
+            // are that many cells further on. The cells are trimmed, so the text is joined
+            // back with `, ` (as autopilot messages write a comma): a comma logged without the
+            // space after it reads with one.
+            let extra = rec.len().saturating_sub(self.headers.len());
+            let text_at = specs
+                .iter()
+                .find(|s| s.1 == CellKind::Text)
+                .map(|s| s.0)
+                .filter(|_| extra > 0);
             for (k, &(idx, kind)) in specs.iter().enumerate() {
                 if kind == CellKind::Text {
-                    out.text[k].push(rec.get(idx).map(clean_text).unwrap_or_default());
+                    let cells: Vec<&[u8]> =
+                        (idx..=idx + extra).filter_map(|i| rec.get(i)).collect();
+                    out.text[k].push(clean_text(&cells.join(&b", "[..])));
                     out.values[k].push(f64::NAN);
                     continue;
                 }
+                let idx = match text_at {
+                    Some(t) if idx > t => idx + extra,
+                    _ => idx,
+                };
                 let value = match rec.get(idx) {
                     None => None,
                     Some([]) => None,
