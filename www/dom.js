@@ -69,7 +69,7 @@ export function clearGlobalError() {
 // ---- one figure ----------------------------------------------------------------------------------
 // Appends a figure for `spec` ({canvas, name, title} from pageSpec) to `container` and returns its
 // canvas. `hover(px)`, when given, returns the values under canvas pixel column `px`
-// ({t, rows: [[label, value, unit]]} or null), or a promise of them (undefined: no answer, keep
+// ({t, rows: [[label, value, unit]], notes?: [text]} or null), or a promise of them (undefined: no answer, keep
 // what shows); the tooltip shows them.
 export function buildFigure(container, spec, hover = null) {
   const canvas = el('canvas', { id: spec.canvas, role: 'img', 'aria-label': spec.title });
@@ -83,7 +83,8 @@ export function buildFigure(container, spec, hover = null) {
   if (!hover) return canvas;
   const show = (h, e) => {
     if (!h) { tip.style.display = 'none'; guide.style.display = 'none'; return; }
-    tip.replaceChildren(el('div', { text: `t = ${fmt(h.t)} s` }), ...h.rows.map(([l, v, u]) => el('div', { text: `${l}: ${fmt(v)} ${v === null ? '' : u}` })));
+    tip.replaceChildren(el('div', { text: `t = ${fmt(h.t)} s` }), ...h.rows.map(([l, v, u]) => el('div', { text: `${l}: ${fmt(v)} ${v === null ? '' : u}` })),
+      ...(h.notes || []).map((n) => el('div', { class: 'tip-note', text: n })));
     tip.style.display = 'block';
     const x = canvas.offsetLeft + e.offsetX;
     tip.style.left = `${Math.min(x + 12, fig.clientWidth - tip.offsetWidth - 4)}px`;

@@ -24,6 +24,10 @@
 //! Documentation (`.md`) and other binary data given alongside are skipped with a line in the
 //! report.
 //!
+//! Beside the sensors, every format's flight modes, logged messages, camera triggers and
+//! rangefinders are read (`events`: [`FlightLog::modes`], [`FlightLog::messages`],
+//! [`FlightLog::photos`], [`FlightLog::ranges`]), on the same clock.
+//!
 //! ## Conventions of the output
 //!
 //! * Time `t` in seconds from [`FlightLog::time_origin`], on the one [`Clock`] shared by every file

@@ -16,8 +16,9 @@
 //! | `vehicle_local_position` | reference | `−z + ref_alt` m MSL when the origin is global (`z_global`, or `ref_alt` ≠ 0), else `−z` m above the EKF origin; rows with `z_valid = 0` dropped |
 //! | `vehicle_global_position` | reference | `alt` m MSL |
 //!
-//! Other topics (`airspeed`, `vehicle_land_detected`, `vehicle_status`, `vehicle_imu`, …) are
-//! recognised and reported as not used.
+//! Other topics (`airspeed`, `vehicle_land_detected`, `vehicle_imu`, …) are recognised and
+//! reported as not used; `vehicle_status`, `distance_sensor` and `camera_capture` are read by
+//! `logs::events`.
 
 use super::table::Table;
 use super::units::{guess_pressure_unit, median};

@@ -283,6 +283,9 @@ pub fn monte_carlo_error(mc: &MonteCarlo, columns: usize) -> Figure {
             ),
         ],
         rules: vec![],
+        spans: vec![],
+        marks: vec![],
+        mark_legend: vec![],
     };
     let settle = mc.params().scenario.settle.min(x_range.1 * 0.5);
     fig.y_range = auto_range(&fig, settle);
@@ -331,6 +334,9 @@ pub fn monte_carlo_nees(mc: &MonteCarlo, columns: usize) -> Figure {
             (4f64.log10(), palette::BOUND, "expected 4".into()),
             (lo.log10(), palette::BARO, format!("lower {lo:.2}")),
         ],
+        spans: vec![],
+        marks: vec![],
+        mark_legend: vec![],
     };
     fig.y_range = auto_range(&fig, f64::NEG_INFINITY);
     fig

@@ -187,6 +187,9 @@ pub fn build(
             }
         }
     }
+    if kind != LogFigure::Innovations {
+        super::log_events::add_events(&mut fig, log, columns);
+    }
     fig.y_range = auto_range(&fig, f64::NEG_INFINITY);
     if kind == LogFigure::Innovations {
         // Keep the gate in view but do not let one huge outlier flatten everything else.

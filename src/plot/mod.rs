@@ -14,6 +14,7 @@
 pub mod clip;
 pub mod decimate;
 pub mod figures;
+pub mod log_events;
 pub mod log_figures;
 pub mod packed;
 pub mod ticks;
@@ -58,6 +59,34 @@ pub struct Band {
     pub points: Vec<(f64, f64, f64)>,
 }
 
+/// A stretch of x shaded over the whole height of the plot, behind everything, with its label
+/// written at its top (a flight mode).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Span {
+    /// Where it starts (x).
+    pub x0: f64,
+    /// Where it ends (x).
+    pub x1: f64,
+    /// Written at its top-left corner when it is wide enough.
+    pub label: String,
+    /// Fill colour (drawn light).
+    pub color: Rgb,
+}
+
+/// A mark at one x along the top edge of the plot (a logged message): a tick down from the
+/// frame, longer and thicker for the more severe.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Mark {
+    /// Where (x).
+    pub x: f64,
+    /// Colour.
+    pub color: Rgb,
+    /// Tick length (CSS px) down from the top of the plot.
+    pub length: f64,
+    /// What it says (for a tooltip or a list).
+    pub label: String,
+}
+
 /// Everything one chart shows.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Figure {
@@ -79,6 +108,16 @@ pub struct Figure {
     pub lines: Vec<Line>,
     /// Horizontal reference lines: (y, colour, label).
     pub rules: Vec<(f64, Rgb, String)>,
+    /// Shaded stretches of x (flight modes), drawn before everything else.
+    #[serde(default)]
+    pub spans: Vec<Span>,
+    /// Marks along the top (logged messages), drawn last; `(label, colour)` legend entries
+    /// for them in `mark_legend`.
+    #[serde(default)]
+    pub marks: Vec<Mark>,
+    /// Legend entries of the marks: label and colour.
+    #[serde(default)]
+    pub mark_legend: Vec<(String, Rgb)>,
 }
 
 impl Line {
@@ -126,6 +165,9 @@ impl Figure {
             bands: vec![],
             lines: vec![],
             rules: vec![],
+            spans: vec![],
+            marks: vec![],
+            mark_legend: vec![],
         }
     }
 }
@@ -285,6 +327,7 @@ pub fn draw<DB: DrawingBackend>(
     };
     let mut bufs = Buffers::default();
     let mut legend: Vec<(&str, LegendMark)> = Vec::new();
+    draw_spans(&pixels, &fig.spans, s)?;
     for b in &fig.bands {
         pixels.band(&b.points, color(b.color).mix(0.25).filled(), &mut bufs)?;
         legend.push((b.label.as_str(), LegendMark::Band(b.color)));
@@ -304,6 +347,10 @@ pub fn draw<DB: DrawingBackend>(
             l.label.as_str(),
             LegendMark::Line(l.color, l.width, l.alpha),
         ));
+    }
+    draw_marks(&pixels, &fig.marks, s)?;
+    for (label, c) in &fig.mark_legend {
+        legend.push((label.as_str(), LegendMark::Line(*c, 2.0, 1.0)));
     }
     draw_legend(area, &legend, (xr.end, yr.start), s)?;
     area.present().map_err(plot_err)?;
@@ -439,6 +486,66 @@ impl<DB: DrawingBackend> Pixels<DB> {
             self.area.draw(&Polygon::new(poly, style)).map_err(plot_err)
         })
     }
+}
+
+/// Shades each span over the plot's height (light, so the lines read over it) and writes its
+/// label at its top where it fits.
+fn draw_spans<DB: DrawingBackend>(p: &Pixels<DB>, spans: &[Span], s: f64) -> Result<()> {
+    let rect = p.map.rect();
+    let (top, bottom) = (rect.top.round() as i32, rect.bottom.round() as i32);
+    let font = ("sans-serif", 11.0 * s)
+        .into_font()
+        .color(&RGBColor(60, 60, 60));
+    for sp in spans {
+        let (a, b) = (p.map.x(sp.x0), p.map.x(sp.x1));
+        if !(a.is_finite() && b.is_finite()) {
+            continue;
+        }
+        let (a, b) = (a.max(rect.left), b.min(rect.right));
+        if b <= a {
+            continue;
+        }
+        let (a, b) = (a.round() as i32, b.round() as i32);
+        p.area
+            .draw(&Rectangle::new(
+                [(a, top), (b.max(a + 1), bottom)],
+                color(sp.color).mix(0.22).filled(),
+            ))
+            .map_err(plot_err)?;
+        let (w, _) = p
+            .area
+            .estimate_text_size(&sp.label, &font)
+            .map_err(plot_err)?;
+        if (b - a) as u32 > w + (6.0 * s) as u32 {
+            p.area
+                .draw(&Text::new(
+                    sp.label.clone(),
+                    (a + (3.0 * s) as i32, top + (16.0 * s) as i32),
+                    font.clone(),
+                ))
+                .map_err(plot_err)?;
+        }
+    }
+    Ok(())
+}
+
+/// Draws each mark as a tick down from the top of the plot.
+fn draw_marks<DB: DrawingBackend>(p: &Pixels<DB>, marks: &[Mark], s: f64) -> Result<()> {
+    let rect = p.map.rect();
+    let top = rect.top.round() as i32;
+    for m in marks {
+        let x = p.map.x(m.x);
+        if !(x.is_finite() && x >= rect.left && x <= rect.right) {
+            continue;
+        }
+        let x = x.round() as i32;
+        let len = (m.length.clamp(2.0, 40.0) * s).round() as i32;
+        let st = ShapeStyle::from(&color(m.color)).stroke_width((2.0 * s).round().max(1.0) as u32);
+        p.area
+            .draw(&PathElement::new(vec![(x, top), (x, top + len)], st))
+            .map_err(plot_err)?;
+    }
+    Ok(())
 }
 
 /// What a legend entry shows beside its label.
@@ -584,6 +691,9 @@ mod tests {
                 segments: vec![vec![(0.0, 0.0), (5.0, 0.5)], vec![(6.0, 0.6), (10.0, 1.0)]],
             }],
             rules: vec![(0.5, (0, 0, 0), "rule".into())],
+            spans: vec![],
+            marks: vec![],
+            mark_legend: vec![],
         }
     }
 
@@ -690,6 +800,9 @@ mod tests {
                 Line::new("", (0, 128, 0), 2.0, 1.0, vec![above]),
             ],
             rules: vec![(-1.2, (1, 2, 3), String::new())],
+            spans: vec![],
+            marks: vec![],
+            mark_legend: vec![],
         }
     }
 

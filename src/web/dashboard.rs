@@ -117,6 +117,7 @@ impl Dashboard {
         to_js(&Hover {
             t: run.samples[i].t,
             rows: figures::values_at(*kind, run, i),
+            notes: Vec::new(),
         })
     }
 

@@ -251,9 +251,18 @@ impl LogSession {
             return Ok(JsValue::NULL);
         }
         let i = crate::plot::log_figures::nearest(track, t);
+        // Messages within about three pixels of a 1000-pixel plot of the window.
+        let (w0, w1) = self
+            .window
+            .unwrap_or_else(|| crate::plot::log_figures::full_range(track));
+        let notes = match &self.log {
+            Some(log) => crate::plot::log_events::events_at(log, t, (w1 - w0).abs() / 300.0),
+            None => Vec::new(),
+        };
         to_js(&Hover {
             t: track.epochs[i].t,
             rows: crate::plot::log_figures::values_at(track, i),
+            notes,
         })
     }
 

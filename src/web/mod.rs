@@ -150,6 +150,9 @@ pub fn page_spec() -> Result<JsValue, JsValue> {
 struct Hover {
     t: f64,
     rows: Vec<(String, Option<f64>, &'static str)>,
+    /// Lines of text under the values (the flight mode, messages logged near `t`).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    notes: Vec<String>,
 }
 
 mod canvas;
