@@ -16,8 +16,9 @@
 //! | `vehicle_local_position` | reference | `−z + ref_alt` m MSL when the origin is global (`z_global`, or `ref_alt` ≠ 0), else `−z` m above the EKF origin; rows with `z_valid = 0` dropped |
 //! | `vehicle_global_position` | reference | `alt` m MSL |
 //!
-//! Other topics (`airspeed`, `vehicle_land_detected`, `vehicle_status`, `vehicle_imu`, …) are
-//! recognised and reported as not used.
+//! Other topics (`airspeed`, `vehicle_land_detected`, `vehicle_imu`, …) are recognised and
+//! reported as not used; `vehicle_status`, `distance_sensor` and `camera_capture` are read by
+//! `logs::events`.
 
 use super::table::Table;
 use super::units::{guess_pressure_unit, median};
@@ -38,7 +39,10 @@ const USED: [&str; 9] = [
 ];
 
 /// Topics recognised as PX4 but without anything used here.
-const UNUSED: [&str; 20] = [
+const UNUSED: [&str; 22] = [
+    // read by `logs::events` (`logged_messages` is a binary ULog's logged strings)
+    "camera_capture",
+    "logged_messages",
     "airspeed",
     "airspeed_validated",
     "vehicle_land_detected",
