@@ -1,8 +1,8 @@
 //! CSV export of runs: the one writer behind `altfuse simulate` and the dashboard's download,
 //! so both give the same bytes for the same parameters.
 //!
-//! Numbers are written in Rust's shortest round-trip form, so reading them back gives the exact
-//! f64 values.
+//! Numbers are written in their shortest round-trip form ([`push_number`]), so reading them back
+//! gives the exact f64 values.
 
 use crate::error::{Error, Result};
 use crate::simulation::Run;
@@ -44,38 +44,112 @@ fn io_err(e: impl std::fmt::Display) -> Error {
     Error::input("output", None, None, format!("could not write: {e}"))
 }
 
+/// Appends `v` to `line` in its shortest round-trip form: the fewest significant digits that
+/// read back as the same f64 (`ryu`), without a trailing `.0` on whole numbers. The text is the
+/// same as `v.to_string()` (Rust's `Display`, which has the same digits) except where `Display`
+/// spells out zeros that an exponent says in fewer characters (`1e-7` for `0.0000001`, `1e20`
+/// for `100000000000000000000`) and, rarely, in a last digit where two shortest texts both read
+/// back as `v` (`1217845266746828.2` for `…828.3`). `v` must be finite.
+///
+/// ```
+/// let (mut line, mut buf) = (Vec::new(), ryu::Buffer::new());
+/// for v in [0.1, 123456.0, -0.0, 1e-7, 2.5e300] {
+///     altfuse::export::push_number(&mut line, &mut buf, v);
+///     line.push(b' ');
+/// }
+/// assert_eq!(line, b"0.1 123456 -0 1e-7 2.5e300 ");
+/// ```
+#[inline]
+pub fn push_number(line: &mut Vec<u8>, buf: &mut ryu::Buffer, v: f64) {
+    let text = buf.format_finite(v).as_bytes();
+    // ryu writes `d.ddde±E` from 1e16 up and below 1e-5. Below 1e-5 that is always the shorter
+    // text; from 1e16 up the digits followed by zeros (`Display`'s text) can be shorter still:
+    // `23575038396255425000` (20 bytes) against `2.3575038396255425e19` (21).
+    if let Some(at) = text.iter().position(|&b| b == b'e') {
+        let exp = text[at + 1..].iter().try_fold(0usize, |e, &b| {
+            b.is_ascii_digit().then(|| e * 10 + usize::from(b - b'0'))
+        });
+        if let Some(exp) = exp {
+            let mantissa = &text[..at];
+            let digits = mantissa.iter().filter(|b| b.is_ascii_digit()).count();
+            let sign = usize::from(mantissa.first() == Some(&b'-'));
+            // exp ≥ 16 ≥ digits − 1: the digits, then zeros up to the units.
+            if sign + exp + 1 <= text.len() && digits <= exp + 1 {
+                line.extend(mantissa.iter().filter(|&&b| b != b'.'));
+                line.resize(line.len() + exp + 1 - digits, b'0');
+                return;
+            }
+        }
+    }
+    line.extend_from_slice(text.strip_suffix(b".0").unwrap_or(text));
+}
+
+/// Appends a header cell, quoted (RFC 4180) when it holds a comma, a quote or a line break.
+fn push_text(line: &mut Vec<u8>, cell: &str) {
+    if cell
+        .bytes()
+        .any(|b| matches!(b, b',' | b'"' | b'\n' | b'\r'))
+    {
+        line.push(b'"');
+        for b in cell.bytes() {
+            if b == b'"' {
+                line.push(b'"');
+            }
+            line.push(b);
+        }
+        line.push(b'"');
+    } else {
+        line.extend_from_slice(cell.as_bytes());
+    }
+}
+
+/// How many bytes of rows [`write_rows`] gathers before handing them to its writer.
+const CHUNK: usize = 64 * 1024;
+
 /// Writes a header and rows of numbers as CSV: an empty cell where a value is `None`, numbers in
-/// Rust's shortest round-trip form. Every CSV altfuse writes goes through here, so none ever
-/// holds a NaN or an infinity: a non-finite value stops the writing with an
+/// their shortest round-trip form ([`push_number`]). Every CSV altfuse writes goes through here,
+/// so none ever holds a NaN or an infinity: a non-finite value stops the writing with an
 /// [`Error::NonFinite`] naming its column and row.
+///
+/// Nothing is allocated per cell or per row: the cells are formatted into one reused buffer,
+/// which goes to `out` in blocks of about 64 KiB (so `out` needs no buffering of its own).
 pub fn write_rows<W: Write, const N: usize>(
-    out: W,
+    mut out: W,
     columns: &[&str; N],
     rows: impl IntoIterator<Item = [Option<f64>; N]>,
 ) -> Result<()> {
-    let mut w = csv::Writer::from_writer(out);
-    w.write_record(columns).map_err(io_err)?;
-    let mut row: Vec<String> = Vec::with_capacity(N);
-    for (r, values) in rows.into_iter().enumerate() {
-        if let Some(c) = values
-            .iter()
-            .position(|v| v.is_some_and(|v| !v.is_finite()))
-        {
-            return Err(Error::NonFinite(format!(
-                "column `{}` of data row {} of the CSV",
-                columns[c],
-                r + 1
-            )));
+    let mut line = Vec::with_capacity(CHUNK + 32 * N);
+    let mut buf = ryu::Buffer::new();
+    for (j, c) in columns.iter().enumerate() {
+        if j > 0 {
+            line.push(b',');
         }
-        row.clear();
-        row.extend(
-            values
-                .iter()
-                .map(|v| v.map_or_else(String::new, |v| v.to_string())),
-        );
-        w.write_record(&row).map_err(io_err)?;
+        push_text(&mut line, c);
     }
-    w.flush().map_err(io_err)?;
+    line.push(b'\n');
+    for (r, values) in rows.into_iter().enumerate() {
+        for (j, v) in values.iter().enumerate() {
+            if j > 0 {
+                line.push(b',');
+            }
+            let Some(v) = *v else { continue };
+            if !v.is_finite() {
+                return Err(Error::NonFinite(format!(
+                    "column `{}` of data row {} of the CSV",
+                    columns[j],
+                    r + 1
+                )));
+            }
+            push_number(&mut line, &mut buf, v);
+        }
+        line.push(b'\n');
+        if line.len() >= CHUNK {
+            out.write_all(&line).map_err(io_err)?;
+            line.clear();
+        }
+    }
+    out.write_all(&line).map_err(io_err)?;
+    out.flush().map_err(io_err)?;
     Ok(())
 }
 
@@ -123,7 +197,7 @@ pub const FUSED_COLUMNS: [&str; 10] = [
 ];
 
 /// Writes `track` as CSV with [`FUSED_COLUMNS`], one row per epoch, an empty cell where a value
-/// is `None`; numbers in Rust's shortest round-trip form.
+/// is `None`; numbers in their shortest round-trip form ([`push_number`]).
 pub fn write_fused_csv<W: std::io::Write>(track: &crate::fusion::FusedTrack, out: W) -> Result<()> {
     let rows = track.epochs.iter().map(|e| {
         #[rustfmt::skip]
@@ -494,6 +568,96 @@ mod tests {
         assert!(e.contains("`p_hh`") && e.contains("row 2"), "{e}");
         let rows = [[Some(f64::INFINITY)]];
         assert!(write_rows(Vec::new(), &["t"], rows).is_err());
+    }
+
+    /// `push_number`'s text for `v`, as a string.
+    fn number(v: f64) -> String {
+        let mut line = Vec::new();
+        push_number(&mut line, &mut ryu::Buffer::new(), v);
+        String::from_utf8(line).unwrap()
+    }
+
+    /// The text reads back as the same f64, bit for bit (the sign of zero too), and it is never
+    /// longer than Rust's own `Display` (the writer before this one).
+    fn check_number(v: f64) {
+        let text = number(v);
+        let back: f64 = text.parse().unwrap();
+        assert_eq!(back.to_bits(), v.to_bits(), "{v:e} wrote `{text}`");
+        let display = v.to_string();
+        assert!(
+            text.len() <= display.len(),
+            "{v:e}: `{text}` instead of the shorter `{display}`"
+        );
+    }
+
+    #[test]
+    fn numbers_round_trip_at_the_edges_of_the_notations() {
+        for v in [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.1,
+            1e-5,
+            1e-6,
+            1.5e-7,
+            123456.0,
+            9007199254740993.0,
+            1e15,
+            1e16,
+            1e17,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            5e-324,
+            -2.2250738585072009e-308,
+            std::f64::consts::PI,
+        ] {
+            check_number(v);
+        }
+        assert_eq!(number(123456.0), "123456");
+        assert_eq!(number(-0.0), "-0");
+        assert_eq!(number(1e-7), "1e-7");
+        assert_eq!(number(0.001234), "0.001234");
+    }
+
+    #[test]
+    fn a_csv_row_reads_back_with_the_csv_crate() {
+        let rows = [
+            [Some(1e-9), None, Some(-3.25)],
+            [None, Some(1e300), Some(7.0)],
+        ];
+        let mut out = Vec::new();
+        write_rows(&mut out, &["t", "a,b", "say \"x\""], rows).unwrap();
+        let mut r = csv::Reader::from_reader(out.as_slice());
+        let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
+        assert_eq!(header, ["t", "a,b", "say \"x\""]);
+        for (rec, want) in r.records().zip(rows) {
+            let rec = rec.unwrap();
+            let got: Vec<Option<f64>> = rec
+                .iter()
+                .map(|c| (!c.is_empty()).then(|| c.parse().unwrap()))
+                .collect();
+            assert_eq!(got, want);
+        }
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(20_000))]
+
+        /// Any finite f64, from its bits (every exponent and mantissa equally likely).
+        #[test]
+        fn every_finite_number_round_trips_bit_for_bit(bits in proptest::prelude::any::<u64>()) {
+            let v = f64::from_bits(bits);
+            if v.is_finite() {
+                check_number(v);
+            }
+        }
+
+        /// Numbers of the sizes a run writes (1e-9 … 1e7, either sign).
+        #[test]
+        fn run_sized_numbers_round_trip(m in -1.0f64..1.0, e in -9i32..8) {
+            check_number(m * 10f64.powi(e));
+        }
     }
 
     #[test]
