@@ -70,8 +70,11 @@ bench: setup site
 	  target/release/altfuse simulate --params target/bench/p_$$dt.json --out target/bench/stream_$$dt.csv --summary /dev/null; \
 	done
 	test -x $(BENCH_VENV)/bin/python || python3 -m venv $(BENCH_VENV)
-	$(BENCH_VENV)/bin/pip install -q numpy filterpy pandas
-	$(BENCH_VENV)/bin/python benches/baselines.py target/bench/stream_0.1.csv target/bench/stream_0.01.csv target/bench/stream_0.001.csv > target/bench/baselines.json
+	$(BENCH_VENV)/bin/pip install -q numpy filterpy pandas numba threadpoolctl
+	# The Python baselines run with OpenBLAS choosing its own kernel (both variables unset for
+	# these two commands only; baselines.json records the kernel that ran).
+	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(BENCH_VENV)/bin/python benches/baselines.py target/bench/stream_0.1.csv target/bench/stream_0.01.csv target/bench/stream_0.001.csv > target/bench/baselines.json
+	env -u OPENBLAS_CORETYPE -u OPENBLAS_L2_SIZE $(BENCH_VENV)/bin/python benches/simulate_job.py target/release/altfuse target/bench/p_0.001.json target/bench/stream_0.001.csv target/bench > target/bench/simulate_job.json
 	cargo build --release --example synth_log --example fuse_timing
 	test -f target/bench/synth/synth_sensor_combined_0.csv || target/release/examples/synth_log target/bench/synth 3600
 	$(BENCH_VENV)/bin/python benches/ingest_native.py "largest real log (PX4 hexa)" tests/data/px4_hexa_log376_flight_toothsmile > target/bench/ingest_native.jsonl

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Assembles BENCHMARKS.md from one `make bench` run: criterion's estimates (target/criterion),
-the filterpy/numpy baselines (target/bench/baselines.json) and the page benchmark
+the Python baselines (target/bench/baselines.json, simulate_job.json) and the page benchmark
 (target/bench/page.json). Every figure is from the same run on the same machine."""
 import json
 import os
@@ -47,33 +47,67 @@ def main():
     w("These machines are shared and noisy: compare the ratios within one run, not absolute times across runs.\n")
     w("Reproduce: `make bench` (installs its own baselines into `target/bench-venv`, runs everything, rewrites this file).\n")
 
-    w("## 1. Filter step: altfuse vs filterpy and a numpy loop (same stream, same model)\n")
-    w("One step = one predict + four scalar updates (gps1, gps2, baro, accel), the paper's preset.\n")
+    w("## 1. Filter step: altfuse vs the Python peers (same stream, same model)\n")
+    w("One step = one predict and the four measurements gps1, gps2, baro, accel, the paper's preset. "
+      "altfuse and numba make four scalar updates; filterpy makes ONE 4-vector update (H 4×4, R diagonal), "
+      "as a filterpy user would; the earlier baselines (filterpy with four scalar updates, a numpy loop) are "
+      "timed up to 100 Hz only. numba is `@njit` over the step of section 2's floor (F's pattern, sparse H, "
+      "symmetric Joseph update), compiled before the clock starts, best of 5.\n")
+    streams = base["streams"]
     prod = crit("filter_step_100Hz", "production")
     prod_step = prod / 20001 if prod else None
-    w("| rate | samples | altfuse ns/step | filterpy ns/step | numpy loop ns/step | filterpy ÷ altfuse | numpy ÷ altfuse |")
-    w("|---|---|---|---|---|---|---|")
-    for b in base:
+    ns = lambda b, k: f"{b[k]:.0f}" if k in b else "—"
+    ratio = lambda b, k: f"{b[k] / prod_step:.1f}×" if (k in b and prod_step) else "—"
+    w("| rate | samples | altfuse ns/step | numba ns/step | filterpy 4-vector ns/step | filterpy 4 scalar ns/step | numpy loop ns/step | numba ÷ altfuse | filterpy 4-vector ÷ altfuse | filterpy 4 scalar ÷ altfuse |")
+    w("|---|---|---|---|---|---|---|---|---|---|")
+    for b in streams:
         r = rates.get(round(b["dt"], 6), str(b["dt"]))
         if prod_step:
-            w(f"| {r} | {b['samples']} | {prod_step:.0f} | {b['filterpy_ns_per_step']:.0f} | {b['numpy_ns_per_step']:.0f} | "
-              f"**{b['filterpy_ns_per_step'] / prod_step:.0f}×** | {b['numpy_ns_per_step'] / prod_step:.0f}× |")
+            w(f"| {r} | {b['samples']} | {prod_step:.0f} | {ns(b, 'numba_ns_per_step')} | {ns(b, 'filterpy_vector_ns_per_step')} | "
+              f"{ns(b, 'filterpy_ns_per_step')} | {ns(b, 'numpy_ns_per_step')} | **{ratio(b, 'numba_ns_per_step')}** | "
+              f"**{ratio(b, 'filterpy_vector_ns_per_step')}** | {ratio(b, 'filterpy_ns_per_step')} |")
     finals = []
-    for b in base:
+    for b in streams:
         with open(ROOT / b["stream"]) as fh:
             last = fh.read().strip().splitlines()
         header, row = last[0].split(","), last[-1].split(",")
-        finals.append(f"{rates.get(round(b['dt'], 6))}: altfuse {float(row[header.index('h')]):.9f}, filterpy {b['final_h_filterpy']:.9f}, numpy {b['final_h_numpy']:.9f}")
+        others = ", ".join(f"{name} {b[k]:.9f}" for name, k in [("numba", "final_h_numba"), ("filterpy 4-vector", "final_h_filterpy_vector"),
+                                                                 ("filterpy 4 scalar", "final_h_filterpy"), ("numpy", "final_h_numpy")] if k in b)
+        finals.append(f"{rates.get(round(b['dt'], 6))}: altfuse {float(row[header.index('h')]):.9f}, {others}")
     w("\nSame answers: the final ĥ (m) of each implementation on each stream — " + "; ".join(finals) + ".")
+    blas = "; ".join(f"{i.get('internal_api')} {i.get('version')}, kernel {i.get('architecture')}, {i.get('num_threads')} threads" for i in base.get("blas", []))
+    env = ", ".join(f"{k}={v}" for k, v in base.get("openblas_env", {}).items() if v) or "neither OPENBLAS_CORETYPE nor OPENBLAS_L2_SIZE set"
+    w(f"\nPython side: numba {base.get('numba')}; numpy's BLAS: {blas or '?'} ({env} for the baseline run).")
     w("\naltfuse's step is timed at 100 Hz (criterion `filter_step_100Hz/production`); its cost per step does not depend on the rate.\n")
+
+    job = json.loads((OUT / "simulate_job.json").read_text()) if (OUT / "simulate_job.json").exists() else None
+    if job:
+        w("## 1b. The whole `simulate` job at 1 kHz: altfuse vs filterpy + pandas\n")
+        w("altfuse: `altfuse simulate --params … --out …` run from outside (process start, generating the stream, filter, "
+          "smoother, metrics, the 27-column CSV), median of 5. Python: filterpy's KalmanFilter (one 4-vector update per step, "
+          "each posterior kept), filterpy's `rts_smoother`, the same metrics (numpy, batched), the same 27 columns through pandas' "
+          "`to_csv`, best of 2; its input stream is read before its clock starts (`benches/simulate_job.py`).\n")
+        w("| samples | CSV size | altfuse (s) | filterpy + pandas (s) | Python ÷ altfuse |")
+        w("|---|---|---|---|---|")
+        w(f"| {job['samples']} | {job['csv_bytes'] / 1e6:.1f} MB | {job['altfuse_s']:.3f} | {job['python_s']:.2f} | **{job['python_s'] / job['altfuse_s']:.0f}×** |")
+        d = job["max_rel_diff"]
+        w(f"\nSame answers: the two CSVs agree column by column to a relative difference (÷ max(|value|, 1)) of at most "
+          f"{max(d[c] for c in ['h', 'v', 'a', 'b']):.1e} in the filtered state, {max(d[c] for c in ['h_smooth', 'v_smooth', 'a_smooth', 'b_smooth']):.1e} "
+          f"in the smoothed state, {max(d[c] for c in ['p_hh', 'p_vv', 'p_aa', 'p_bb', 'p_hh_smooth']):.1e} in the variances and "
+          f"{max(d[c] for c in ['nis_gps1', 'nis_gps2', 'nis_baro', 'nis_accel']):.1e} in the per-sensor NIS (the vector update's, "
+          f"whitened in order); the input columns are copied ({max(d[c] for c in ['t', 'h_true', 'gps1', 'baro', 'baro_pressure']):.0e}).\n")
 
     w("## 2. The floor: the step written for this model's structure\n")
     g, f = crit("filter_step_100Hz", "general"), crit("filter_step_100Hz", "floor")
+    nb = next((b["numba_ns_per_step"] for b in streams if round(b["dt"], 6) == 0.01), None)
     if g and f and prod:
         w("| path | ns/step | ÷ floor |")
         w("|---|---|---|")
-        for name, v in [("general (textbook, nalgebra 4×4)", g), ("production (`AltitudeFilter`)", prod), ("floor (arrays, F pattern, sparse H)", f)]:
-            w(f"| {name} | {v / 20001:.1f} | {v / f:.2f} |")
+        rows = [("general (textbook, nalgebra 4×4)", g / 20001), ("production (`AltitudeFilter`)", prod / 20001), ("floor (arrays, F pattern, sparse H)", f / 20001)]
+        if nb:
+            rows.append(("numba `@njit`, the floor's step (Python)", nb))
+        for name, v in rows:
+            w(f"| {name} | {v:.1f} | {v / (f / 20001):.2f} |")
     w("")
 
     w("## 3. Whole runs, native (criterion) and in WebAssembly (headless Chromium)\n")

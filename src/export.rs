@@ -74,7 +74,7 @@ pub fn push_number(line: &mut Vec<u8>, buf: &mut ryu::Buffer, v: f64) {
             let digits = mantissa.iter().filter(|b| b.is_ascii_digit()).count();
             let sign = usize::from(mantissa.first() == Some(&b'-'));
             // exp ≥ 16 ≥ digits − 1: the digits, then zeros up to the units.
-            if sign + exp + 1 <= text.len() && digits <= exp + 1 {
+            if sign + exp < text.len() && digits <= exp + 1 {
                 line.extend(mantissa.iter().filter(|&&b| b != b'.'));
                 line.resize(line.len() + exp + 1 - digits, b'0');
                 return;

@@ -1,14 +1,17 @@
 //! The running filter: [`AltitudeFilter`] predicts to each measurement time and fuses scalar
 //! updates, each written out for the model's structure.
 
-use super::{all_finite, check_measurement, screen, symmetrize, Estimate, Innovation};
+use super::{all_finite, check_measurement, screen, Estimate, Innovation};
 use crate::error::{check_finite, check_positive, Error, Result};
 use crate::model::{sparse_row, Mat4, Measurement, ProcessModel, State, NX};
 
 /// `P ← F P Fᵀ + Q`, `x ← F x` for this model's F (kinematic block upper-triangular with the
-/// pattern [[1, T, T²/2], [0, 1, T], [0, 0, 1]], bias factor φ), as row then column operations
-/// instead of two 4×4 products. The result equals the textbook
-/// `F P Fᵀ + Q` with [`ProcessModel::f`] to rounding (tested against `tests/common/textbook.rs`).
+/// pattern [[1, T, T²/2], [0, 1, T], [0, 0, 1]], bias factor φ), on the ten entries of the upper
+/// triangle and mirrored, instead of two 4×4 products. With M = F·P, the upper triangle of
+/// M·Fᵀ needs only the upper triangle of M, and that only the upper triangle of P (P is
+/// symmetric: every operation of the estimator leaves it so, and [`Estimate::new`] makes it
+/// so). The result equals the textbook `F P Fᵀ + Q` with [`ProcessModel::f`] to rounding
+/// (tested against `tests/common/textbook.rs`).
 pub fn predict_structured(est: &mut Estimate<NX>, dt: f64, phi: f64, q: &Mat4) -> Result<()> {
     let h2 = 0.5 * dt * dt;
     let x = &mut est.x;
@@ -16,20 +19,38 @@ pub fn predict_structured(est: &mut Estimate<NX>, dt: f64, phi: f64, q: &Mat4) -
     x[1] += dt * x[2];
     x[3] *= phi;
     let p = &mut est.p;
-    // M = F·P: rows.
-    for j in 0..NX {
-        p[(0, j)] += dt * p[(1, j)] + h2 * p[(2, j)];
-        p[(1, j)] += dt * p[(2, j)];
-        p[(3, j)] *= phi;
+    // The upper triangle of M = F·P (row operations; row 2 of F is e₂ᵀ).
+    let (m00, m01, m02, m03) = (
+        p[(0, 0)] + (dt * p[(1, 0)] + h2 * p[(2, 0)]),
+        p[(0, 1)] + (dt * p[(1, 1)] + h2 * p[(2, 1)]),
+        p[(0, 2)] + (dt * p[(1, 2)] + h2 * p[(2, 2)]),
+        p[(0, 3)] + (dt * p[(1, 3)] + h2 * p[(2, 3)]),
+    );
+    let (m11, m12, m13) = (
+        p[(1, 1)] + dt * p[(2, 1)],
+        p[(1, 2)] + dt * p[(2, 2)],
+        p[(1, 3)] + dt * p[(2, 3)],
+    );
+    let (m22, m23, m33) = (p[(2, 2)], p[(2, 3)], phi * p[(3, 3)]);
+    // The upper triangle of M·Fᵀ + Q (the same operations on the columns), mirrored. The sums
+    // are grouped as the earlier full-matrix version grouped them.
+    let upper = [
+        (0, 0, m00 + (dt * m01 + h2 * m02)),
+        (0, 1, m01 + dt * m02),
+        (0, 2, m02),
+        (0, 3, phi * m03),
+        (1, 1, m11 + dt * m12),
+        (1, 2, m12),
+        (1, 3, phi * m13),
+        (2, 2, m22),
+        (2, 3, phi * m23),
+        (3, 3, phi * m33),
+    ];
+    for (i, j, v) in upper {
+        let v = v + q[(i, j)];
+        p[(i, j)] = v;
+        p[(j, i)] = v;
     }
-    // M·Fᵀ: columns.
-    for i in 0..NX {
-        p[(i, 0)] += dt * p[(i, 1)] + h2 * p[(i, 2)];
-        p[(i, 1)] += dt * p[(i, 2)];
-        p[(i, 3)] *= phi;
-    }
-    *p += q;
-    symmetrize(p);
     if all_finite(&est.x, &est.p) {
         Ok(())
     } else {
@@ -41,25 +62,93 @@ pub fn predict_structured(est: &mut Estimate<NX>, dt: f64, phi: f64, q: &Mat4) -
 /// `[(a, c), (b, d)]`: the same checks, gate and Joseph-form covariance, with `P h` reduced to
 /// the two columns that h selects and the symmetric result computed once per pair of entries.
 /// Equal to the textbook dense update to rounding (tested).
+///
+/// The rows of the model's sensors ([`AltitudeFilter::fuse`]) go to a copy of the update
+/// compiled for their entries (a single 1 at h, v or a; the baro row's two); any other row runs
+/// the same code with its entries read at run time.
+#[inline]
 pub fn update_sparse(
     est: &mut Estimate<NX>,
     z: f64,
-    [(a, c), (b, d)]: [(usize, f64); 2],
+    row: [(usize, f64); 2],
+    r: f64,
+    gate: Option<f64>,
+) -> Result<Innovation> {
+    match row {
+        [(0, c), (0, 0.0)] => update_fixed::<0, 0, false>(est, z, c, 0.0, r, gate),
+        [(1, c), (1, 0.0)] => update_fixed::<1, 1, false>(est, z, c, 0.0, r, gate),
+        [(2, c), (2, 0.0)] => update_fixed::<2, 2, false>(est, z, c, 0.0, r, gate),
+        [(0, c), (3, d)] => update_fixed::<0, 3, true>(est, z, c, d, r, gate),
+        [(a, c), (b, d)] => {
+            if a >= NX || b >= NX {
+                return Err(Error::param(
+                    "observation row",
+                    a.max(b),
+                    "names a state beyond the four",
+                ));
+            }
+            joseph(est, z, (a, c), (b, d), true, r, gate)
+        }
+    }
+}
+
+/// [`joseph`] with the row's indices (and whether it has a second entry) fixed at compile time.
+#[inline(never)]
+fn update_fixed<const A: usize, const B: usize, const TWO: bool>(
+    est: &mut Estimate<NX>,
+    z: f64,
+    c: f64,
+    d: f64,
+    r: f64,
+    gate: Option<f64>,
+) -> Result<Innovation> {
+    joseph(est, z, (A, c), (B, d), TWO, r, gate)
+}
+
+/// `hᵀv` for `h = c·e_a + d·e_b` (`c·e_a` alone when not `two`), `v` read by index.
+#[inline(always)]
+fn hdot(two: bool, (a, c): (usize, f64), (b, d): (usize, f64), v: impl Fn(usize) -> f64) -> f64 {
+    if two {
+        c * v(a) + d * v(b)
+    } else {
+        c * v(a)
+    }
+}
+
+/// The Joseph-form scalar update for `h = c·e_a + d·e_b` (`d·e_b` left out when not `two`;
+/// `a`, `b` < [`NX`]). Inlined into each caller, so the fixed rows' copies do only the work of
+/// their entries.
+#[inline(always)]
+fn joseph(
+    est: &mut Estimate<NX>,
+    z: f64,
+    (a, c): (usize, f64),
+    (b, d): (usize, f64),
+    two: bool,
     r: f64,
     gate: Option<f64>,
 ) -> Result<Innovation> {
     check_measurement(z, r)?;
+    // Plain loops over arrays (no closures or `from_fn`): each fixed row's copy then keeps every
+    // value in registers.
     let p = &est.p;
-    let ph = State::from_fn(|i, _| c * p[(i, a)] + d * p[(i, b)]);
-    let s = c * ph[a] + d * ph[b] + r;
-    let y = z - (c * est.x[a] + d * est.x[b]);
+    let mut ph = [0.0; NX];
+    for (i, v) in ph.iter_mut().enumerate() {
+        *v = hdot(two, (a, c), (b, d), |j| p[(i, j)]);
+    }
+    let s = hdot(two, (a, c), (b, d), |j| ph[j]) + r;
+    let y = z - hdot(two, (a, c), (b, d), |j| est.x[j]);
     let inn = screen(y, s, gate)?;
     if !inn.accepted {
         return Ok(inn);
     }
     // One division: the gain is the reciprocal of s times Ph.
-    let k = ph * (1.0 / s);
-    est.x += k * y;
+    let inv = 1.0 / s;
+    let mut k = [0.0; NX];
+    for ((k, v), x) in k.iter_mut().zip(ph).zip(est.x.iter_mut()) {
+        *k = v * inv;
+        *x += *k * y;
+    }
     // The Joseph form P⁺ = (I − khᵀ) P (I − khᵀ)ᵀ + k r kᵀ, as its two factors: B = (I − khᵀ)P
     // = P − k(Ph)ᵀ, then P⁺ = B(I − khᵀ)ᵀ + r kkᵀ = B − (Bh)kᵀ + r kkᵀ, on the upper triangle
     // and mirrored, so P⁺ is symmetric by construction. Bh is computed from the B just formed
@@ -67,13 +156,18 @@ pub fn update_sparse(
     // second order, so a precise measurement of a very uncertain state (P ~ 1e12, r ~ 1e-12)
     // leaves a variance of about r instead of the rounding noise of P − k(Ph)ᵀ, which can be
     // zero or negative (tests/hostile_estimator.rs checks it against a double-double Joseph
-    // reference).
+    // reference). Only the entries of B that Bh and P⁺'s upper triangle read are formed: Bh
+    // from B's columns a and b, before P is overwritten; entry (i, j) of P⁺ (i ≤ j) reads only
+    // B's entry (i, j), so the upper triangle is written as it is computed.
     let p = &mut est.p;
-    let bm = Mat4::from_fn(|i, j| p[(i, j)] - k[i] * ph[j]);
-    let bh = State::from_fn(|i, _| c * bm[(i, a)] + d * bm[(i, b)]);
+    let mut bh = [0.0; NX];
+    for (i, v) in bh.iter_mut().enumerate() {
+        let ki = k[i];
+        *v = hdot(two, (a, c), (b, d), |j| p[(i, j)] - ki * ph[j]);
+    }
     for i in 0..NX {
         for j in i..NX {
-            let v = bm[(i, j)] - bh[i] * k[j] + r * k[i] * k[j];
+            let v = (p[(i, j)] - k[i] * ph[j]) - bh[i] * k[j] + r * k[i] * k[j];
             p[(i, j)] = v;
             p[(j, i)] = v;
         }
@@ -141,25 +235,28 @@ pub const MIN_PIVOT_FRACTION: f64 = 1e-12;
 /// Whether `p` is positive definite with room to spare for rounding: every pivot of its
 /// square-root-free Cholesky factorisation is positive, finite and at least
 /// [`MIN_PIVOT_FRACTION`] of its diagonal entry.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub fn numerically_positive_definite(p: &Mat4) -> bool {
-    let mut l = Mat4::zeros();
-    let mut d = [0.0; NX];
+    // P = L D Lᵀ column by column, keeping both w_ij = l_ij·d_j and l_ij (one product each
+    // term of the sums instead of two: l_ik·l_jk·d_k = l_ik·w_jk), on P's lower triangle.
+    let mut w = [[0.0; NX]; NX];
+    let mut l = [[0.0; NX]; NX];
     for j in 0..NX {
         let mut dj = p[(j, j)];
         for k in 0..j {
-            dj -= l[(j, k)] * l[(j, k)] * d[k];
+            dj -= l[j][k] * w[j][k];
         }
-        if !(dj.is_finite() && dj > MIN_PIVOT_FRACTION * p[(j, j)] && dj > 0.0) {
+        if !(dj < f64::INFINITY && dj > MIN_PIVOT_FRACTION * p[(j, j)] && dj > 0.0) {
             return false;
         }
-        d[j] = dj;
         let inv = 1.0 / dj;
         for i in (j + 1)..NX {
             let mut v = p[(i, j)];
             for k in 0..j {
-                v -= l[(i, k)] * l[(j, k)] * d[k];
+                v -= l[i][k] * w[j][k];
             }
-            l[(i, j)] = v * inv;
+            w[i][j] = v;
+            l[i][j] = v * inv;
         }
     }
     true
@@ -167,8 +264,10 @@ pub fn numerically_positive_definite(p: &Mat4) -> bool {
 
 /// The index of the first diagonal entry of `p` that is not a positive number, if any.
 #[inline]
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub(crate) fn non_positive_variance(p: &Mat4) -> Option<usize> {
-    (0..NX).find(|&i| p[(i, i)].is_nan() || p[(i, i)] <= 0.0)
+    // Not `> 0` (a NaN is not either): one comparison each.
+    (0..NX).find(|&i| !(p[(i, i)] > 0.0))
 }
 
 /// The running altitude filter: predicts to each measurement time, fuses scalar updates.
@@ -339,11 +438,13 @@ impl AltitudeFilter {
     }
 
     /// Fuses one scalar measurement at the current time.
+    #[inline]
     pub fn fuse(&mut self, m: &Measurement) -> Result<Innovation> {
         self.fuse_gated(m, self.gate)
     }
 
     /// Fuses one measurement with an explicit gate, overriding the filter's own.
+    #[inline]
     pub fn fuse_gated(&mut self, m: &Measurement, gate: Option<f64>) -> Result<Innovation> {
         let row = sparse_row(m.kind, self.baro_scale);
         update_sparse(&mut self.est, m.z, row, m.r, gate)

@@ -79,8 +79,10 @@ pub struct Innovation {
 }
 
 impl<const N: usize> Estimate<N> {
-    /// A new estimate; `p` must be symmetric positive definite.
-    pub fn new(x: Vector<N>, p: Mat<N>) -> Result<Self> {
+    /// A new estimate; `p` must be positive definite, and is made exactly symmetric (the mean of
+    /// each off-diagonal pair), as the estimator's structured operations assume.
+    pub fn new(x: Vector<N>, mut p: Mat<N>) -> Result<Self> {
+        symmetrize(&mut p);
         let est = Estimate { x, p };
         est.check("initial state")?;
         if nalgebra::Cholesky::new(p).is_none() {
@@ -103,11 +105,13 @@ impl<const N: usize> Estimate<N> {
 /// The checks every scalar update makes first: a finite measurement and a finite, positive
 /// noise variance.
 #[inline]
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub(crate) fn check_measurement(z: f64, r: f64) -> Result<()> {
-    if !z.is_finite() {
+    // Comparisons (false for a NaN) rather than `is_finite`'s bit tests: two instructions each.
+    if !(z.abs() < f64::INFINITY) {
         return Err(Error::NonFinite(format!("a measurement ({z})")));
     }
-    if !(r.is_finite() && r > 0.0) {
+    if !(r > 0.0 && r < f64::INFINITY) {
         return Err(Error::param(
             "measurement variance",
             r,
@@ -120,8 +124,9 @@ pub(crate) fn check_measurement(z: f64, r: f64) -> Result<()> {
 /// The innovation `y` with variance `s`, refused when `s` is not positive, and marked not
 /// accepted when the gate (in standard deviations) rejects it.
 #[inline]
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 pub(crate) fn screen(y: f64, s: f64, gate: Option<f64>) -> Result<Innovation> {
-    if !(s.is_finite() && s > 0.0) {
+    if !(s > 0.0 && s < f64::INFINITY) {
         return Err(Error::NotPositiveDefinite(format!(
             "innovation variance s = {s} is not positive"
         )));
