@@ -89,7 +89,7 @@ def main():
           "`to_csv`, best of 2; its input stream is read before its clock starts (`benches/simulate_job.py`).\n")
         w("| samples | CSV size | altfuse (s) | filterpy + pandas (s) | Python ÷ altfuse |")
         w("|---|---|---|---|---|")
-        w(f"| {job['samples']} | {job['csv_bytes'] / 1e6:.1f} MB | {job['altfuse_s']:.3f} | {job['python_s']:.2f} | **{job['python_s'] / job['altfuse_s']:.0f}×** |")
+        w(f"| {job['samples']} | {job['csv_bytes'] / 1e6:.1f} MB | {job['altfuse_s']:.3f} | {job['python_s']:.2f} | **{job['python_s'] / job['altfuse_s']:.1f}×** |")
         d = job["max_rel_diff"]
         w(f"\nSame answers: the two CSVs agree column by column to a relative difference (÷ max(|value|, 1)) of at most "
           f"{max(d[c] for c in ['h', 'v', 'a', 'b']):.1e} in the filtered state, {max(d[c] for c in ['h_smooth', 'v_smooth', 'a_smooth', 'b_smooth']):.1e} "
