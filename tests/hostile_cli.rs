@@ -552,3 +552,41 @@ fn repeated_notes_are_summarised() {
     let out = run(&args);
     assert!(!stderr(&out).contains("more like"), "{}", stderr(&out));
 }
+
+// ---------------------------------------------------------------------------------------------
+// A column map naming no column is refused.
+
+/// The case: `fuse --map` with a column the file does not have was ignored without a
+/// word (and the flight fused as if no map were given). Now: status 1, one line naming the
+/// entry, the closest column and the file's columns; the right name (any case) still applies.
+#[test]
+fn fuse_refuses_a_map_entry_naming_no_column() {
+    let f = corpus("map_unknown_column.csv");
+    let out = run(&[
+        "fuse",
+        &f,
+        "--map",
+        "alt_gsp=gps_alt:m",
+        "--out",
+        "/dev/null",
+    ]);
+    assert_clean_error(
+        &out,
+        &[
+            "`alt_gsp=gps_alt:m`",
+            "no column named `alt_gsp`",
+            "did you mean `alt_gps`, in map_unknown_column.csv?",
+            "map_unknown_column.csv has `time_s`, `alt_gps`, `press_hpa`",
+        ],
+    );
+    let out = run(&[
+        "fuse",
+        &f,
+        "--map",
+        "ALT_GPS=gps_alt:m",
+        "--out",
+        "/dev/null",
+    ]);
+    assert!(out.status.success(), "{}", stderr(&out));
+    assert!(stderr(&out).contains("alt_gps"), "{}", stderr(&out));
+}

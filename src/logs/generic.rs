@@ -227,7 +227,7 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Vec<Raw>> {
         TimeSource::Column(c) => vec![(c, CellKind::Number)],
     };
     specs.extend(role_cols.iter().map(|&i| (i, CellKind::Number)));
-    specs.extend(other_cols.iter().map(|&i| (i, CellKind::Lenient)));
+    specs.extend(other_cols.iter().map(|&i| (i, CellKind::Presence)));
     let mut c = ctx.read_kinds(&specs)?;
     let n = c.rows();
     let t = match source {
@@ -447,8 +447,7 @@ fn role_columns(
     let mut empty = Vec::new();
     let mut unused = Vec::new();
     for (k, &i) in other_cols.iter().enumerate() {
-        let v = &c.values[first_other + k];
-        if v.iter().all(|x| x.is_nan()) && c.empty[first_other + k] == n {
+        if c.empty[first_other + k] == n {
             empty.push(headers[i].as_str());
         } else {
             unused.push(headers[i].as_str());

@@ -228,3 +228,138 @@ impl std::str::FromStr for ColumnMap {
         ColumnMap::parse(s)
     }
 }
+
+/// At most this many tables' columns are listed when a map entry matches none.
+const TABLES_LISTED: usize = 4;
+/// At most this many columns of each of them.
+const COLUMNS_LISTED: usize = 40;
+
+/// Which entries of a column map some table of one read has a column for, and the first
+/// tables' columns, so that an entry naming no column of any file is an error that lists the
+/// columns there are ([`MapUse::check`]) instead of being ignored without a word.
+pub(crate) struct MapUse<'m> {
+    map: &'m ColumnMap,
+    used: Vec<bool>,
+    /// The first [`TABLES_LISTED`] tables: name, its first columns, and how many it has.
+    seen: Vec<(String, Vec<String>, usize)>,
+    tables: usize,
+    /// Per entry, the closest column seen (at most two edits away): distance, column, table.
+    near: Vec<Option<(usize, String, String)>>,
+}
+
+/// The Levenshtein distance of two short names, ignoring ASCII case; `None` when above `max`
+/// (or a name is longer than 64 bytes).
+fn distance(a: &str, b: &str, max: usize) -> Option<usize> {
+    let (a, b) = (a.as_bytes(), b.as_bytes());
+    if a.len() > 64 || b.len() > 64 || a.len().abs_diff(b.len()) > max {
+        return None;
+    }
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, &x) in a.iter().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &y) in b.iter().enumerate() {
+            let sub = prev + usize::from(!x.eq_ignore_ascii_case(&y));
+            prev = row[j + 1];
+            row[j + 1] = sub.min(row[j] + 1).min(prev + 1);
+        }
+    }
+    let d = row[b.len()];
+    (d <= max).then_some(d)
+}
+
+impl<'m> MapUse<'m> {
+    pub(crate) fn new(map: &'m ColumnMap) -> MapUse<'m> {
+        MapUse {
+            map,
+            used: vec![false; map.entries.len()],
+            seen: Vec::new(),
+            tables: 0,
+            near: vec![None; map.entries.len()],
+        }
+    }
+
+    /// Records the columns of one table (a CSV file, or a binary log's message type).
+    pub(crate) fn record(&mut self, table: &str, headers: &[String]) {
+        if self.map.entries.is_empty() {
+            return;
+        }
+        self.tables += 1;
+        for ((used, near), e) in self
+            .used
+            .iter_mut()
+            .zip(&mut self.near)
+            .zip(&self.map.entries)
+        {
+            *used = *used || headers.iter().any(|h| h.eq_ignore_ascii_case(&e.column));
+            if *used {
+                continue;
+            }
+            for h in headers {
+                let best = near.as_ref().map_or(2, |n| n.0 - 1);
+                if let Some(d) = distance(&e.column, h, best) {
+                    *near = Some((d, h.clone(), table.to_owned()));
+                }
+            }
+        }
+        if self.seen.len() < TABLES_LISTED {
+            let shown = headers.iter().take(COLUMNS_LISTED).cloned().collect();
+            self.seen.push((table.to_owned(), shown, headers.len()));
+        }
+    }
+
+    /// An error naming the first entry that no table had a column for, and the columns the
+    /// tables have; `Ok` when every entry matched one, or when no table was read at all (the
+    /// read's own error then says why).
+    pub(crate) fn check(&self) -> Result<()> {
+        let Some((e, near)) = self
+            .used
+            .iter()
+            .zip(&self.map.entries)
+            .zip(&self.near)
+            .find_map(|((&used, e), near)| (!used).then_some((e, near)))
+        else {
+            return Ok(());
+        };
+        if self.tables == 0 {
+            return Ok(());
+        }
+        let entry = match e.unit {
+            Some(u) => format!("{}={}:{u}", e.column, e.role.keyword()),
+            None => format!("{}={}", e.column, e.role.keyword()),
+        };
+        let lists: Vec<String> = self
+            .seen
+            .iter()
+            .map(|(name, cols, n)| {
+                let more = n - cols.len();
+                let cols: Vec<String> = cols.iter().map(|c| format!("`{c}`")).collect();
+                let more = if more > 0 {
+                    format!(" and {more} more")
+                } else {
+                    String::new()
+                };
+                format!("{name} has {}{more}", cols.join(", "))
+            })
+            .collect();
+        let others = self.tables - self.seen.len();
+        let others = if others > 0 {
+            format!("; and {others} more tables")
+        } else {
+            String::new()
+        };
+        let near = match near {
+            Some((_, column, table)) => format!(" (did you mean `{column}`, in {table}?)"),
+            None => String::new(),
+        };
+        Err(Error::param(
+            "column map",
+            format!("`{entry}`"),
+            format!(
+                "no column named `{}` (ignoring case) in the files read{near}: {}{others}",
+                e.column,
+                lists.join("; ")
+            ),
+        ))
+    }
+}

@@ -49,6 +49,7 @@ mod toolkit;
 mod types;
 pub mod units;
 
+use map::MapUse;
 pub use map::{ColumnMap, MapEntry, Role};
 pub use types::*;
 pub use units::{Quantity, Unit};
@@ -121,6 +122,7 @@ fn read_file(
     name: &str,
     body: Body<'_>,
     map: &ColumnMap,
+    uses: &mut MapUse,
     progress: &dyn Fn(f64),
 ) -> Result<(FileReport, Vec<Raw>)> {
     let mut table = match body {
@@ -128,6 +130,7 @@ fn read_file(
         Body::Stream { head, rest, len } => Table::open_stream(name, head, rest, len)?,
     };
     table.progress = Some(table::Progress(progress));
+    uses.record(name, &table.headers);
     read_table(&table, map, None)
 }
 
@@ -350,6 +353,7 @@ fn read_logs_impl<'a>(
     let mut raws: Vec<(usize, Raw)> = Vec::new();
     let mut errors: Vec<Error> = Vec::new();
     let mut extra = Extracted::default();
+    let mut uses = MapUse::new(map);
     for (i, name) in names.iter().enumerate() {
         // A whole file, or the first bytes of a streamed one (all of it when it is short).
         let (bytes, rest) = match load(i)? {
@@ -383,6 +387,7 @@ fn read_logs_impl<'a>(
                     &mut reports,
                     &mut raws,
                     &mut extra,
+                    &mut uses,
                     only,
                 ),
                 Err(e) => {
@@ -413,7 +418,7 @@ fn read_logs_impl<'a>(
             },
         };
         let fi = all_names.len() - 1;
-        match read_file(name, body, map, &|f| progress(i as f64 + f)) {
+        match read_file(name, body, map, &mut uses, &|f| progress(i as f64 + f)) {
             Ok((mut report, file_raws)) => {
                 if file_raws.is_empty() && report.notes.is_empty() {
                     report.notes.push("no usable columns".into());
@@ -430,6 +435,9 @@ fn read_logs_impl<'a>(
         }
         progress((i + 1) as f64);
     }
+    // A map entry that names no column of any file is the user's mistake (a typo, the wrong
+    // log): refused, listing the columns there are, before anything is fused without it.
+    uses.check()?;
     let names: Vec<&str> = all_names.iter().map(String::as_str).collect();
     if raws.is_empty() {
         if let Some(e) = errors.into_iter().next() {
@@ -492,6 +500,7 @@ fn read_binary(
     reports: &mut Vec<FileReport>,
     raws: &mut Vec<(usize, Raw)>,
     extra: &mut Extracted,
+    uses: &mut MapUse,
     only: Option<&[&str]>,
 ) {
     let mut r = FileReport::new(name, LogFormat::Binary(kind));
@@ -524,6 +533,7 @@ fn read_binary(
             values,
             lines,
         } = t;
+        uses.record(&tname, &headers);
         let topic = ty.rsplit_once('_').map_or(ty.as_str(), |(t, _)| t);
         if only.is_some_and(|o| !o.iter().any(|w| *w == ty || *w == topic)) {
             continue;

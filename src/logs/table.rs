@@ -38,9 +38,10 @@ pub(crate) enum CellKind {
     /// A calendar date, `M/D/YYYY` (US order, as Mission Planner writes it) or `YYYY-MM-DD`,
     /// as days since 1970-01-01.
     Date,
-    /// A number if it is one, else NaN counted as non-finite: never an error. Used only to see
-    /// whether a column the reader does not use holds anything.
-    Lenient,
+    /// Only whether the cell holds anything: no value is kept (the column's `values` stay
+    /// empty, so a column the reader does not use costs no memory per row), the empty cells
+    /// are counted. Never an error.
+    Presence,
 }
 
 /// A CSV file whose header has been read.
@@ -53,6 +54,8 @@ pub(crate) struct Table<'a> {
     rows: RefCell<Option<Rows<'a>>>,
     /// The length of that text in bytes (for the progress), 0 when unknown.
     body_len: usize,
+    /// The byte offset of that text (the header line) in the file, for messages.
+    body_offset: usize,
     /// Column names, trimmed; an empty name is replaced by `column_<n>` (1-based).
     pub headers: Vec<String>,
     /// Names given to more than one column: the name and every 0-based index that has it, in
@@ -319,9 +322,25 @@ impl<'a> Table<'a> {
         let had_bom = utf16.is_none() && decoded.starts_with(BOM);
         let skip = if had_bom { BOM.len() } else { 0 };
         let body: &[u8] = &decoded[skip..];
-        if body.iter().all(u8::is_ascii_whitespace) {
-            return Err(Error::input(name, None, None, "the file is empty"));
-        }
+        // Only a prefix is looked at here (at most two lines of `MAX_LINE`), so that
+        // recognising a file takes the same time whatever its length ([`head_is_enough`]).
+        let Some(start) = body[..body.len().min(MAX_LINE + 1)]
+            .iter()
+            .position(|b| !b.is_ascii_whitespace())
+        else {
+            if body.len() <= MAX_LINE && rest.is_none() {
+                return Err(Error::input(name, None, None, "the file is empty"));
+            }
+            return Err(Error::input(
+                name,
+                None,
+                None,
+                format!(
+                    "no CSV header: the first {} of the file is blank (spaces and empty lines only)",
+                    bytes_text(MAX_LINE)
+                ),
+            ));
+        };
         if looks_binary(body) {
             return Err(Error::input(
                 name,
@@ -331,14 +350,17 @@ impl<'a> Table<'a> {
             ));
         }
         // The header is the first non-blank line.
-        let start = body
-            .iter()
-            .position(|b| !b.is_ascii_whitespace())
-            .unwrap_or(0);
         let header_line = 1 + body[..start].iter().filter(|&&b| b == b'\n').count() as u64;
         let begin = skip + start;
         let body = &body[start..];
-        let first_line = body.split(|&b| b == b'\n').next().unwrap_or(body);
+        let first_line = match body[..body.len().min(MAX_LINE + 1)]
+            .iter()
+            .position(|&b| b == b'\n')
+        {
+            Some(end) => &body[..end],
+            None if body.len() > MAX_LINE => return Err(line_too_long(name, header_line, begin)),
+            None => body,
+        };
         let delimiter = detect_delimiter(first_line);
         if std::str::from_utf8(first_line).is_err() {
             return Err(Error::input(
@@ -357,7 +379,27 @@ impl<'a> Table<'a> {
             }
         };
         let mut rdr = reader(Window::new(body, rest), delimiter);
-        let header = rdr.byte_headers().map_err(|e| csv_error(name, &e))?.clone();
+        let header = match rdr.byte_headers() {
+            Ok(h) => Ok(h.clone()),
+            Err(e) => Err(csv_error(name, &e)),
+        };
+        let header = match header {
+            Err(_) if rdr.get_ref().too_long.is_some() => {
+                return Err(line_too_long(name, header_line, begin))
+            }
+            h => h?,
+        };
+        if header.len() > MAX_COLUMNS {
+            return Err(Error::input(
+                name,
+                Some(header_line),
+                None,
+                format!(
+                    "the header has {} columns; altfuse reads tables of at most {MAX_COLUMNS}",
+                    header.len()
+                ),
+            ));
+        }
         let headers: Vec<String> = header
             .iter()
             .enumerate()
@@ -370,22 +412,30 @@ impl<'a> Table<'a> {
                 }
             })
             .collect();
+        // One pass, with the first index of each name (a header of thousands of columns).
+        let mut first_of: std::collections::HashMap<&str, usize> =
+            std::collections::HashMap::with_capacity(headers.len());
         let mut duplicates: Vec<(String, Vec<usize>)> = Vec::new();
+        let mut dup_of: std::collections::HashMap<usize, usize> = Default::default();
         for (i, h) in headers.iter().enumerate() {
-            if headers[..i].contains(h) {
-                match duplicates.iter_mut().find(|(d, _)| d == h) {
-                    Some((_, idx)) => idx.push(i),
+            match first_of.get(h.as_str()) {
+                None => {
+                    first_of.insert(h, i);
+                }
+                Some(&first) => match dup_of.get(&first) {
+                    Some(&d) => duplicates[d].1.push(i),
                     None => {
-                        let first = headers.iter().position(|x| x == h).unwrap_or(i);
+                        dup_of.insert(first, duplicates.len());
                         duplicates.push((h.clone(), vec![first, i]));
                     }
-                }
+                },
             }
         }
         Ok(Table {
             name,
             rows: RefCell::new(Some(Rows::Csv(rdr))),
             body_len: len.saturating_sub(begin),
+            body_offset: begin,
             headers,
             duplicates,
             delimiter,
@@ -410,6 +460,7 @@ impl<'a> Table<'a> {
             name,
             rows: RefCell::new(Some(Rows::Memory { values, lines })),
             body_len: 0,
+            body_offset: 0,
             headers,
             duplicates: Vec::new(),
             delimiter: b',',
@@ -454,7 +505,13 @@ impl<'a> Table<'a> {
             Rows::Memory { mut values, lines } => {
                 let n = lines.len();
                 out.lines = lines;
-                for (k, &(idx, _)) in specs.iter().enumerate() {
+                for (k, &(idx, kind)) in specs.iter().enumerate() {
+                    if kind == CellKind::Presence {
+                        out.empty[k] = values
+                            .get(idx)
+                            .map_or(n, |v| v.iter().filter(|x| !x.is_finite()).count());
+                        continue;
+                    }
                     let earlier = specs[..k].iter().position(|&(i, _)| i == idx);
                     let mut v = match earlier {
                         Some(e) => out.values[e].clone(),
@@ -476,8 +533,10 @@ impl<'a> Table<'a> {
         // first lines avoids growing the columns by doubling (up to twice their size).
         let capacity = rdr.get_ref().row_estimate(self.body_len);
         out.lines.reserve(capacity);
-        for v in &mut out.values {
-            v.reserve(capacity);
+        for (v, &(_, kind)) in out.values.iter_mut().zip(specs) {
+            if kind != CellKind::Presence {
+                v.reserve(capacity);
+            }
         }
         let mut rec = csv::ByteRecord::new();
         // Line numbers from byte offsets: the csv crate's own line count is off by one after
@@ -492,13 +551,26 @@ impl<'a> Table<'a> {
             match rdr.read_byte_record(&mut rec) {
                 Ok(true) => {}
                 Ok(false) => break,
-                Err(e) => return Err(csv_error(self.name, &e)),
+                Err(e) => {
+                    let window = rdr.get_mut();
+                    return Err(match window.too_long {
+                        Some(at) => {
+                            let line = line + window.newlines_to(at) + 1;
+                            line_too_long(self.name, line, self.body_offset + at)
+                        }
+                        None => csv_error(self.name, &e),
+                    });
+                }
             }
             let window = rdr.get_mut();
             let scan = window.scanned();
+            // Bytes before `scan` may be dropped already (their new lines are counted): a
+            // record that starts there (after a long run of blank lines, or one long line) is
+            // looked at from `scan` on, where its own first byte, or more blank lines, follow.
             let mut at = rec
                 .position()
-                .map_or(scan, |p| usize::try_from(p.byte()).unwrap_or(scan));
+                .map_or(scan, |p| usize::try_from(p.byte()).unwrap_or(scan))
+                .max(scan);
             while matches!(window.byte_at(at), Some(b'\r' | b'\n')) {
                 at += 1;
             }
@@ -518,8 +590,13 @@ impl<'a> Table<'a> {
                 let value = match rec.get(idx) {
                     None => None,
                     Some([]) => None,
+                    Some(_) if kind == CellKind::Presence => continue,
                     Some(cell) => Some(self.parse_cell(cell, kind, line, idx)?),
                 };
+                if kind == CellKind::Presence {
+                    out.empty[k] += 1;
+                    continue;
+                }
                 let v = match value {
                     None => {
                         out.empty[k] += 1;
@@ -546,8 +623,8 @@ impl<'a> Table<'a> {
 
     fn parse_cell(&self, cell: &[u8], kind: CellKind, line: u64, idx: usize) -> Result<f64> {
         let mut point = [0u8; 64];
-        let cell = if self.decimal_comma && matches!(kind, CellKind::Number | CellKind::Lenient) {
-            if kind == CellKind::Number && is_point_number(cell) {
+        let cell = if self.decimal_comma && kind == CellKind::Number {
+            if is_point_number(cell) {
                 return Err(Error::input(
                     self.name,
                     Some(line),
@@ -573,7 +650,7 @@ impl<'a> Table<'a> {
             CellKind::Number => parse_number(cell),
             CellKind::ClockTime => parse_clock_time(cell),
             CellKind::Date => parse_date(cell),
-            CellKind::Lenient => Some(parse_number(cell).unwrap_or(f64::NAN)),
+            CellKind::Presence => Some(f64::NAN),
         };
         parsed.ok_or_else(|| {
             let mut text = String::from_utf8_lossy(cell).into_owned();
@@ -586,7 +663,7 @@ impl<'a> Table<'a> {
                 }
                 CellKind::Number => "not a number",
                 CellKind::ClockTime => "not a clock time H:MM:SS",
-                CellKind::Date | CellKind::Lenient => "not a date M/D/YYYY or YYYY-MM-DD",
+                CellKind::Date | CellKind::Presence => "not a date M/D/YYYY or YYYY-MM-DD",
             };
             Error::input(
                 self.name,
@@ -601,18 +678,47 @@ impl<'a> Table<'a> {
 /// How many bytes [`Window`] reads from a streamed file at a time.
 const CHUNK: usize = 64 * 1024;
 
+/// How many bytes the csv reader buffers ([`reader`]'s capacity).
+const CSV_BUFFER: usize = 64 * 1024;
+
+/// How many bytes before the last one handed to the csv reader a [`Window`] keeps: what the
+/// csv reader may still hold in its buffer, and more, so that the start of the record being
+/// read is still there to count lines up to.
+const KEEP: usize = 4 * CSV_BUFFER;
+
+/// The longest line a table may have, in bytes (1 MiB): far beyond any real log's row (the
+/// widest export in `tests/data` has lines of about 1 KB), and small enough that a file of one
+/// endless line (of commas, of digits) is refused after reading this much instead of being held
+/// in memory whole. A header line longer than this, or a data line, is an error naming the
+/// file, the line and its byte offset.
+pub(crate) const MAX_LINE: usize = 1 << 20;
+
+/// The most columns a header may have: a table of more is refused before a name is made for
+/// each column (the widest real export has about 70; `tests/corpus/bad` reads one of 3 002).
+pub(crate) const MAX_COLUMNS: usize = 10_000;
+
 /// The body of a table as the csv reader reads it: the bytes in memory (the whole body, or the
 /// first part of a streamed file), then, for a streamed file, the rest read in chunks. It keeps
-/// the bytes from the last row whose line was counted on, so that line numbers come from byte
-/// offsets as they would over the whole text, and drops the rest.
+/// the last [`KEEP`] bytes handed out (and drops what is before them, counting its new lines
+/// first), so that line numbers come from byte offsets as they would over the whole text while
+/// at most about `KEEP + CHUNK` bytes of a streamed file are held. A line longer than
+/// [`MAX_LINE`] stops the read with an error ([`Window::too_long`]).
 pub(crate) struct Window<'a> {
     /// Bytes from body offset `start` on.
     buf: Cow<'a, [u8]>,
     start: usize,
     /// Index in `buf` of the next byte the csv reader gets.
     given: usize,
-    /// Body offset up to which the new lines have been counted.
-    scan: usize,
+    /// Body offset up to which the new lines have been counted (never before `start`).
+    counted_to: usize,
+    /// The new lines before `counted_to`.
+    count: u64,
+    /// How many of them [`Window::newlines_to`] has returned.
+    reported: u64,
+    /// Body offset of the start of the line the last byte handed out is on.
+    line_start: usize,
+    /// Body offset of the start of a line longer than [`MAX_LINE`], once one was met.
+    pub too_long: Option<usize>,
     /// The rest of a streamed file; `None` once read to its end.
     rest: Option<Box<dyn Read + 'a>>,
 }
@@ -623,33 +729,56 @@ impl<'a> Window<'a> {
             buf,
             start: 0,
             given: 0,
-            scan: 0,
+            counted_to: 0,
+            count: 0,
+            reported: 0,
+            line_start: 0,
+            too_long: None,
             rest,
         }
     }
 
-    /// Reads the next chunk of the rest (after dropping the bytes before `scan`); false at the
-    /// end of the file.
+    /// Counts the new lines up to body offset `at` (at most the end of the bytes held).
+    fn count_to(&mut self, at: usize) {
+        let end = at.min(self.start + self.buf.len());
+        if end > self.counted_to {
+            let from = self.counted_to - self.start;
+            self.count += self.buf[from..end - self.start]
+                .iter()
+                .filter(|&&b| b == b'\n')
+                .count() as u64;
+            self.counted_to = end;
+        }
+    }
+
+    /// Reads the next chunk of the rest (after dropping the bytes more than [`KEEP`] before the
+    /// next one to hand out); false at the end of the file.
     fn refill(&mut self) -> std::io::Result<bool> {
+        if self.rest.is_none() {
+            return Ok(false);
+        }
+        let drop_to = (self.start + self.given).saturating_sub(KEEP);
+        if drop_to > self.start {
+            self.count_to(drop_to);
+            let done = drop_to - self.start;
+            self.buf.to_mut().drain(..done);
+            self.start = drop_to;
+            self.given -= done;
+        }
         let Some(rest) = self.rest.as_mut() else {
             return Ok(false);
         };
-        let buf = self.buf.to_mut();
-        let done = self.scan.saturating_sub(self.start).min(self.given);
-        if done > 0 {
-            buf.drain(..done);
-            self.start += done;
-            self.given -= done;
-        }
         // `read_to_end` fills the spare capacity without zeroing it first.
-        let n = (&mut *rest).take(CHUNK as u64).read_to_end(buf)?;
+        let n = (&mut *rest)
+            .take(CHUNK as u64)
+            .read_to_end(self.buf.to_mut())?;
         if n == 0 {
             self.rest = None;
         }
         Ok(n > 0)
     }
 
-    /// The byte at body offset `at`, `None` past the end.
+    /// The byte at body offset `at`, `None` past the end (or before the bytes held).
     fn byte_at(&mut self, at: usize) -> Option<u8> {
         while at >= self.start + self.buf.len() {
             if !self.refill().ok()? {
@@ -659,25 +788,21 @@ impl<'a> Window<'a> {
         self.buf.get(at.checked_sub(self.start)?).copied()
     }
 
-    /// Counts the new lines from the last counted offset to `at` (at most the end of the bytes
-    /// read), and moves that offset there.
+    /// The new lines from the last offset asked for to `at` (at most the end of the bytes
+    /// read). Exact for every record that starts within [`KEEP`] bytes of the read position,
+    /// which is every record on one line (no new line lies between its start and the bytes
+    /// dropped); for a quoted cell spanning lines over more than that, the line of a later part
+    /// of the record.
     fn newlines_to(&mut self, at: usize) -> u64 {
-        let end = at.min(self.start + self.buf.len());
-        if end <= self.scan {
-            return 0;
-        }
-        let from = self.scan.saturating_sub(self.start);
-        let n = self.buf[from..end - self.start]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count() as u64;
-        self.scan = end;
+        self.count_to(at);
+        let n = self.count - self.reported;
+        self.reported = self.count;
         n
     }
 
     /// The body offset up to which the lines have been counted.
     fn scanned(&self) -> usize {
-        self.scan
+        self.counted_to
     }
 
     /// About how many rows a body of `len` bytes has, from the length of its first lines
@@ -710,7 +835,19 @@ impl Read for Window<'_> {
             return Ok(0);
         }
         let n = out.len().min(self.buf.len() - self.given);
-        out[..n].copy_from_slice(&self.buf[self.given..self.given + n]);
+        let bytes = &self.buf[self.given..self.given + n];
+        let at = self.start + self.given;
+        if let Some(i) = bytes.iter().rposition(|&b| b == b'\n') {
+            self.line_start = at + i + 1;
+        }
+        if at + n - self.line_start > MAX_LINE {
+            self.too_long = Some(self.line_start);
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("a line longer than {MAX_LINE} bytes"),
+            ));
+        }
+        out[..n].copy_from_slice(bytes);
         self.given += n;
         Ok(n)
     }
@@ -718,17 +855,26 @@ impl Read for Window<'_> {
 
 /// Whether the first bytes of a file are enough for [`Table::open_stream`] to sniff its format
 /// as it would from the whole file: the header line complete and [`SNIFF_BYTES`] after its start
-/// (the decimal-comma detection reads that much), past any byte-order mark and blank lines. Never for
-/// UTF-16 text, which is decoded whole.
+/// (the decimal-comma detection reads that much), past any byte-order mark and blank lines; or
+/// enough to refuse it: more than [`MAX_LINE`] blank bytes, or a header line longer than that.
+/// So a file's recognition never reads more than about `2 × MAX_LINE + SNIFF_BYTES` bytes,
+/// whatever its length. Never for UTF-16 text, which is decoded whole.
 pub(crate) fn head_is_enough(head: &[u8]) -> bool {
     if utf16_bom(head).is_some() {
         return false;
     }
     let body = head.strip_prefix(BOM).unwrap_or(head);
     let Some(start) = body.iter().position(|b| !b.is_ascii_whitespace()) else {
-        return false;
+        return body.len() > MAX_LINE;
     };
-    body.len() >= start + SNIFF_BYTES && body[start..].contains(&b'\n')
+    if start > MAX_LINE {
+        return true;
+    }
+    let line = &body[start..];
+    match line.iter().position(|&b| b == b'\n') {
+        Some(_) => line.len() >= SNIFF_BYTES,
+        None => line.len() > MAX_LINE,
+    }
 }
 
 fn reader(body: Window<'_>, delimiter: u8) -> csv::Reader<Window<'_>> {
@@ -737,8 +883,30 @@ fn reader(body: Window<'_>, delimiter: u8) -> csv::Reader<Window<'_>> {
         .has_headers(true)
         .flexible(true)
         .trim(csv::Trim::All)
-        .buffer_capacity(65_536)
+        .buffer_capacity(CSV_BUFFER)
         .from_reader(body)
+}
+
+/// A size in bytes as words: `1 MiB` for whole MiB, else bytes.
+fn bytes_text(n: usize) -> String {
+    if n % (1 << 20) == 0 {
+        format!("{} MiB", n >> 20)
+    } else {
+        format!("{n} bytes")
+    }
+}
+
+/// The error for a line longer than [`MAX_LINE`], starting at byte `offset` of the file.
+fn line_too_long(name: &str, line: u64, offset: usize) -> Error {
+    Error::input(
+        name,
+        Some(line),
+        None,
+        format!(
+            "the line starting at byte offset {offset} is longer than {}: not a CSV table row (altfuse refuses lines that long)",
+            bytes_text(MAX_LINE)
+        ),
+    )
 }
 
 fn csv_error(name: &str, e: &csv::Error) -> Error {

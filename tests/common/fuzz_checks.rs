@@ -287,9 +287,32 @@ pub fn check_logs_input(data: &[u8]) -> Outcome {
                 files.iter().any(|f| msg.contains(f.name)),
                 "read_logs: the error names no input file: {msg}"
             );
+            // A refused map entry is named, with the column it asked for.
+            if msg.starts_with("invalid parameter `column map`") {
+                assert!(
+                    map.entries
+                        .iter()
+                        .any(|e| msg.contains(&format!("no column named `{}`", e.column))),
+                    "read_logs: the map error names no entry of the map: {msg}"
+                );
+            }
             return Outcome::Refused(msg);
         }
     };
+    // Every map entry of a read that succeeded names a column some file has: its name is in
+    // that file's bytes (ignoring ASCII case). An entry naming no column is never ignored.
+    for e in &map.entries {
+        let needle = e.column.to_ascii_lowercase();
+        assert!(
+            files.iter().any(|f| f
+                .bytes
+                .to_ascii_lowercase()
+                .windows(needle.len().max(1))
+                .any(|w| w == needle.as_bytes())),
+            "read_logs: the map entry `{}` names no column of the files, yet the read succeeded",
+            e.column
+        );
+    }
     assert_eq!(log.files.len(), files.len(), "one report per input file");
     check_flight_log(&log);
     let streams = log.gps.len() + log.baro.len() + log.accel.len();
