@@ -25,7 +25,9 @@
 //! ## One row per flight ([`run_batch`], [`FlightSummary`])
 //!
 //! Each flight is read ([`logs::read_logs_streaming`]: the files parsed as they are read), fused
-//! ([`fusion::fuse`]) and summarised. A flight that fails is a row whose `error` says why (the
+//! ([`fusion::fuse`]) and summarised. A log that holds several flights (a gap over
+//! [`logs::FLIGHT_GAP_S`] without a measurement, or logs one after another:
+//! [`FlightLog::flights`]) gives one row per flight, numbered in the `flight` column. A flight that fails is a row whose `error` says why (the
 //! error's `Display`, on one line), and the batch goes on; a panic inside one flight (there
 //! should never be one) is caught and becomes such a row too. Flights run in parallel on a rayon
 //! pool (every core, or [`BatchOptions::threads`]); the rows come back in flight order, and each
@@ -101,6 +103,10 @@ pub struct Flight {
 pub struct FlightSummary {
     /// The flight's path (the export folder or the log file), as found.
     pub path: String,
+    /// Which flight of the log at `path` the row is (1, 2, …): a log whose timeline has a gap
+    /// over [`logs::FLIGHT_GAP_S`], or logs one after another, holds several
+    /// ([`FlightLog::flights`]), each its own row; `None` when the log could not be read.
+    pub flight: Option<usize>,
     /// The autopilot firmware and its version, e.g. `ArduCopter V3.6.4`; empty when the log does
     /// not say. The CSV exports carry no such information; it will come from the log's
     /// parameters and version messages once the binary readers land (today: a
@@ -141,8 +147,9 @@ pub struct FlightSummary {
 }
 
 /// The summary CSV's header, in order ([`write_summary_csv`]).
-pub const SUMMARY_COLUMNS: [&str; 14] = [
+pub const SUMMARY_COLUMNS: [&str; 15] = [
     "path",
+    "flight",
     "firmware",
     "vehicle",
     "duration_s",
@@ -163,6 +170,7 @@ impl FlightSummary {
     fn empty(path: &Path) -> FlightSummary {
         FlightSummary {
             path: path.display().to_string(),
+            flight: None,
             firmware: String::new(),
             vehicle: String::new(),
             duration_s: None,
@@ -474,7 +482,8 @@ pub fn discover(paths: &[PathBuf]) -> Vec<Flight> {
 /// The fused CSV's file name for a flight: the path's components joined with `__`, then `.csv`.
 ///
 /// Distinct paths give distinct names, so flights (and shards of a batch) never overwrite each
-/// other's files: within a component, `%` is written `%25`, and an `_` next to another `_` or at
+/// other's files: within a component, `%` is written `%25` and `#` `%23` (a `#k` before `.csv`
+/// is flight k of a log that holds several), and an `_` next to another `_` or at
 /// either end is written `%5F`, so `__` only ever separates components (an absolute path starts
 /// with `__`). `.` components are left out, `..` kept. A name that would pass 200 bytes keeps
 /// its first 180 and a 64-bit FNV-1a hash of the whole (distinct but for a hash collision).
@@ -524,6 +533,7 @@ fn escape_component(s: &str) -> String {
             i > 0 && i + 1 < chars.len() && chars[i - 1] != '_' && chars[i + 1] != '_';
         match c {
             '%' => out.push_str("%25"),
+            '#' => out.push_str("%23"),
             '_' if !lone_inner_underscore => out.push_str("%5F"),
             c => out.push(c),
         }
@@ -567,11 +577,12 @@ fn open_regular(path: &Path) -> Result<LogStream<'static>> {
     })
 }
 
-/// Reads and fuses one flight, writes its fused CSV when asked, and summarises it. Never fails:
-/// an error is the row's `error` (a panic is not caught here; [`run_batch`] catches it).
-fn fuse_flight(flight: &Flight, opts: &BatchOptions) -> FlightSummary {
+/// Reads the log of one flight entry and fuses, writes (when asked) and summarises each of its
+/// flights ([`FlightLog::flights`]: one for an ordinary log), one row each. Never fails: an
+/// error is the row's `error` (a panic is not caught here; [`run_batch`] catches it).
+fn fuse_flight(flight: &Flight, opts: &BatchOptions) -> Vec<FlightSummary> {
     if let Some(why) = &flight.refused {
-        return FlightSummary::failed(&flight.path, why);
+        return vec![FlightSummary::failed(&flight.path, why)];
     }
     let names: Vec<String> = flight
         .files
@@ -589,16 +600,44 @@ fn fuse_flight(flight: &Flight, opts: &BatchOptions) -> FlightSummary {
         &|_| {},
     ) {
         Ok(log) => log,
-        Err(e) => return FlightSummary::failed(&flight.path, &e.to_string()),
+        Err(e) => return vec![FlightSummary::failed(&flight.path, &e.to_string())],
     };
-    let track = match fusion::fuse(&log, &opts.params) {
+    let n = log.flights().len();
+    if n <= 1 {
+        return vec![fuse_one(&flight.path, &log, None, opts)];
+    }
+    (0..n)
+        .map(|k| match log.flight(k) {
+            Some(one) => fuse_one(&flight.path, &one, Some(k + 1), opts),
+            None => FlightSummary::failed(&flight.path, "internal error: a flight went missing"),
+        })
+        .collect()
+}
+
+/// Fuses one flight of the log at `path` (`k`: which, when the log holds several), writes its
+/// fused CSV when asked ([`fused_csv_name`], with `#k` before `.csv` for flight k of several)
+/// and summarises it.
+fn fuse_one(path: &Path, log: &FlightLog, k: Option<usize>, opts: &BatchOptions) -> FlightSummary {
+    let flight = Some(k.unwrap_or(1));
+    let track = match fusion::fuse(log, &opts.params) {
         Ok(t) => t,
-        Err(e) => return FlightSummary::failed(&flight.path, &e.to_string()),
+        Err(e) => {
+            return FlightSummary {
+                flight,
+                ..FlightSummary::failed(path, &e.to_string())
+            }
+        }
     };
-    let mut row = FlightSummary::from_track(&flight.path, &log, &track);
-    drop(log);
+    let mut row = FlightSummary {
+        flight,
+        ..FlightSummary::from_track(path, log, &track)
+    };
     if let Some(dir) = &opts.out_dir {
-        let name = fused_csv_name(&flight.path);
+        let mut name = fused_csv_name(path);
+        if let Some(k) = k {
+            name.truncate(name.len() - ".csv".len());
+            name.push_str(&format!("#{k}.csv"));
+        }
         let target = dir.join(&name);
         let written = fs::File::create(&target)
             .map_err(|e| e.to_string())
@@ -630,23 +669,29 @@ fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
 }
 
 /// `each` over `flights` in parallel (on `threads` threads, see [`BatchOptions::threads`]), the
-/// results in flight order, a panic in one turned into its error row.
+/// rows of each (one per flight of its log) in flight order, a panic in one turned into its
+/// error row.
 fn run_each<F>(flights: &[Flight], threads: Option<usize>, each: F) -> Result<Vec<FlightSummary>>
 where
-    F: Fn(&Flight) -> FlightSummary + Sync,
+    F: Fn(&Flight) -> Vec<FlightSummary> + Sync,
 {
     let guarded = |f: &Flight| {
         catch_unwind(AssertUnwindSafe(|| each(f))).unwrap_or_else(|payload| {
-            FlightSummary::failed(
+            vec![FlightSummary::failed(
                 &f.path,
                 &format!(
                     "internal error (a panic, please report it): {}",
                     panic_text(&*payload)
                 ),
-            )
+            )]
         })
     };
-    let all = || flights.par_iter().map(guarded).collect::<Vec<_>>();
+    let all = || {
+        flights
+            .par_iter()
+            .flat_map_iter(guarded)
+            .collect::<Vec<_>>()
+    };
     match threads {
         None | Some(0) => Ok(all()),
         Some(n) => {
@@ -695,6 +740,7 @@ pub fn write_summary_csv<W: Write>(rows: &[FlightSummary], out: W) -> Result<()>
     for r in rows {
         let record: [String; SUMMARY_COLUMNS.len()] = [
             r.path.clone(),
+            count(r.flight),
             r.firmware.clone(),
             r.vehicle.clone(),
             num(r.duration_s),
@@ -737,7 +783,7 @@ mod tests {
                 if f.path == Path::new("c") {
                     panic!("boom in {}", f.path.display());
                 }
-                FlightSummary::empty(&f.path)
+                vec![FlightSummary::empty(&f.path)]
             })
             .unwrap();
             let paths: Vec<&str> = rows.iter().map(|r| r.path.as_str()).collect();
@@ -754,7 +800,7 @@ mod tests {
             // Earlier flights take longer.
             let i: u64 = f.path.to_string_lossy()[1..].parse().unwrap();
             std::thread::sleep(std::time::Duration::from_micros(64 - i));
-            FlightSummary::empty(&f.path)
+            vec![FlightSummary::empty(&f.path)]
         })
         .unwrap();
         for (f, r) in flights.iter().zip(&rows) {
@@ -826,16 +872,17 @@ mod tests {
         ok.duration_s = Some(12.5);
         ok.sensors = vec!["GPS".into(), "BARO".into()];
         ok.resets = Some(0);
+        ok.flight = Some(2);
         let bad = FlightSummary::failed(Path::new("fleet/b"), "x.csv, line 3: \"bad\" cell");
         let mut out = Vec::new();
         write_summary_csv(&[ok, bad], &mut out).unwrap();
         let text = String::from_utf8(out).unwrap();
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines[0], SUMMARY_COLUMNS.join(","));
-        assert_eq!(lines[1], "fleet/a,,,12.5,,GPS;BARO,0,,,,,,,");
+        assert_eq!(lines[1], "fleet/a,2,,,12.5,,GPS;BARO,0,,,,,,,");
         assert_eq!(
             lines[2],
-            "fleet/b,,,,,,,,,,,,,\"x.csv, line 3: \"\"bad\"\" cell\""
+            "fleet/b,,,,,,,,,,,,,,\"x.csv, line 3: \"\"bad\"\" cell\""
         );
     }
 }

@@ -29,8 +29,9 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-/// Fuses one log folder's CSVs alone, as `altfuse fuse DIR/*.csv` does.
-fn fuse_alone(folder: &str) -> FusedTrack {
+/// Fuses one log folder's CSVs alone, as `altfuse fuse DIR/*.csv` does, each flight of the log
+/// on its own (the forum log holds two).
+fn fuse_alone(folder: &str) -> Vec<FusedTrack> {
     let files: Vec<(String, Vec<u8>)> = common::log_folder(folder)
         .into_iter()
         .filter(|(n, _)| n.ends_with(".csv"))
@@ -40,7 +41,12 @@ fn fuse_alone(folder: &str) -> FusedTrack {
         .map(|(n, b)| InputFile { name: n, bytes: b })
         .collect();
     let log = read_logs(&inputs, &ColumnMap::new()).unwrap();
-    fuse(&log, &Params::default()).unwrap()
+    match log.flights().len() {
+        1 => vec![fuse(&log, &Params::default()).unwrap()],
+        n => (0..n)
+            .map(|k| fuse(&log.flight(k).unwrap(), &Params::default()).unwrap())
+            .collect(),
+    }
 }
 
 /// Mean NIS of one sensor kind from the per-sensor summaries (each sensor's mean weighted by the
@@ -92,7 +98,23 @@ fn the_batch_over_tests_data_is_each_log_folder_fused_alone_in_path_order() {
     // `tests/data` itself has a CSV directly inside (the calibration table of `altfuse
     // calibrate`), so it is a flight too, the first in path order, and not one that fuses.
     let dirs = common::log_dirs();
-    assert_eq!(one.len(), dirs.len() + 1, "{one:#?}");
+    // One row per flight: the forum log's two flights (its README: two segments, 628 s apart)
+    // are two rows.
+    let expected: Vec<(&String, usize, FusedTrack)> = dirs
+        .iter()
+        .flat_map(|name| {
+            fuse_alone(name)
+                .into_iter()
+                .enumerate()
+                .map(move |(k, t)| (name, k + 1, t))
+        })
+        .collect();
+    assert_eq!(one.len(), expected.len() + 1, "{one:#?}");
+    assert_eq!(
+        expected.len(),
+        dirs.len() + 1,
+        "only the forum log holds two flights"
+    );
     let first = &one[0];
     assert_eq!(first.path, root.display().to_string());
     assert!(
@@ -100,10 +122,11 @@ fn the_batch_over_tests_data_is_each_log_folder_fused_alone_in_path_order() {
         "{}",
         first.error
     );
-    for (name, row) in dirs.iter().zip(&one[1..]) {
+    for ((name, k, t), row) in expected.iter().zip(&one[1..]) {
+        let name = name.as_str();
         assert_eq!(row.path, root.join(name).display().to_string());
+        assert_eq!(row.flight, Some(*k), "{name}");
         assert!(row.error.is_empty(), "{name}: {}", row.error);
-        let t = fuse_alone(name);
         let (a, b) = (t.epochs.first().unwrap(), t.epochs.last().unwrap());
         close(row.duration_s, Some(b.t - a.t), "duration", name);
         let max_h = t.epochs.iter().map(|e| e.h_rel).fold(f64::MIN, f64::max);
@@ -153,7 +176,8 @@ fn the_out_folder_has_one_fused_csv_per_flight_and_the_rms_is_that_of_its_column
     )
     .unwrap();
     let ok: Vec<&FlightSummary> = rows.iter().filter(|r| r.error.is_empty()).collect();
-    assert_eq!(ok.len(), common::log_dirs().len());
+    // One per flight: the forum log holds two.
+    assert_eq!(ok.len(), common::log_dirs().len() + 1);
     let mut files: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
@@ -334,8 +358,8 @@ fn bad_flights_are_error_rows_and_the_good_ones_still_fuse() {
     assert_eq!(records.len(), rows.len());
     for (rec, r) in records.iter().zip(&rows) {
         assert_eq!(&rec[0], r.path);
-        assert_eq!(&rec[13], r.error);
-        assert_eq!(rec[3].is_empty(), r.duration_s.is_none());
+        assert_eq!(&rec[14], r.error);
+        assert_eq!(rec[4].is_empty(), r.duration_s.is_none());
     }
     std::fs::remove_dir_all(&root).ok();
 }

@@ -157,6 +157,9 @@ fn fusing_a_binary_gives_the_track_of_its_csv_exports() {
     let params = Params::default();
     for (folder, file, stem) in PAIRS {
         let (b, c) = both(folder, file, stem);
+        // The forum log holds two flights: the longest of each, as `altfuse fuse` chooses.
+        let b = altfuse::logs::select_flight(b, None).unwrap();
+        let c = altfuse::logs::select_flight(c, None).unwrap();
         let tb = fuse(&b, &params).unwrap();
         let tc = fuse(&c, &params).unwrap();
         assert_eq!(tb.epochs.len(), tc.epochs.len(), "{folder}: epochs");

@@ -9,7 +9,7 @@
 mod common;
 
 use altfuse::fusion::{fit_noise, fuse, FusedTrack};
-use altfuse::logs::{read_logs, ColumnMap, FlightLog, InputFile, Role, Unit};
+use altfuse::logs::{read_logs, select_flight, ColumnMap, FlightLog, InputFile, Role, Unit};
 use altfuse::params::Params;
 
 use common::log_folder as folder;
@@ -19,7 +19,8 @@ fn read(data: &[(String, Vec<u8>)], map: &ColumnMap) -> FlightLog {
         .iter()
         .map(|(n, b)| InputFile { name: n, bytes: b })
         .collect();
-    read_logs(&inputs, map).unwrap()
+    // The forum log holds two flights: its longest, as `altfuse fuse` fuses by default.
+    select_flight(read_logs(&inputs, map).unwrap(), None).unwrap()
 }
 
 fn assert_finite(name: &str, track: &FusedTrack) {

@@ -126,6 +126,10 @@ enum Command {
         /// Fit the noise parameters by maximum likelihood first and print them as JSON.
         #[arg(long)]
         fit: bool,
+        /// Which flight to fuse (1, 2, …) when the log holds several (gaps over 10 min, or
+        /// logs one after another); default: the longest.
+        #[arg(long)]
+        flight: Option<usize>,
     },
     /// Fuse every flight under some folders or log files, in parallel: one summary row each.
     Batch(BatchArgs),
@@ -638,7 +642,7 @@ fn fuse_command(
     map: &[String],
     no_smooth: bool,
     out: Option<&Path>,
-    fit: bool,
+    (fit, flight): (bool, Option<usize>),
 ) -> Result<()> {
     let params = params.map(Input::check).transpose()?;
     let mut inputs = check_inputs(files)?;
@@ -680,7 +684,14 @@ fn fuse_command(
     // Each file is parsed as it is read, in chunks: no file is in memory as a whole.
     let log = logs::read_logs_streaming(&name_refs, &mut |i| open_log(&inputs[i]), &map, &|_| {})?;
     inputs.clear();
+    let flights = log.flights().len();
+    let log = logs::select_flight(log, flight)?;
     con.lines(&log.report());
+    if flights > 1 {
+        con.lines(&format!(
+            "note: fuse another flight with --flight N (1–{flights}), or every one with `altfuse batch`\n"
+        ));
+    }
     con.summarise();
     if fit {
         let r = fusion::fit_noise(&log, &p)?;
@@ -902,6 +913,7 @@ fn run(cli: Cli, con: &mut Console) -> Result<()> {
             no_smooth,
             out,
             fit,
+            flight,
         } => fuse_command(
             con,
             &files,
@@ -909,7 +921,7 @@ fn run(cli: Cli, con: &mut Console) -> Result<()> {
             &map,
             no_smooth,
             out.as_deref(),
-            fit,
+            (fit, flight),
         ),
         Command::Batch(args) => batch_command(con, args),
     }

@@ -104,6 +104,7 @@ impl Knob {
 /// `fusion.fitMaxEvaluations` evaluations.
 pub fn fit_noise(log: &FlightLog, params: &Params) -> Result<FitResult> {
     params.validate()?;
+    crate::logs::single_flight(log)?;
     let prep = prepare(log, params)?;
     let first = filter_pass(&prep, params, None, false)?;
     let decisions = first.decisions;

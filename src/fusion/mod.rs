@@ -239,10 +239,11 @@ pub struct FusedTrack {
 
 /// Fuses every stream of `log` (see the module documentation) and smooths the result.
 ///
-/// Errors: invalid parameters (named by their JSON path), a log with no height measurement, a
-/// numerical failure.
+/// Errors: invalid parameters (named by their JSON path), a log of several flights (fuse one:
+/// [`crate::logs::select_flight`]), a log with no height measurement, a numerical failure.
 pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
     params.validate()?;
+    crate::logs::single_flight(log)?;
     let prep = prepare(log, params)?;
     let pass = filter_pass(&prep, params, None, true).map_err(|e| name_the_files(e, log))?;
     let Prepared {

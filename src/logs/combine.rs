@@ -317,8 +317,17 @@ pub(super) fn combine(
     mut warnings: Vec<String>,
     mut notes: Vec<String>,
 ) -> Result<FlightLog> {
-    // 1. Each raw stream on the chosen clock, the same stream from several files merged.
-    let merged = on_clock(names, raws, &clock, &mut reports, &mut warnings, &mut notes);
+    // 1. Each raw stream on the chosen clock, the same stream from several files merged (or
+    // refused: two logs), the times where one input takes over from another kept.
+    let mut breaks = Vec::new();
+    let merged = on_clock(
+        names,
+        raws,
+        &clock,
+        &mut reports,
+        &mut warnings,
+        (&mut notes, &mut breaks),
+    )?;
     if merged.is_empty() {
         return Err(Error::input(
             names[0],
@@ -331,6 +340,9 @@ pub(super) fn combine(
     let time_origin = time_origin(&merged);
     // 3. Typed streams.
     let (mut log, vacc, attitudes) = typed_streams(merged, clock, time_origin);
+    log.breaks = breaks.iter().map(|b| b - time_origin).collect();
+    log.breaks.sort_by(f64::total_cmp);
+    log.breaks.dedup();
     // 4. GPS vertical accuracy logged in a separate message (ArduPilot GPA) joins its GPS by time.
     join_vacc(&mut log.gps, vacc, time_origin, &mut notes);
     // 5. One attitude: the best source.
@@ -342,16 +354,18 @@ pub(super) fn combine(
 }
 
 /// Step 1: each raw stream on `clock` ([`finalize`], its drops in its file's report and the
-/// warnings), keyed for merging; a stream without that clock or without a valid row is left
-/// out with a warning.
+/// warnings), keyed for merging ([`add_stream`], which refuses two logs and records in
+/// `breaks` the times where one input takes over from another); a stream without that clock,
+/// without a valid row, or whose rate no time unit gives ([`implausible_rate`]) is left out
+/// with a warning.
 fn on_clock(
     names: &[&str],
     raws: Vec<(usize, Raw)>,
     clock: &Clock,
     reports: &mut [FileReport],
     warnings: &mut Vec<String>,
-    notes: &mut Vec<String>,
-) -> BTreeMap<Key, Merged> {
+    (notes, breaks): (&mut Vec<String>, &mut Vec<f64>),
+) -> Result<BTreeMap<Key, Merged>> {
     let mut merged: BTreeMap<Key, Merged> = BTreeMap::new();
     for (fi, raw) in raws {
         let file = names[fi];
@@ -380,12 +394,41 @@ fn on_clock(
             warnings.push(format!("{file}: stream {} has no valid rows", raw.name));
             continue;
         }
+        if let Some(why) = implausible_rate(&rows, axis) {
+            warnings.push(format!("{file}: stream {} left out: {why}", raw.name));
+            continue;
+        }
         if !report.streams.contains(&raw.name) {
             report.streams.push(raw.name.clone());
         }
-        add_stream(&mut merged, raw, file, rows, notes);
+        add_stream(&mut merged, raw, file, rows, (notes, breaks))?;
     }
-    merged
+    Ok(merged)
+}
+
+/// Fewer rows than this are too few to judge a stream's rate by.
+const RATE_CHECK_MIN_ROWS: usize = 8;
+
+/// Why the kept `rows` of a stream on `axis` cannot be in the time unit they were read in,
+/// when their median rate is outside [`units::PLAUSIBLE_RATE_HZ`] (a µs column that holds ns,
+/// a table read in s whose times are µs): the format, the column name or the map fixed the
+/// unit, and it is not the data's. `None` for a plausible rate, or fewer than
+/// [`RATE_CHECK_MIN_ROWS`] rows.
+fn implausible_rate(rows: &[Row], axis: &TimeAxis) -> Option<String> {
+    if rows.len() < RATE_CHECK_MIN_ROWS {
+        return None;
+    }
+    let t: Vec<f64> = rows.iter().map(|r| r.0).collect();
+    let step = units::median_step(&t)?;
+    let rate = 1.0 / step;
+    if units::plausible_rate(rate) {
+        return None;
+    }
+    let (lo, hi) = units::PLAUSIBLE_RATE_HZ;
+    Some(format!(
+        "its time {} has a median step of {step:.3e} s, a rate of {rate:.3e} Hz, outside {lo}–{hi} Hz: the time is not in the unit it is read in (give it with the column map, e.g. `time=time:us`)",
+        axis.column
+    ))
 }
 
 /// The warning for rows of a stream of `file` dropped for one reason.
@@ -404,35 +447,80 @@ fn drop_warning(file: &str, d: &Dropped, where_: &str) -> String {
     )
 }
 
+/// At least this share of the samples of the shorter of two copies of one stream must be at
+/// the same times for the copies to be one log exported twice (a `.bin` and its CSVs).
+const SAME_LOG_SHARE: f64 = 0.5;
+
 /// Adds the kept `rows` of `raw` from `file` to `merged`: a new stream, or the same stream from
-/// another file (e.g. a per-type CSV and a multi-type CSV of one tlog) merged on time, keeping
-/// one copy of identical samples, with a note.
+/// another file, which is one of three things:
+///
+/// * the same samples exported twice (a per-type CSV and a multi-type CSV of one tlog, a binary
+///   log and its CSV exports: at least [`SAME_LOG_SHARE`] of the shorter copy's times are in
+///   the other), merged on time, keeping one copy of identical samples, with a note;
+/// * the next log, after the first (the time ranges do not overlap: two tlogs of one day, two
+///   `.bin` of one boot): merged on time, with a note and the middle of the time between them
+///   in `breaks` (a flight boundary, see [`FlightLog::flights`]);
+/// * another log over the same time, which is refused with an error naming both files.
 fn add_stream(
     merged: &mut BTreeMap<Key, Merged>,
     raw: Raw,
     file: &str,
     rows: Vec<Row>,
-    notes: &mut Vec<String>,
-) {
+    (notes, breaks): (&mut Vec<String>, &mut Vec<f64>),
+) -> Result<()> {
     let key = (raw.kind(), raw.priority, raw.name.clone());
     let Some(m) = merged.get_mut(&key) else {
         let sources = vec![file.to_owned()];
         merged.insert(key, Merged { raw, sources, rows });
-        return;
+        return Ok(());
     };
-    m.sources.push(file.to_owned());
+    let span = |r: &[Row]| (r[0].0, r[r.len() - 1].0);
+    let ((a0, a1), (b0, b1)) = (span(&m.rows), span(&rows));
+    let shorter = m.rows.len().min(rows.len());
     let mut all = std::mem::take(&mut m.rows);
     let before = all.len() + rows.len();
     all.extend(rows);
     all.sort_by(|a, b| a.0.total_cmp(&b.0));
     all.dedup_by(|b, a| a.0 == b.0);
     let removed = before - all.len();
-    notes.push(format!(
-        "{}: the same stream is in {}; merged on time, {removed} samples present in more than one file were kept once",
-        m.raw.name,
-        m.sources.join(" and ")
-    ));
+    let same_log = removed as f64 >= SAME_LOG_SHARE * shorter as f64;
+    let disjoint = a1 < b0 || b1 < a0;
+    if !same_log && !disjoint {
+        return Err(Error::input(
+            file,
+            None,
+            None,
+            format!(
+                "stream {} is also in {}, over the same time ({a0:.3}–{a1:.3} s there, {b0:.3}–{b1:.3} s here) with other samples ({removed} of {shorter} at the same times): these are two different logs, not one. Fuse each log on its own, or put each in its own folder and give them to `altfuse batch`, which fuses every flight separately",
+                m.raw.name,
+                m.sources.join(", "),
+            ),
+        ));
+    }
+    m.sources.push(file.to_owned());
+    if same_log {
+        notes.push(format!(
+            "{}: the same stream is in {}; merged on time, {removed} samples present in more than one file were kept once",
+            m.raw.name,
+            m.sources.join(" and ")
+        ));
+    } else {
+        // Between the earlier piece's last sample and the later one's first: in the gap the
+        // other streams of the two logs share, so every stream is split at one place.
+        let (earlier, later) = if a1 < b0 {
+            (m.sources[..m.sources.len() - 1].join(", "), file.to_owned())
+        } else {
+            (file.to_owned(), m.sources[..m.sources.len() - 1].join(", "))
+        };
+        let (gap_start, gap_end) = if a1 < b0 { (a1, b0) } else { (b1, a0) };
+        breaks.push(0.5 * (gap_start + gap_end));
+        notes.push(format!(
+            "{}: {later} begins after {earlier} ends ({gap_start:.3} s → {gap_end:.3} s on the clock): the next log, a separate flight",
+            m.raw.name,
+        ));
+    }
     m.rows = all;
+    Ok(())
 }
 
 /// Step 2: the time origin (s on the clock): the earliest first sample of any stream but a

@@ -28,7 +28,11 @@
 //!
 //! ## Time
 //!
-//! A time column in s (or its named unit) whose median exceeds 10⁹ s is Unix time; otherwise it is
+//! A time column is in the unit the map or its name gives, else in the one its median sample
+//! rate gives: of s, ms, µs and ns those that put it in 0.05 Hz–5 kHz, the one nearest 16 Hz
+//! (a step of 100 000 is 10 Hz in µs); a unit other than s, or a choice between two, is a
+//! warning naming the column, and a rate that no unit makes plausible is an error. A time
+//! column (in s once converted) whose median exceeds 10⁹ s is Unix time; otherwise it is
 //! the table's own clock, which cannot be combined with other files. A `Date` + `Time` pair (the
 //! ground-station export: `9/17/2018`, `4:44:08`, a 12-hour clock without AM/PM) is read as local
 //! time; a backwards jump of 11–13 h is taken as the 12-hour clock passing 12:59:59 and undone.
@@ -38,7 +42,10 @@
 //! in every row are reported and ignored.
 
 use super::table::{CellKind, Columns};
-use super::units::{guess_accel_unit, guess_angle_unit, guess_pressure_unit, median};
+use super::units::{
+    guess_accel_unit, guess_angle_unit, guess_pressure_unit, guess_time_unit, median, median_step,
+    PLAUSIBLE_RATE_HZ, TIME_UNITS,
+};
 use super::{AccelAxes, AltFrame, Clock, Ctx, Fields, Raw, Role, TimeAxis, Unit, UnitSource};
 use crate::error::{Error, Result};
 
@@ -238,7 +245,7 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Vec<Raw>> {
         }
         TimeSource::Column(tc) => {
             let v = std::mem::take(&mut c.values[0]);
-            time_column_axis(ctx, &roles, tc, v)
+            time_column_axis(ctx, &roles, tc, v)?
         }
     };
     let first = time_cols.len();
@@ -393,16 +400,23 @@ fn local_times(days: &[f64], tod: &[f64]) -> (Vec<f64>, usize) {
 }
 
 /// The time axis of one time column `tc` with raw values `v`: in the map's unit, else the one
-/// its name gives, else s; Unix time when the median exceeds 10⁹ s, else the table's own clock.
-/// Other time columns are noted as not used.
-fn time_column_axis(ctx: &mut Ctx, roles: &[Assigned], tc: usize, mut v: Vec<f64>) -> TimeAxis {
+/// its name gives, else the one its sample rate gives ([`guess_time_unit`], with a warning: a
+/// bare `time` in µs or ns is no longer read as seconds), else s; Unix time when the median
+/// exceeds 10⁹ s, else the table's own clock. Other time columns are noted as not used. A bare
+/// time column whose rate fits no unit is an error.
+fn time_column_axis(
+    ctx: &mut Ctx,
+    roles: &[Assigned],
+    tc: usize,
+    mut v: Vec<f64>,
+) -> Result<TimeAxis> {
     let table = ctx.table;
     let name = &table.headers[tc];
     let (unit, source) = match roles[tc].map_unit {
         Some(u) => (u, UnitSource::ColumnMap),
         None => match unit_from_name(name, Role::Time) {
             Some(u) => (u, UnitSource::ColumnName),
-            None => (Unit::S, UnitSource::Default),
+            None => time_unit_from_rate(ctx, name, &v)?,
         },
     };
     unit.convert_in_place(&mut v);
@@ -427,7 +441,65 @@ fn time_column_axis(ctx: &mut Ctx, roles: &[Assigned], tc: usize, mut v: Vec<f64
             others.join(", ")
         ));
     }
-    ctx.time_axis(clock, tc, unit, v)
+    Ok(ctx.time_axis(clock, tc, unit, v))
+}
+
+/// The unit of a bare time column `name` (raw values `v`) from its median step
+/// ([`guess_time_unit`]): s without a warning when s is the only unit that fits (or there is no
+/// step to judge by), any other choice or an ambiguous one with a warning naming the column,
+/// the unit and the rates; an error naming the file and column when no unit fits.
+fn time_unit_from_rate(ctx: &mut Ctx, name: &str, v: &[f64]) -> Result<(Unit, UnitSource)> {
+    let Some(step) = median_step(v) else {
+        return Ok((Unit::S, UnitSource::Default));
+    };
+    let rate = |u: Unit| 1.0 / u.to_si(step);
+    let Some(guess) = guess_time_unit(step) else {
+        let rates: Vec<String> = TIME_UNITS
+            .iter()
+            .map(|&u| format!("{} in {u}", hz(rate(u))))
+            .collect();
+        return Err(Error::input(
+            ctx.table.name,
+            None,
+            Some(name),
+            format!(
+                "the time column's median step is {step}, a sample rate of {}: none in {}–{}, so it is in no time unit; name its unit with the column map, e.g. `{name}=time:s`",
+                rates.join(", "),
+                hz(PLAUSIBLE_RATE_HZ.0),
+                hz(PLAUSIBLE_RATE_HZ.1)
+            ),
+        ));
+    };
+    let unit = guess.unit;
+    if unit != Unit::S || !guess.also.is_empty() {
+        let also: Vec<String> = guess
+            .also
+            .iter()
+            .map(|&(u, r)| format!("{} in {u}", hz(r)))
+            .collect();
+        ctx.report.warnings.push(format!(
+            "column `{name}`: time read as {unit}, inferred from the sample rate (median step {step}: {} in {unit}{}{}); name its unit with the column map if that is wrong, e.g. `{name}=time:s`",
+            hz(guess.rate_hz),
+            if also.is_empty() { "" } else { ", or " },
+            also.join(", ")
+        ));
+    }
+    Ok((unit, UnitSource::SampleRate))
+}
+
+/// A rate for messages: `10 Hz`, `2.5 kHz`, `0.05 Hz`, `1e-5 Hz`.
+fn hz(r: f64) -> String {
+    let short = |x: f64| {
+        let s = format!("{x:.4}");
+        s.trim_end_matches('0').trim_end_matches('.').to_owned()
+    };
+    if (1e3..1e6).contains(&r) {
+        format!("{} kHz", short(r / 1e3))
+    } else if (0.01..1e3).contains(&r) {
+        format!("{} Hz", short(r))
+    } else {
+        format!("{r:.0e} Hz")
+    }
 }
 
 /// The role columns with at least one value, their values moved out of `c` (read from slot

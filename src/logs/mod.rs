@@ -40,6 +40,7 @@
 mod ardupilot;
 mod binary;
 mod combine;
+mod flights;
 mod generic;
 mod map;
 mod mavlink;
@@ -49,6 +50,7 @@ mod toolkit;
 mod types;
 pub mod units;
 
+pub use flights::{select_flight, single_flight, FlightSpan, FLIGHT_GAP_S};
 pub use map::{ColumnMap, MapEntry, Role};
 pub use types::*;
 pub use units::{Quantity, Unit};
@@ -430,6 +432,7 @@ fn read_logs_impl<'a>(
         }
         progress((i + 1) as f64);
     }
+    two_kinds_of_binary_log(&reports)?;
     let names: Vec<&str> = all_names.iter().map(String::as_str).collect();
     if raws.is_empty() {
         if let Some(e) = errors.into_iter().next() {
@@ -470,6 +473,28 @@ fn read_logs_impl<'a>(
     log.firmware = extra.firmware;
     log.vehicle = extra.vehicle;
     Ok(log)
+}
+
+/// An error when a PX4 ULog and an ArduPilot DataFlash log are given together: never one log
+/// (a `.tlog` may be the telemetry of either, so it is not refused with them).
+fn two_kinds_of_binary_log(reports: &[FileReport]) -> Result<()> {
+    let of = |kind: BinaryKind| {
+        reports
+            .iter()
+            .find(|r| r.format == LogFormat::Binary(kind))
+            .map(|r| r.name.as_str())
+    };
+    if let (Some(u), Some(d)) = (of(BinaryKind::ULog), of(BinaryKind::DataFlash)) {
+        return Err(Error::input(
+            d,
+            None,
+            None,
+            format!(
+                "a PX4 ULog ({u}) and an ArduPilot DataFlash log ({d}) are two different logs, not one: fuse each on its own, or put each in its own folder and give them to `altfuse batch`"
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// What binary logs give beside their streams.

@@ -98,6 +98,9 @@ pub enum UnitSource {
     Magnitude,
     /// Given by the user's [`ColumnMap`].
     ColumnMap,
+    /// Inferred from the sample rate (a generic table's bare time column, see
+    /// [`units::guess_time_unit`]).
+    SampleRate,
     /// Nothing said: the SI unit was assumed.
     Default,
 }
@@ -257,6 +260,8 @@ pub trait Sample: Copy {
     type Meta: Clone + fmt::Debug + PartialEq;
     /// Time (s) from [`FlightLog::time_origin`].
     fn t(&self) -> f64;
+    /// The same sample at time `t` (s).
+    fn with_t(self, t: f64) -> Self;
 }
 
 /// What an altitude's zero is: the frame, and the zero in words (`EKF origin`, `home`, …).
@@ -294,6 +299,9 @@ macro_rules! sample {
             type Meta = $meta;
             fn t(&self) -> f64 {
                 self.t
+            }
+            fn with_t(self, t: f64) -> Self {
+                Self { t, ..self }
             }
         }
         #[doc = $what]
@@ -369,6 +377,10 @@ pub struct FlightLog {
     pub clock: Clock,
     /// What `t = 0` is, in seconds of [`FlightLog::clock`] (the earliest sample of any stream).
     pub time_origin: f64,
+    /// Times (s from [`FlightLog::time_origin`]) where one input takes over a stream from
+    /// another whose samples end before (the next tlog of a day): flight boundaries besides the
+    /// long gaps ([`FlightLog::flights`]).
+    pub breaks: Vec<f64>,
     /// The parameters a binary log holds (ArduPilot `PARM`, the ULog parameter section,
     /// MAVLink `PARAM_VALUE`), name → last value; empty for CSV exports.
     pub parameters: BTreeMap<String, f64>,
@@ -428,6 +440,7 @@ impl FlightLog {
             notes: Vec::new(),
             clock,
             time_origin,
+            breaks: Vec::new(),
             parameters: BTreeMap::new(),
             firmware: None,
             vehicle: None,

@@ -4,7 +4,7 @@
 //!
 //! | quantity | SI unit used in the streams | units accepted |
 //! |---|---|---|
-//! | time | s | `s`, `ms`, `us` (µs) |
+//! | time | s | `s`, `ms`, `us` (µs), `ns` |
 //! | length (altitude, accuracy) | m | `m`, `cm`, `mm`, `ft` |
 //! | pressure | Pa | `Pa`, `hPa` (= mbar), `kPa` |
 //! | acceleration (specific force) | m/s² | `m/s2`, `g`, `mg` (milli-g), with g = 9.80665 m/s² |
@@ -15,7 +15,8 @@
 //! When neither the log format nor the [`ColumnMap`](super::ColumnMap) fixes a unit, a few
 //! quantities can be told apart by magnitude alone, because their plausible ranges for a UAV
 //! (below 10 km, so above 25 kPa) do not overlap: see [`guess_pressure_unit`] and
-//! [`guess_accel_unit`].
+//! [`guess_accel_unit`]. A bare time column's unit is inferred from its sample rate instead
+//! ([`guess_time_unit`]), and every stream's rate is checked against [`PLAUSIBLE_RATE_HZ`].
 
 use crate::atmosphere::G_N;
 use crate::error::{Error, Result};
@@ -49,6 +50,8 @@ pub enum Unit {
     Ms,
     /// Microseconds.
     Us,
+    /// Nanoseconds.
+    Ns,
     /// Metres.
     M,
     /// Centimetres.
@@ -87,10 +90,11 @@ pub enum Unit {
 
 impl Unit {
     /// Every unit, for parsing and for listing in messages.
-    pub const ALL: [Unit; 20] = [
+    pub const ALL: [Unit; 21] = [
         Unit::S,
         Unit::Ms,
         Unit::Us,
+        Unit::Ns,
         Unit::M,
         Unit::Cm,
         Unit::Mm,
@@ -114,7 +118,7 @@ impl Unit {
     pub fn quantity(self) -> Quantity {
         use Unit::*;
         match self {
-            S | Ms | Us => Quantity::Time,
+            S | Ms | Us | Ns => Quantity::Time,
             M | Cm | Mm | Ft => Quantity::Length,
             Pa | HPa | KPa => Quantity::Pressure,
             Mps2 | G | MilliG => Quantity::Acceleration,
@@ -146,6 +150,7 @@ impl Unit {
             S | M | Pa | Mps2 | DegC | Rad | One => (1.0, 1.0, 0.0),
             Ms => (1.0, 1e3, 0.0),
             Us => (1.0, 1e6, 0.0),
+            Ns => (1.0, 1e9, 0.0),
             Cm => (1.0, 1e2, 0.0),
             Mm => (1.0, 1e3, 0.0),
             Ft => (0.3048, 1.0, 0.0),
@@ -182,6 +187,7 @@ impl Unit {
             S => "s",
             Ms => "ms",
             Us => "us",
+            Ns => "ns",
             M => "m",
             Cm => "cm",
             Mm => "mm",
@@ -211,6 +217,7 @@ impl Unit {
             "s" | "sec" | "second" | "seconds" => S,
             "ms" | "msec" | "millisecond" | "milliseconds" => Ms,
             "us" | "usec" | "microsecond" | "microseconds" => Us,
+            "ns" | "nsec" | "nanosecond" | "nanoseconds" => Ns,
             "m" | "meter" | "metre" | "meters" | "metres" => M,
             "cm" => Cm,
             "mm" => Mm,
@@ -269,6 +276,83 @@ pub fn guess_pressure_unit(typical: f64) -> Option<Unit> {
     } else {
         None
     }
+}
+
+/// The sample rates a stream of a UAV log can have (Hz): one sample in 20 s (a slow GPS
+/// logger) to 5 kHz (beyond any IMU a log records sample by sample). A median rate outside
+/// this band means the time is not in the unit it is read in.
+pub const PLAUSIBLE_RATE_HZ: (f64, f64) = (0.05, 5_000.0);
+
+/// The rate the units of a bare time column are judged against (Hz): the geometric middle of
+/// [`PLAUSIBLE_RATE_HZ`], about 16 Hz.
+const TYPICAL_RATE_HZ: f64 = 15.811_388_300_841_896;
+
+/// The time units a bare time column may be in, largest first.
+pub const TIME_UNITS: [Unit; 4] = [Unit::S, Unit::Ms, Unit::Us, Unit::Ns];
+
+/// Whether a median sample rate (Hz) is in [`PLAUSIBLE_RATE_HZ`].
+pub fn plausible_rate(rate_hz: f64) -> bool {
+    (PLAUSIBLE_RATE_HZ.0..=PLAUSIBLE_RATE_HZ.1).contains(&rate_hz)
+}
+
+/// The median of the positive steps between successive values (rows in file order; NaN, zero
+/// and backward steps left out, so a repeated or an outlying stamp does not move it); `None`
+/// when there is no positive step.
+pub fn median_step(values: &[f64]) -> Option<f64> {
+    let steps: Vec<f64> = values
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .filter(|d| d.is_finite() && *d > 0.0)
+        .collect();
+    median(&steps)
+}
+
+/// A time unit inferred from a column's median step ([`guess_time_unit`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct TimeUnitGuess {
+    /// The unit chosen.
+    pub unit: Unit,
+    /// The median rate in that unit (Hz).
+    pub rate_hz: f64,
+    /// The other units that also give a plausible rate, with that rate (Hz): the guess is
+    /// ambiguous when this is not empty.
+    pub also: Vec<(Unit, f64)>,
+}
+
+/// Infers the unit of a bare time column from its median step (in the column's own numbers):
+/// of s, ms, µs and ns, those that put the median rate in [`PLAUSIBLE_RATE_HZ`], the one whose
+/// rate is nearest (in ratio) to 16 Hz, the larger unit on a tie. So a step of 1 is 1 Hz in s
+/// (not 1 kHz in ms), 100 is 10 Hz in ms, 100 000 is 10 Hz in µs, 10⁸ is 10 Hz in ns; the
+/// chosen rate is in 0.5–500 Hz whenever one is. `None` when no unit fits (a step of 10¹², or
+/// 10⁻⁶), or the step is not a positive finite number.
+///
+/// ```
+/// use altfuse::logs::units::guess_time_unit;
+/// use altfuse::logs::Unit;
+/// assert_eq!(guess_time_unit(0.1).unwrap().unit, Unit::S);
+/// assert_eq!(guess_time_unit(1.0e5).unwrap().unit, Unit::Us);
+/// assert_eq!(guess_time_unit(1.0e8).unwrap().unit, Unit::Ns);
+/// assert!(guess_time_unit(1.0e12).is_none());
+/// ```
+pub fn guess_time_unit(step: f64) -> Option<TimeUnitGuess> {
+    if !(step.is_finite() && step > 0.0) {
+        return None;
+    }
+    let fits: Vec<(Unit, f64)> = TIME_UNITS
+        .iter()
+        .map(|&u| (u, 1.0 / u.to_si(step)))
+        .filter(|&(_, r)| plausible_rate(r))
+        .collect();
+    let far = |r: f64| (r / TYPICAL_RATE_HZ).ln().abs();
+    let &(unit, rate_hz) = fits
+        .iter()
+        .reduce(|best, x| if far(x.1) < far(best.1) { x } else { best })?;
+    let also = fits.into_iter().filter(|&(u, _)| u != unit).collect();
+    Some(TimeUnitGuess {
+        unit,
+        rate_hz,
+        also,
+    })
 }
 
 /// Guesses an accelerometer unit from the median magnitude of one axis (the vertical one reads
@@ -334,6 +418,7 @@ mod tests {
         }
         assert_eq!(Unit::parse("mbar"), Some(Unit::HPa));
         assert_eq!(Unit::parse("µs"), Some(Unit::Us));
+        assert_eq!(Unit::parse("nsec"), Some(Unit::Ns));
         assert_eq!(Unit::parse(" M/S^2 "), Some(Unit::Mps2));
         assert_eq!(Unit::parse("milli-g"), Some(Unit::MilliG));
         assert_eq!(Unit::parse("furlong"), None);
@@ -351,6 +436,36 @@ mod tests {
         assert_eq!(guess_pressure_unit(0.0), None);
         assert_eq!(guess_pressure_unit(5_000.0), None);
         assert_eq!(guess_pressure_unit(2.0e6), None);
+    }
+
+    #[test]
+    fn time_unit_by_sample_rate() {
+        // 10 Hz in each unit, and the ends: rates by hand (1 / (step · unit)).
+        for (step, unit) in [
+            (0.1, Unit::S),
+            (100.0, Unit::Ms),
+            (1.0e5, Unit::Us),
+            (1.0e8, Unit::Ns),
+        ] {
+            let g = guess_time_unit(step).unwrap();
+            assert_eq!(g.unit, unit, "{step}");
+            assert!((g.rate_hz - 10.0).abs() < 1e-9, "{step}: {}", g.rate_hz);
+        }
+        // 1 per second: 1 Hz in s (1 kHz in ms is also plausible, and named).
+        let g = guess_time_unit(1.0).unwrap();
+        assert_eq!(g.unit, Unit::S);
+        assert_eq!(g.also, vec![(Unit::Ms, 1000.0)]);
+        // 2 kHz in s is plausible only in s; 1 per 10 s only in s; 1 per 19 s of ns.
+        assert_eq!(guess_time_unit(5.0e-4).unwrap().unit, Unit::S);
+        assert_eq!(guess_time_unit(1.9e10).unwrap().unit, Unit::Ns);
+        // Beyond every unit: faster than 5 kHz in s, slower than 0.05 Hz in ns.
+        assert!(guess_time_unit(1.0e-4).is_none());
+        assert!(guess_time_unit(2.1e10).is_none());
+        assert!(guess_time_unit(0.0).is_none());
+        assert!(guess_time_unit(f64::NAN).is_none());
+        // Steps 1, 1, (NaN), (NaN), (−4), 5, (0): the median of 1, 1, 5.
+        let t = [1.0, 2.0, 3.0, f64::NAN, 4.0, 0.0, 5.0, 5.0];
+        assert_eq!(median_step(&t), Some(1.0));
     }
 
     #[test]

@@ -140,6 +140,9 @@ impl LogSession {
             }
         };
         let log = crate::logs::read_logs_streaming(&refs, &mut open, &map, &report)?;
+        // A log of several flights: the longest, as the CLI's default, with a warning naming
+        // the others.
+        let log = crate::logs::select_flight(log, None)?;
         self.track = None;
         self.window = None;
         let out = to_js(&LogReport {

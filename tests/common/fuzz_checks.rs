@@ -5,7 +5,8 @@
 //! property is broken: a non-finite number in an output, a variance that is not positive (in the
 //! filtered and smoothed runs, the simulation CSV's variance columns, a fused track), a number
 //! the JSON output would write as `null`, a stream whose time does not advance, an empty error
-//! message, a read error that names no input file, a parameter error that names no field path.
+//! message, a read error that names no input file, a parameter error that names no field path,
+//! a log of several flights fused as one, a flight that spans a gap of over 10 minutes.
 //! A panic inside the library is a failure in itself. On success it returns what happened, for
 //! the regression test's table.
 //!
@@ -26,7 +27,7 @@
 
 use altfuse::export::write_fused_csv;
 use altfuse::fusion::{fuse, FusedTrack};
-use altfuse::logs::{read_logs, ColumnMap, FlightLog, InputFile};
+use altfuse::logs::{read_logs, select_flight, ColumnMap, FlightLog, InputFile, FLIGHT_GAP_S};
 use altfuse::params::Params;
 use altfuse::simulation::{simulate, Run};
 
@@ -201,6 +202,45 @@ pub fn check_flight_log(log: &FlightLog) {
     let _ = log.report();
 }
 
+/// The flights of a log ([`FlightLog::flights`]) are in time order and disjoint; a log of
+/// several is never fused as one (the fusion refuses it, naming its files), and the longest
+/// ([`select_flight`], as the CLI and the page pick it) is one flight whose measurements have no
+/// gap over [`FLIGHT_GAP_S`]. Returns that flight.
+pub fn one_flight(log: FlightLog) -> FlightLog {
+    let spans = log.flights();
+    for s in &spans {
+        assert!(s.start.is_finite() && s.start <= s.end, "flight {s:?}");
+    }
+    for w in spans.windows(2) {
+        assert!(w[0].end < w[1].start, "flights overlap: {spans:?}");
+    }
+    if spans.len() > 1 {
+        let e = fuse(&log, &Params::default())
+            .expect_err("a log of several flights was fused as one")
+            .to_string();
+        assert!(e.contains("flights"), "{e}");
+    }
+    let one = select_flight(log, None).expect("selecting the longest flight");
+    assert!(one.flights().len() <= 1, "{:?}", one.flights());
+    check_flight_log(&one);
+    let mut t: Vec<f64> = one
+        .gps
+        .iter()
+        .flat_map(|s| s.samples.iter().map(|x| x.t))
+        .chain(one.baro.iter().flat_map(|s| s.samples.iter().map(|x| x.t)))
+        .chain(one.accel.iter().flat_map(|s| s.samples.iter().map(|x| x.t)))
+        .collect();
+    t.sort_by(f64::total_cmp);
+    for w in t.windows(2) {
+        assert!(
+            w[1] - w[0] <= FLIGHT_GAP_S,
+            "one flight spans a gap of {} s",
+            w[1] - w[0]
+        );
+    }
+    one
+}
+
 /// Every number of a fused track is finite, and so is its CSV.
 pub fn check_track(track: &FusedTrack) {
     for e in &track.epochs {
@@ -292,6 +332,7 @@ pub fn check_logs_input(data: &[u8]) -> Outcome {
     };
     assert_eq!(log.files.len(), files.len(), "one report per input file");
     check_flight_log(&log);
+    let log = one_flight(log);
     let streams = log.gps.len() + log.baro.len() + log.accel.len();
     match fuse(&log, &Params::default()) {
         Ok(track) => {
@@ -525,8 +566,10 @@ pub fn check_binary_input(data: &[u8]) -> Outcome {
         last = match read {
             Ok(log) => {
                 check_flight_log(&log);
+                let streams = log.gps.len() + log.baro.len() + log.accel.len();
+                one_flight(log);
                 Outcome::ReadNotFused {
-                    streams: log.gps.len() + log.baro.len() + log.accel.len(),
+                    streams,
                     error: String::new(),
                 }
             }
