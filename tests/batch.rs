@@ -133,16 +133,16 @@ fn the_batch_over_tests_data_is_each_log_folder_fused_alone_in_path_order() {
         close(row.max_height_m, Some(max_h), "max height", name);
         assert_eq!(row.resets, Some(t.summary.resets), "{name}");
         assert_eq!(row.warnings, Some(t.warnings.len()), "{name}");
-        close(row.nis_gps, kind_nis(&t, SensorKind::Gps), "GPS NIS", name);
+        close(row.nis_gps, kind_nis(t, SensorKind::Gps), "GPS NIS", name);
         close(
             row.nis_baro,
-            kind_nis(&t, SensorKind::Baro),
+            kind_nis(t, SensorKind::Baro),
             "baro NIS",
             name,
         );
         close(
             row.nis_accel,
-            kind_nis(&t, SensorKind::Accel),
+            kind_nis(t, SensorKind::Accel),
             "accel NIS",
             name,
         );
