@@ -1,8 +1,9 @@
 //! PX4 ULog topics exported by pyulog's `ulog2csv` (`<log>_<topic>_<instance>.csv`).
 //!
 //! The first column is `timestamp` in µs since boot; where a topic has `timestamp_sample` (the
-//! time the sensor was sampled), that is used instead. A time of 0 means "not set" and drops the
-//! row. The topic comes from the file name; a file renamed beyond recognition is still known by
+//! time the sensor was sampled), that is used instead, except on rows where it is not set (0, as
+//! PX4 1.14's `vehicle_gps_position` logs it) or implausible: those take `timestamp`, noted. A
+//! time of 0 otherwise means "not set" and drops the row. The topic comes from the file name; a file renamed beyond recognition is still known by
 //! its columns (`baro_pressure_pa`, `accelerometer_m_s2[2]`, `q[0]`, `ref_alt`, …).
 //!
 //! | topic | stream | columns (units) |
@@ -141,16 +142,18 @@ pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<Raw>> {
         ));
         return Ok(Vec::new());
     }
-    // The time column: the sample time where the topic has it.
-    let tcol = match ctx.col("timestamp_sample") {
-        Some(c) => c,
-        None => need(ctx, topic, "timestamp")?,
+    // The time column: the sample time where the topic has it, with the publication time
+    // beside it for the rows whose sample time is not set.
+    let (tcol, fallback) = match ctx.col("timestamp_sample") {
+        Some(c) => (c, ctx.col("timestamp").filter(|&p| p != c)),
+        None => (need(ctx, topic, "timestamp")?, None),
     };
     let src = Source {
         topic,
         name: format!("{topic}_{instance}"),
         inst: u8::try_from(instance).unwrap_or(9),
         tcol,
+        fallback,
     };
     let raw = match topic {
         "vehicle_air_data" | "sensor_baro" => read_baro(ctx, src)?,
@@ -164,12 +167,14 @@ pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<Raw>> {
 }
 
 /// The file a topic reader works on: its topic, the stream name `<topic>_<instance>`, the
-/// instance as a priority, and the header index of its time column.
+/// instance as a priority, and the header index of its time column (and of `timestamp`, when the
+/// time column is `timestamp_sample`).
 struct Source<'s> {
     topic: &'s str,
     name: String,
     inst: u8,
     tcol: usize,
+    fallback: Option<usize>,
 }
 
 impl Source<'_> {
@@ -183,9 +188,10 @@ impl Source<'_> {
         }
     }
 
-    /// The columns to read, the time column first (slot 0).
+    /// The columns to read, the time column first (slot 0), then `timestamp` when the time
+    /// column is `timestamp_sample` (slot 1).
     fn wanted(&self) -> Wanted {
-        Wanted(vec![self.tcol])
+        Wanted(std::iter::once(self.tcol).chain(self.fallback).collect())
     }
 }
 
@@ -218,7 +224,7 @@ fn read_baro(ctx: &mut Ctx, src: Source) -> Result<Raw> {
     let mut w = src.wanted();
     let (sp, sa, st) = (w.add(pc), a.map(|c| w.add(c)), temp.map(|c| w.add(c)));
     let mut c = ctx.read(&w.0)?;
-    let t = time(ctx, &mut c.values[0], src.tcol);
+    let t = time(ctx, &mut c.values, &src);
     let n = c.rows();
     let mut pressure = std::mem::take(&mut c.values[sp]);
     let (unit, source) = if topic == "vehicle_air_data" {
@@ -295,7 +301,7 @@ fn read_gps(ctx: &mut Ctx, src: Source) -> Result<Raw> {
     let fixc = ctx.col("fix_type");
     let sf = fixc.map(|c| w.add(c));
     let mut c = ctx.read(&w.0)?;
-    let t = time(ctx, &mut c.values[0], src.tcol);
+    let t = time(ctx, &mut c.values, &src);
     let n = c.rows();
     let mut alt = std::mem::take(&mut c.values[sa]);
     ctx.convert(&mut alt, acol, "GPS altitude MSL", unit, UnitSource::Format);
@@ -367,7 +373,7 @@ fn read_accel(ctx: &mut Ctx, src: Source) -> Result<Raw> {
         }
         ctx.note("accelerometer time = timestamp + accelerometer_timestamp_relative");
     }
-    let t = time(ctx, &mut c.values[0], src.tcol);
+    let t = time(ctx, &mut c.values, &src);
     let mut axis = |k: usize| {
         let mut col = std::mem::take(&mut c.values[s[k]]);
         ctx.convert(
@@ -399,7 +405,7 @@ fn read_attitude(ctx: &mut Ctx, src: Source) -> Result<Raw> {
     let mut w = src.wanted();
     let s: Vec<usize> = idx.iter().map(|&i| w.add(i)).collect();
     let mut c = ctx.read(&w.0)?;
-    let t = time(ctx, &mut c.values[0], src.tcol);
+    let t = time(ctx, &mut c.values, &src);
     let n = c.rows();
     let (mut roll, mut pitch) = (nan(n), nan(n));
     for i in 0..n {
@@ -432,7 +438,7 @@ fn read_local_position(ctx: &mut Ctx, src: Source) -> Result<Raw> {
     let svalid = ctx.col("z_valid").map(|c| w.add(c));
     let sglobal = ctx.col("z_global").map(|c| w.add(c));
     let mut c = ctx.read(&w.0)?;
-    let t = time(ctx, &mut c.values[0], src.tcol);
+    let t = time(ctx, &mut c.values, &src);
     let n = c.rows();
     let mut z = std::mem::take(&mut c.values[sz]);
     ctx.convert(
@@ -487,7 +493,7 @@ fn read_global_position(ctx: &mut Ctx, src: Source) -> Result<Raw> {
     let mut w = src.wanted();
     let sa = w.add(ac);
     let mut c = ctx.read(&w.0)?;
-    let t = time(ctx, &mut c.values[0], src.tcol);
+    let t = time(ctx, &mut c.values, &src);
     let mut alt = std::mem::take(&mut c.values[sa]);
     ctx.convert(
         &mut alt,
@@ -502,15 +508,42 @@ fn read_global_position(ctx: &mut Ctx, src: Source) -> Result<Raw> {
         .frame(AltFrame::Msl, "mean sea level"))
 }
 
-/// The µs-since-boot time column as seconds; 0 (not set) becomes NaN.
-fn time(ctx: &mut Ctx, values: &mut Vec<f64>, col: usize) -> TimeAxis {
-    let mut v = std::mem::take(values);
+/// The longest a PX4 driver holds a sample before publishing it (µs): a GPS receiver reports
+/// its fix within about 0.2 s, and nothing PX4 logs is older than this at publication.
+const MAX_SAMPLE_AGE_US: f64 = 1.0e6;
+
+/// The µs-since-boot time column as seconds; 0 (not set) becomes NaN. Where the time column is
+/// `timestamp_sample`, a row whose sample time is not set (0, as PX4 1.14's
+/// `vehicle_gps_position` logs it) or implausible (after its publication `timestamp`, or more
+/// than [`MAX_SAMPLE_AGE_US`] before it) takes the publication time instead, and the count is
+/// noted.
+fn time(ctx: &mut Ctx, values: &mut [Vec<f64>], src: &Source) -> TimeAxis {
+    let mut v = std::mem::take(&mut values[0]);
+    if src.fallback.is_some() {
+        let published = &values[1];
+        let mut replaced = 0usize;
+        for (x, &p) in v.iter_mut().zip(published) {
+            let plausible = *x > 0.0 && *x <= p && p - *x <= MAX_SAMPLE_AGE_US;
+            if !plausible && p.is_finite() && p > 0.0 {
+                *x = p;
+                replaced += 1;
+            }
+        }
+        if replaced > 0 {
+            ctx.note(format!(
+                "PX4 topic `{}`: {replaced} of {} rows have no plausible `timestamp_sample` (0, after `timestamp`, or over {:.0} s before it); their `timestamp` is used",
+                src.topic,
+                v.len(),
+                MAX_SAMPLE_AGE_US / 1e6
+            ));
+        }
+    }
     for x in v.iter_mut() {
         if *x == 0.0 {
             *x = f64::NAN;
         }
     }
-    ctx.time_column(v, col, Clock::Boot, Unit::Us, UnitSource::Format)
+    ctx.time_column(v, src.tcol, Clock::Boot, Unit::Us, UnitSource::Format)
 }
 
 #[cfg(test)]
@@ -550,5 +583,35 @@ mod tests {
         let (r, p) = roll_pitch([b.cos(), 0.0, b.sin(), 0.0]);
         assert_relative_eq!(r, 0.0, epsilon = 1e-12);
         assert_relative_eq!(p, 10f64.to_radians(), epsilon = 1e-12);
+    }
+
+    /// PX4 1.14 `vehicle_gps_position` (the `sensor_gps` layout, `timestamp_sample` second) as
+    /// some 1.14 builds log it: `timestamp_sample = 0` on every row. The rows are the first five
+    /// fixes of `tests/data/px4_cubeorange_vtol_ground_pyulog` (times, mm altitudes as m, epv)
+    /// in that layout; the last row has a plausible sample time 150 ms before publication.
+    #[test]
+    fn gps_without_sample_time_uses_the_publication_time() {
+        let csv = "timestamp,timestamp_sample,device_id,latitude_deg,longitude_deg,altitude_msl_m,altitude_ellipsoid_m,s_variance_m_s,c_variance_rad,fix_type,eph,epv\n\
+            20471648,0,11010053,63.4170622,10.4082151,66.814,106.766,0.651,0.70382655,3,3.2600002,6.984\n\
+            20658637,0,11010053,63.4170612,10.4082146,66.692,106.643,0.625,0.70385075,3,3.226,6.9030004\n\
+            20861638,0,11010053,63.4170601,10.4082149,66.538,106.490,0.6,0.7038,3,3.193,6.8190002\n\
+            21055662,0,11010053,63.4170594,10.4082152,66.351,106.302,0.6,0.7038,3,3.1610003,6.7400002\n\
+            21260638,21110638,11010053,63.4170587,10.4082152,66.205,106.157,0.6,0.7038,3,3.131,6.6610003\n";
+        let name = "log_vehicle_gps_position_0.csv";
+        let files = [crate::logs::InputFile {
+            name,
+            bytes: csv.as_bytes(),
+        }];
+        let log = crate::logs::read_logs(&files, &crate::logs::ColumnMap::new()).unwrap();
+        let g = &log.gps[0].samples;
+        assert_eq!(g.len(), 5, "every fix kept: {}", log.report());
+        let published = [20.471648, 20.658637, 20.861638, 21.055662];
+        for (s, p) in g.iter().zip(published) {
+            assert_relative_eq!(s.t + log.time_origin, p, epsilon = 1e-9);
+        }
+        assert_relative_eq!(g[4].t + log.time_origin, 21.110638, epsilon = 1e-9);
+        assert_relative_eq!(g[0].alt, 66.814, epsilon = 1e-9);
+        assert_relative_eq!(g[4].vacc.unwrap(), 6.6610003, epsilon = 1e-9);
+        assert!(log.report().contains("4 of 5 rows have no plausible `timestamp_sample`"));
     }
 }
