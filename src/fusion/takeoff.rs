@@ -181,3 +181,57 @@ pub(super) fn find(log: &FlightLog, params: &Params) -> Option<(TakeoffPlane, Ve
     };
     Some((plane, warnings))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::logs::{AltFrame, BaroStream, Clock, Datum, GpsSample, GpsStream};
+    use approx::assert_relative_eq;
+
+    /// A log with GPS at `h` m and a pressure but no temperature.
+    fn log_at(h: f64) -> FlightLog {
+        let mut log = FlightLog::empty(Clock::Boot, 0.0);
+        log.gps.push(GpsStream {
+            name: "GPS".into(),
+            sources: Vec::new(),
+            meta: AltFrame::Msl,
+            samples: (0..50)
+                .map(|k| GpsSample {
+                    t: k as f64 * 0.2,
+                    alt: h,
+                    vacc: None,
+                    fix_ok: true,
+                })
+                .collect(),
+        });
+        log.baro.push(BaroStream {
+            name: "BARO".into(),
+            sources: Vec::new(),
+            meta: Datum {
+                frame: AltFrame::Unknown,
+                name: String::new(),
+            },
+            samples: (0..100)
+                .map(|k| BaroSample {
+                    t: k as f64 * 0.1,
+                    pressure_pa: Some(85_000.0),
+                    alt_m: None,
+                    temp_c: None,
+                })
+                .collect(),
+        });
+        log
+    }
+
+    /// Without a logged temperature, T_b is the standard atmosphere's at the take-off height:
+    /// the ICAO table (Doc 7488) gives 278.40 K at 1 500 m, 268.65 K at 3 000 m and 288.15 K
+    /// at 0 m (T = 288.15 K − 6.5 K/km · h).
+    #[test]
+    fn no_logged_temperature_takes_the_standard_atmosphere_at_the_takeoff_height() {
+        for (h, t_isa) in [(1500.0, 278.40), (3000.0, 268.65), (0.0, 288.15)] {
+            let tk = takeoff_plane(&log_at(h), &Params::default()).unwrap();
+            assert_relative_eq!(tk.plane.altitude, h, epsilon = 1e-9);
+            assert_relative_eq!(tk.plane.temperature, t_isa, epsilon = 1e-9);
+        }
+    }
+}

@@ -612,6 +612,8 @@ mod tests {
         assert_relative_eq!(g[4].t + log.time_origin, 21.110638, epsilon = 1e-9);
         assert_relative_eq!(g[0].alt, 66.814, epsilon = 1e-9);
         assert_relative_eq!(g[4].vacc.unwrap(), 6.6610003, epsilon = 1e-9);
-        assert!(log.report().contains("4 of 5 rows have no plausible `timestamp_sample`"));
+        assert!(log
+            .report()
+            .contains("4 of 5 rows have no plausible `timestamp_sample`"));
     }
 }

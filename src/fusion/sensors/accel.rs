@@ -281,3 +281,138 @@ pub(in crate::fusion) fn attitude_at(
         _ => (a.roll, a.pitch),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fusion::fuse;
+    use crate::fusion::sensors::prepare;
+    use crate::logs::{
+        AccelSample, AccelStream, AltFrame, AttitudeSample, AttitudeStream, Clock, GpsSample,
+        GpsStream,
+    };
+    use crate::model::SensorKind;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    fn accel_stream(samples: Vec<AccelSample>) -> AccelStream {
+        AccelStream {
+            name: "IMU".into(),
+            sources: Vec::new(),
+            meta: AccelAxes::Xyz,
+            samples,
+        }
+    }
+
+    /// A vehicle standing still at 100 m for 120 s: GPS 5 Hz with σ = vAcc = 1 m, a level
+    /// 200 Hz accelerometer with white noise of σ = 0.5 m/s². Averaged to 20 Hz (n = 10 per
+    /// bin), each measurement's noise variance is σ²/10, and with `filter.accelVar` = σ² (the
+    /// measured vibration off) the accelerometer's NIS has mean 1 (the jerk density is tiny, so
+    /// P⁻_aa ≪ R). Over 2 400 measurements its standard error is √(2/2400) = 0.029: the band
+    /// [0.85, 1.15] is five of them. An R not divided by n gives a mean NIS of about 0.1.
+    #[test]
+    fn white_accelerometer_noise_of_known_sigma_has_mean_nis_one() {
+        let sigma = 0.5;
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(21);
+        let n1 = Normal::new(0.0, 1.0).unwrap();
+        let mut log = FlightLog::empty(Clock::Boot, 0.0);
+        log.gps.push(GpsStream {
+            name: "GPS".into(),
+            sources: Vec::new(),
+            meta: AltFrame::Msl,
+            samples: (0..600)
+                .map(|k| GpsSample {
+                    t: k as f64 * 0.2,
+                    alt: 100.0 + n1.sample(&mut rng),
+                    vacc: Some(1.0),
+                    fix_ok: true,
+                })
+                .collect(),
+        });
+        log.accel.push(accel_stream(
+            (0..24_000)
+                .map(|k| AccelSample {
+                    t: k as f64 / 200.0 + 0.001,
+                    body: [0.0, 0.0, -(G_N + sigma * n1.sample(&mut rng))],
+                })
+                .collect(),
+        ));
+        let mut p = Params::default();
+        p.fusion.accel_rate = 20.0;
+        p.fusion.accel_noise_from_data = false;
+        p.fusion.accel_bias_from_takeoff = false;
+        p.fusion.smooth = false;
+        p.filter.accel_var = sigma * sigma;
+        p.filter.jerk_psd = 1e-8;
+        let track = fuse(&log, &p).unwrap();
+        let acc = track
+            .sensors
+            .iter()
+            .find(|s| s.kind == SensorKind::Accel)
+            .unwrap();
+        assert!(acc.accepted > 2_300, "{acc:?}");
+        assert!(
+            (0.85..=1.15).contains(&acc.mean_nis),
+            "mean accelerometer NIS {} (expected 1 ± 0.15)",
+            acc.mean_nis
+        );
+    }
+
+    /// A pitch ramp θ(t) = 0.1 + 0.6·t rad and a roll ramp φ(t) = −0.2 + 0.3·t rad logged at
+    /// 10 Hz, and a 125 Hz accelerometer reading a thrust-only specific force f = [0, 0, −15]
+    /// m/s² in between. Linear interpolation of a linear ramp is exact, so each sample's vertical
+    /// acceleration is the closed form a_up = 15·cos φ(t)·cos θ(t) − g_n. One sample per bin
+    /// (accelRate 250 Hz), no offset removed: each measurement is one sample's a_up. A reversed
+    /// interpolation weight puts θ up to 0.06 rad off, about 0.8 m/s² in a_up.
+    #[test]
+    fn attitude_between_its_samples_is_interpolated_to_the_closed_form() {
+        let pitch = |t: f64| 0.1 + 0.6 * t;
+        let roll = |t: f64| -0.2 + 0.3 * t;
+        let mut log = FlightLog::empty(Clock::Boot, 0.0);
+        log.attitude = Some(AttitudeStream {
+            name: "ATT".into(),
+            sources: Vec::new(),
+            meta: (),
+            samples: (0..=20)
+                .map(|k| {
+                    let t = k as f64 * 0.1;
+                    AttitudeSample {
+                        t,
+                        roll: roll(t),
+                        pitch: pitch(t),
+                    }
+                })
+                .collect(),
+        });
+        log.accel.push(accel_stream(
+            (0..240)
+                .map(|k| AccelSample {
+                    t: 0.003 + k as f64 / 125.0,
+                    body: [0.0, 0.0, -15.0],
+                })
+                .collect(),
+        ));
+        let mut p = Params::default();
+        p.fusion.accel_rate = 250.0;
+        p.fusion.accel_bias_from_takeoff = false;
+        let prep = prepare(&log, &p).unwrap();
+        assert_eq!(prep.events.len(), 240);
+        let mut off_sample = 0;
+        for ev in &prep.events {
+            let expected = 15.0 * roll(ev.t).cos() * pitch(ev.t).cos() - G_N;
+            assert!(
+                (ev.z - expected).abs() < 1e-9,
+                "t {}: a_up {} but the closed form gives {expected}",
+                ev.t,
+                ev.z
+            );
+            if ((ev.t * 10.0).round() - ev.t * 10.0).abs() > 0.1 {
+                off_sample += 1;
+            }
+        }
+        assert!(
+            off_sample > 180,
+            "{off_sample} samples between attitude samples"
+        );
+    }
+}

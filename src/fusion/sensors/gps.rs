@@ -73,3 +73,64 @@ impl Sensor for Gps {
         Some(z)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::fusion::fuse;
+    use crate::logs::{AltFrame, Clock, FlightLog, GpsSample, GpsStream};
+    use crate::params::Params;
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    /// A GPS-only log of a vehicle standing at 100 m whose receiver reports vAcc 1.5 m and 3 m
+    /// on alternate fixes, with noise of exactly that σ. Each fused fix is one scalar update
+    /// with R = vAcc², so the textbook update ties its innovation variance s = P⁻ + R to the
+    /// posterior: P⁺ = P⁻·R/s = (s − R)·R/s. And the NIS of noise drawn at the reported σ has
+    /// mean 1: over 600 fixes its standard error is √(2/600) = 0.058, so [0.75, 1.25] is a
+    /// band of more than 4 of them. R = vAcc (not squared) breaks both.
+    #[test]
+    fn the_gps_variance_is_the_reported_accuracy_squared() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(13);
+        let n1 = Normal::new(0.0, 1.0).unwrap();
+        let vacc = |k: usize| if k % 2 == 0 { 1.5 } else { 3.0 };
+        let mut log = FlightLog::empty(Clock::Boot, 0.0);
+        log.gps.push(GpsStream {
+            name: "GPS".into(),
+            sources: Vec::new(),
+            meta: AltFrame::Msl,
+            samples: (0..600)
+                .map(|k| GpsSample {
+                    t: k as f64 * 0.2,
+                    alt: 100.0 + vacc(k) * n1.sample(&mut rng),
+                    vacc: Some(vacc(k)),
+                    fix_ok: true,
+                })
+                .collect(),
+        });
+        let mut p = Params::default();
+        p.fusion.gate_sigma = None;
+        p.fusion.smooth = false;
+        let track = fuse(&log, &p).unwrap();
+        let (mut checked, mut nis, mut n) = (0, 0.0, 0.0);
+        for inn in track.innovations.iter().filter(|i| i.accepted && !i.reset) {
+            let k = (inn.t / 0.2).round() as usize;
+            let r = vacc(k) * vacc(k);
+            let e = track.epochs.iter().find(|e| e.t == inn.t).unwrap();
+            let expected = (inn.s - r) * r / inn.s;
+            assert!(
+                (e.p_hh - expected).abs() <= 1e-9 * expected.abs().max(1e-6),
+                "t {}: P⁺ {} but (s − vAcc²)·vAcc²/s = {expected} (s {})",
+                inn.t,
+                e.p_hh,
+                inn.s
+            );
+            assert!(inn.s > r, "s {} ≤ R {r}", inn.s);
+            checked += 1;
+            nis += inn.nis;
+            n += 1.0;
+        }
+        assert!(checked > 500, "{checked} fixes checked");
+        let mean = nis / n;
+        assert!((0.75..=1.25).contains(&mean), "mean GPS NIS {mean}");
+    }
+}
