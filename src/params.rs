@@ -344,6 +344,45 @@ pub struct FusionParams {
     pub reference_max_gap: f64,
     /// Most objective evaluations `fit_noise` may spend (Nelder–Mead). Default 400.
     pub fit_max_evaluations: usize,
+    /// Estimate the noise from the log itself before fusing (`crate::fusion::noise`): the
+    /// baro and accelerometer variances from the take-off window, the GPS variance from the
+    /// receiver's accuracy floored as PX4 EKF2 does, the jerk density from the accelerometer's
+    /// own signal, the baro bias as PX4's random walk. `false` = the `filter` values as given
+    /// (what `altfuse fuse --params FILE` does). Default true.
+    pub noise_from_log: bool,
+    /// The height reference, as the autopilots choose it: `"auto"` (the log's own parameters
+    /// say; `baro` when it has none), `"baro"` (GPS height not fused; ArduPilot
+    /// `EK3_SRC1_POSZ = 1`), `"gnss"` (GPS height fused, the baro bias estimated; PX4
+    /// `EKF2_HGT_REF = 1`), `"range"` (refused: no rangefinder fusion yet). Default auto.
+    pub height_ref: HeightRef,
+}
+
+/// Which sensor is the height reference ([`FusionParams::height_ref`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum HeightRef {
+    /// The one the log's parameters name (`EK3_SRC1_POSZ`, `EK2_ALT_SOURCE`, `EKF2_HGT_REF`,
+    /// `EKF2_HGT_MODE`); the barometer when the log has none.
+    #[default]
+    Auto,
+    /// The barometer: GPS height is not fused.
+    Baro,
+    /// The GNSS receiver: GPS height fused, the baro bias estimated.
+    Gnss,
+    /// The rangefinder (not fused yet: refused).
+    Range,
+}
+
+impl HeightRef {
+    /// The name as the CLI and the JSON spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            HeightRef::Auto => "auto",
+            HeightRef::Baro => "baro",
+            HeightRef::Gnss => "gnss",
+            HeightRef::Range => "range",
+        }
+    }
 }
 
 impl Default for FusionParams {
@@ -364,6 +403,8 @@ impl Default for FusionParams {
             init_var: [100.0, 25.0, 25.0, 25.0],
             reference_max_gap: 5.0,
             fit_max_evaluations: 400,
+            noise_from_log: true,
+            height_ref: HeightRef::Auto,
         }
     }
 }

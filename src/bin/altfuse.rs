@@ -6,7 +6,7 @@
 //! altfuse calibrate TABLE.csv
 //! altfuse isa --altitude H
 //! altfuse isa --pressure P [--ref-pressure Pb --ref-temperature Tb --ref-altitude Hb]
-//! altfuse fuse FILE... [--params FILE] [--map column=role[:unit]]... [--no-smooth] [--out FILE] [--fit]
+//! altfuse fuse FILE... [--params FILE] [--map column=role[:unit]]... [--no-smooth] [--out FILE] [--fit] [--height-ref auto|baro|gnss|range]
 //! ```
 //!
 //! `fuse` reads flight-log CSVs, fuses them ([`altfuse::fusion::fuse`]) and writes the fused
@@ -126,6 +126,10 @@ enum Command {
         /// Fit the noise parameters by maximum likelihood first and print them as JSON.
         #[arg(long)]
         fit: bool,
+        /// The height reference: auto (the log's parameters say; baro without them), baro
+        /// (GPS height not fused), gnss (GPS height fused, baro bias estimated), range (not yet).
+        #[arg(long, value_parser = HEIGHT_REFS)]
+        height_ref: Option<String>,
     },
     /// Fuse every flight under some folders or log files, in parallel: one summary row each.
     Batch(BatchArgs),
@@ -155,6 +159,21 @@ struct BatchArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     threads: Option<usize>,
+    /// The height reference for every flight (see `altfuse fuse --help`).
+    #[arg(long, value_parser = HEIGHT_REFS)]
+    height_ref: Option<String>,
+}
+
+/// The values of `--height-ref`.
+const HEIGHT_REFS: [&str; 4] = ["auto", "baro", "gnss", "range"];
+
+/// Sets `fusion.heightRef` from `--height-ref`, when given.
+fn set_height_ref(p: &mut Params, name: Option<&str>) -> Result<()> {
+    if let Some(name) = name {
+        p.fusion.height_ref = serde_json::from_value(serde_json::Value::String(name.to_owned()))
+            .map_err(|e| Error::input("--height-ref", None, None, format!("{name}: {e}")))?;
+    }
+    Ok(())
 }
 
 /// An input path as given: `-` is standard input, anything else must be a regular file.
@@ -454,9 +473,18 @@ fn load_params(input: Option<&Input>) -> Result<Params> {
     let bytes = input.read()?;
     let text = std::str::from_utf8(&bytes)
         .map_err(|_| Error::input(input.name(), None, None, "is not UTF-8 text"))?;
-    let p = Params::from_json(text)
+    let mut p = Params::from_json(text)
         .and_then(|p| p.validate().map(|()| p))
         .map_err(|e| Error::input(input.name(), None, None, e.to_string()))?;
+    // The user's values are used as given: the noise is estimated from the log only when the
+    // file asks for it (`"fusion": {"noiseFromLog": true}`).
+    let asks = serde_json::from_str::<serde_json::Value>(text)
+        .ok()
+        .and_then(|v| v.pointer("/fusion/noiseFromLog").cloned())
+        .is_some();
+    if !asks {
+        p.fusion.noise_from_log = false;
+    }
     Ok(p)
 }
 
@@ -639,6 +667,7 @@ fn fuse_command(
     no_smooth: bool,
     out: Option<&Path>,
     fit: bool,
+    height_ref: Option<&str>,
 ) -> Result<()> {
     let params = params.map(Input::check).transpose()?;
     let mut inputs = check_inputs(files)?;
@@ -657,6 +686,7 @@ fn fuse_command(
     if no_smooth {
         p.fusion.smooth = false;
     }
+    set_height_ref(&mut p, height_ref)?;
     p.validate()?;
     let map = ColumnMap::parse(&map.join(","))?;
     let names: Vec<String> = inputs
@@ -840,6 +870,7 @@ fn batch_command(con: &mut Console, args: BatchArgs) -> Result<()> {
     if args.no_smooth {
         p.fusion.smooth = false;
     }
+    set_height_ref(&mut p, args.height_ref.as_deref())?;
     let opts = altfuse::batch::BatchOptions {
         params: p,
         map: ColumnMap::parse(&args.map.join(","))?,
@@ -902,6 +933,7 @@ fn run(cli: Cli, con: &mut Console) -> Result<()> {
             no_smooth,
             out,
             fit,
+            height_ref,
         } => fuse_command(
             con,
             &files,
@@ -910,6 +942,7 @@ fn run(cli: Cli, con: &mut Console) -> Result<()> {
             no_smooth,
             out.as_deref(),
             fit,
+            height_ref.as_deref(),
         ),
         Command::Batch(args) => batch_command(con, args),
     }

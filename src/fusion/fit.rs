@@ -104,6 +104,11 @@ impl Knob {
 /// `fusion.fitMaxEvaluations` evaluations.
 pub fn fit_noise(log: &FlightLog, params: &Params) -> Result<FitResult> {
     params.validate()?;
+    // The fit starts from the noise the log gives (when `fusion.noiseFromLog` is on) and then
+    // moves it: the parameters it tries, and the ones it returns, are used as given.
+    let mut configured = super::configure(log, params)?.params;
+    configured.fusion.noise_from_log = false;
+    let params = &configured;
     let prep = prepare(log, params)?;
     let first = filter_pass(&prep, params, None, false)?;
     let decisions = first.decisions;

@@ -66,6 +66,8 @@
 //! prediction is deterministic) instead of storing it.
 
 mod fit;
+mod height_ref;
+pub mod noise;
 pub mod optimise;
 mod pass;
 mod reference;
@@ -73,6 +75,7 @@ mod sensors;
 mod takeoff;
 
 pub use fit::{fit_noise, FitResult};
+pub use noise::NoiseValue;
 pub use optimise::nelder_mead;
 pub use sensors::accel::{vertical_acceleration, vertical_acceleration_level};
 pub use takeoff::{takeoff_plane, TakeoffPlane};
@@ -178,6 +181,11 @@ pub struct FusionSummary {
     pub takeoff: Option<TakeoffPlane>,
     /// The reference stream `h_ref` comes from, and how it was put in the fused frame.
     pub reference: Option<String>,
+    /// The height reference fused with (`baro` or `gnss`) and why.
+    pub height_ref: String,
+    /// The noise values estimated from the log, each with its source (empty when
+    /// `fusion.noiseFromLog` is off: the `filter` values were used as given).
+    pub noise: Vec<NoiseValue>,
 }
 
 impl fmt::Display for FusionSummary {
@@ -217,6 +225,17 @@ impl fmt::Display for FusionSummary {
         if let Some(r) = &self.reference {
             writeln!(f, "  reference: {r}")?;
         }
+        writeln!(f, "  height reference {}", self.height_ref)?;
+        if self.noise.is_empty() {
+            writeln!(f, "  noise: the parameters as given (noiseFromLog off)")?;
+        }
+        for n in &self.noise {
+            writeln!(
+                f,
+                "  noise {:<24} {:>10.4e} {:<8} {}",
+                n.parameter, n.value, n.unit, n.source
+            )?;
+        }
         Ok(())
     }
 }
@@ -243,6 +262,12 @@ pub struct FusedTrack {
 /// numerical failure.
 pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
     params.validate()?;
+    let Configured {
+        params,
+        height_ref,
+        noise,
+    } = configure(log, params)?;
+    let params = &params;
     let prep = prepare(log, params)?;
     let pass = filter_pass(&prep, params, None, true).map_err(|e| name_the_files(e, log))?;
     let Prepared {
@@ -301,6 +326,8 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
         log_likelihood,
         takeoff,
         reference,
+        height_ref,
+        noise,
     };
     Ok(FusedTrack {
         epochs,
@@ -308,6 +335,33 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
         sensors,
         warnings,
         summary,
+    })
+}
+
+/// The parameters a log is fused with: the height reference resolved (never `auto`), the noise
+/// estimated from the log when `fusion.noiseFromLog` is on ([`noise`]).
+pub(crate) struct Configured {
+    /// The parameters to fuse with (`fusion.noiseFromLog` still as given).
+    pub params: Params,
+    /// The height reference and why it was chosen.
+    pub height_ref: String,
+    /// The values estimated from the log.
+    pub noise: Vec<NoiseValue>,
+}
+
+/// Resolves the height reference and estimates the noise of `log` ([`Configured`]).
+pub(crate) fn configure(log: &FlightLog, params: &Params) -> Result<Configured> {
+    let (r, why) = height_ref::resolve(log, params.fusion.height_ref)?;
+    let takeoff = takeoff::find(log, params).map(|(t, _)| t);
+    let (mut p, mut noise) = noise::from_log(log, params, takeoff.as_ref());
+    p.fusion.height_ref = r;
+    p.validate()?;
+    noise::match_innovations(log, &mut p, &mut noise).map_err(|e| name_the_files(e, log))?;
+    p.validate()?;
+    Ok(Configured {
+        params: p,
+        height_ref: why,
+        noise,
     })
 }
 

@@ -151,6 +151,37 @@ impl Sensor for Accel {
     }
 }
 
+/// The primary accelerometer's name and its raw vertical accelerations `(t, a_up)` (m/s², no
+/// offset removed, beyond `fusion.accelLimit` left out), as [`Accel`] converts them; for the
+/// noise estimates ([`crate::fusion::noise`]).
+pub(in crate::fusion) fn vertical_series(
+    log: &FlightLog,
+    params: &Params,
+) -> Option<(String, Vec<(f64, f64)>)> {
+    let acc = log.accel.first()?;
+    let att = log
+        .attitude
+        .as_ref()
+        .filter(|a| !a.samples.is_empty() && acc.meta == AccelAxes::Xyz);
+    let mut j = 0usize;
+    let series = acc
+        .samples
+        .iter()
+        .map(|s| {
+            let a = match att {
+                Some(att) => {
+                    let (roll, pitch) = attitude_at(&att.samples, &mut j, s.t);
+                    vertical_acceleration(s.body, roll, pitch)
+                }
+                None => vertical_acceleration_level(s.body[2]),
+            };
+            (s.t, a)
+        })
+        .filter(|(_, a)| a.abs() <= params.fusion.accel_limit)
+        .collect();
+    Some((acc.name.clone(), series))
+}
+
 /// One block of raw samples averaged into one measurement.
 struct Block {
     /// Index of the block (time from the first sample over the block width).

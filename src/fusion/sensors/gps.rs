@@ -9,7 +9,7 @@ use super::{Event, Prepared, Sensor};
 use crate::error::Result;
 use crate::logs::FlightLog;
 use crate::model::SensorKind;
-use crate::params::Params;
+use crate::params::{HeightRef, Params};
 
 /// The GPS height measurement.
 pub(in crate::fusion) struct Gps;
@@ -27,6 +27,14 @@ impl Sensor for Gps {
         let fp = &params.fusion;
         for (i, g) in log.gps.iter().enumerate() {
             let id = out.channel(self, &g.name, i.min(1))?;
+            if fp.height_ref == HeightRef::Baro {
+                out.warnings.push(format!(
+                    "{}: GPS height not fused (height reference baro); it sets the take-off plane's H_b only",
+                    g.name
+                ));
+                out.dropped(id, g.samples.len());
+                continue;
+            }
             let mut no_fix = 0usize;
             for s in &g.samples {
                 if !s.fix_ok {

@@ -1,0 +1,423 @@
+//! The noise of a real log, from the log itself (`fusion.noiseFromLog`): what the fusion uses
+//! instead of the paper's simulation values, each with where it came from.
+//!
+//! | value | from |
+//! |---|---|
+//! | `filter.baroVar` (m²) | the barometer's own scatter: the larger of the robust variance (1.4826·MAD)² of its altitude over the take-off window and of its white part over the flight (second differences, var(Δ²z) = 6σ²), floored at (0.1 m)² |
+//! | `fusion.gpsAccuracyScale`, `fusion.gpsVarFloor` | PX4 EKF2 `R = (1.5·clamp(vAcc, EKF2_GPS_P_NOISE = 0.5 m, …))²`: scale 1.5² and floor (1.5·0.5 m)² |
+//! | `filter.gpsVar[i]` (m², no reported accuracy) | the receiver's white scatter over the flight (second differences), floored at the same (1.5·0.5 m)² (ArduPilot EK3 `EK3_POSNE_M_NSE` 0.5 m × 1.5) |
+//! | `filter.accelVar` ((m/s²)²) | the robust variance of the vertical acceleration over the take-off window (the vibration measured in flight is added per measurement, `fusion.accelNoiseFromData`) |
+//! | `filter.jerkPsd` (m²/s⁵) | the accelerometer's own vertical signal: for a random-walk acceleration of density q the means of two adjacent windows of T s differ by var = 2qT/3; the white noise's 2σ²/N is removed first |
+//! | bias | a random walk (`filter.biasTau = null`) of density 0.13 m/s/√Hz (PX4 EKF2 `baro_bias_nsd`), `filter.biasWalkPsd` = 0.0169 m²/s |
+//!
+//! A value the log cannot give (too few samples) keeps the value passed in, and says so.
+
+use super::sensors::accel::vertical_series;
+use super::TakeoffPlane;
+use crate::logs::FlightLog;
+use crate::params::Params;
+use crate::stats::median;
+use serde::Serialize;
+
+/// PX4 EKF2's floor under the GPS accuracy (`EKF2_GPS_P_NOISE`, m) and its factor on it.
+const GPS_NOISE_FLOOR_M: f64 = 0.5;
+const GPS_ACCURACY_FACTOR: f64 = 1.5;
+/// PX4 EKF2's baro bias random walk (`baro_bias_nsd`, m/s/√Hz).
+const BARO_BIAS_NSD: f64 = 0.13;
+/// Floor under the baro's standard deviation (m): a quantised or heavily filtered baro reads
+/// the same value for seconds, yet it is not a 1 cm sensor in flight.
+const BARO_SIGMA_FLOOR_M: f64 = 0.1;
+/// Floor under the accelerometer's standard deviation (m/s²).
+const ACCEL_SIGMA_FLOOR: f64 = 0.01;
+/// Window (s) of the accelerometer means the jerk density is measured on.
+const JERK_WINDOW_S: f64 = 0.5;
+/// Floor under the jerk density (m²/s⁵): the filter must follow some change of acceleration.
+const JERK_PSD_FLOOR: f64 = 1e-3;
+/// Fewest samples a statistic is taken from.
+const MIN_SAMPLES: usize = 10;
+
+/// One noise value the fusion used, and where it came from.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct NoiseValue {
+    /// The parameter's JSON path, e.g. `filter.baroVar`.
+    pub parameter: String,
+    /// Its value, in `unit`.
+    pub value: f64,
+    /// Its unit.
+    pub unit: String,
+    /// Where it came from.
+    pub source: String,
+}
+
+impl NoiseValue {
+    fn new(parameter: &str, value: f64, unit: &str, source: String) -> NoiseValue {
+        NoiseValue {
+            parameter: parameter.into(),
+            value,
+            unit: unit.into(),
+            source,
+        }
+    }
+}
+
+/// 1.4826·MAD of the finite values (`None` below [`MIN_SAMPLES`]).
+fn robust_sigma(values: &[f64]) -> Option<f64> {
+    if values.iter().filter(|v| v.is_finite()).count() < MIN_SAMPLES {
+        return None;
+    }
+    let m = median(values)?;
+    let dev: Vec<f64> = values.iter().map(|v| (v - m).abs()).collect();
+    median(&dev).map(|mad| 1.482_6 * mad)
+}
+
+/// The white-noise σ of a sampled signal from its second differences (var(Δ²z) = 6σ² for
+/// white noise; a smooth signal adds almost nothing), robustly.
+fn white_sigma(z: &[f64]) -> Option<f64> {
+    let d2: Vec<f64> = z.windows(3).map(|w| w[2] - 2.0 * w[1] + w[0]).collect();
+    robust_sigma(&d2).map(|s| s / 6f64.sqrt())
+}
+
+/// `params` with the noise estimated from `log` (the module documentation), and the values
+/// with their sources; `params` unchanged (and no values) when `fusion.noiseFromLog` is off.
+pub(super) fn from_log(
+    log: &FlightLog,
+    params: &Params,
+    takeoff: Option<&TakeoffPlane>,
+) -> (Params, Vec<NoiseValue>) {
+    let mut p = params.clone();
+    let mut out = Vec::new();
+    if !params.fusion.noise_from_log {
+        return (p, out);
+    }
+    let inside = |t: f64| takeoff.is_some_and(|tk| t >= tk.t_start && t <= tk.t_end);
+    // Barometer.
+    if let (Some(b), Some(tk)) = (log.baro.first(), takeoff) {
+        let z: Vec<(f64, f64)> = b
+            .samples
+            .iter()
+            .filter_map(|s| tk.baro_altitude(s).map(|z| (s.t, z)))
+            .collect();
+        let window: Vec<f64> = z.iter().filter(|s| inside(s.0)).map(|s| s.1).collect();
+        let all: Vec<f64> = z.iter().map(|s| s.1).collect();
+        let (w, f) = (robust_sigma(&window), white_sigma(&all));
+        if w.is_some() || f.is_some() {
+            let (w, f) = (w.unwrap_or(0.0), f.unwrap_or(0.0));
+            let sigma = w.max(f).max(BARO_SIGMA_FLOOR_M);
+            p.filter.baro_var = sigma * sigma;
+            let why = if sigma == BARO_SIGMA_FLOOR_M {
+                format!("the floor {BARO_SIGMA_FLOOR_M} m")
+            } else if w >= f {
+                format!("take-off window, {} samples", window.len())
+            } else {
+                format!("white part over the flight, {} samples", all.len())
+            };
+            out.push(NoiseValue::new(
+                "filter.baroVar",
+                p.filter.baro_var,
+                "m²",
+                format!(
+                    "{}: σ {sigma:.3} m ({why}; take-off window {w:.3} m, flight {f:.3} m)",
+                    b.name
+                ),
+            ));
+        }
+        p.filter.bias_tau = None;
+        p.filter.bias_walk_psd = BARO_BIAS_NSD * BARO_BIAS_NSD;
+        out.push(NoiseValue::new(
+            "filter.biasWalkPsd",
+            p.filter.bias_walk_psd,
+            "m²/s",
+            format!(
+                "random walk of {BARO_BIAS_NSD} m/s/√Hz (PX4 EKF2 baro_bias_nsd); biasTau null"
+            ),
+        ));
+    }
+    // GPS.
+    if !log.gps.is_empty() {
+        p.fusion.gps_accuracy_scale = GPS_ACCURACY_FACTOR * GPS_ACCURACY_FACTOR;
+        p.fusion.gps_var_floor = (GPS_ACCURACY_FACTOR * GPS_NOISE_FLOOR_M).powi(2);
+        let reported = log
+            .gps
+            .iter()
+            .any(|g| g.samples.iter().any(|s| s.vacc.is_some()));
+        if reported && params.fusion.use_reported_accuracy {
+            out.push(NoiseValue::new(
+                "fusion.gpsAccuracyScale",
+                p.fusion.gps_accuracy_scale,
+                "",
+                format!(
+                    "PX4 EKF2: R = ({GPS_ACCURACY_FACTOR}·max(vAcc, {GPS_NOISE_FLOOR_M} m))² from the receiver's reported accuracy"
+                ),
+            ));
+            out.push(NoiseValue::new(
+                "fusion.gpsVarFloor",
+                p.fusion.gps_var_floor,
+                "m²",
+                format!("({GPS_ACCURACY_FACTOR}·{GPS_NOISE_FLOOR_M} m)², EKF2_GPS_P_NOISE"),
+            ));
+        }
+        for (i, g) in log.gps.iter().enumerate().take(2) {
+            let z: Vec<f64> = g
+                .samples
+                .iter()
+                .filter(|s| s.fix_ok)
+                .map(|s| s.alt)
+                .collect();
+            if let Some(s) = white_sigma(&z) {
+                let var = (s * s).max(p.fusion.gps_var_floor);
+                p.filter.gps_var[i] = var;
+                if !reported || !params.fusion.use_reported_accuracy {
+                    out.push(NoiseValue::new(
+                        &format!("filter.gpsVar[{i}]"),
+                        var,
+                        "m²",
+                        format!(
+                            "{}: white part over the flight σ {s:.3} m, {} fixes, floored at ({GPS_ACCURACY_FACTOR}·{GPS_NOISE_FLOOR_M} m)² (EK3_POSNE_M_NSE)",
+                            g.name,
+                            z.len()
+                        ),
+                    ));
+                }
+            }
+        }
+    }
+    // Accelerometer.
+    if let Some((name, series)) = vertical_series(log, params) {
+        let window: Vec<f64> = series.iter().filter(|s| inside(s.0)).map(|s| s.1).collect();
+        let w = robust_sigma(&window);
+        let f = successive_variance(&series).map(f64::sqrt);
+        if w.is_some() || f.is_some() {
+            let (w, f) = (w.unwrap_or(0.0), f.unwrap_or(0.0));
+            let s = w.max(f).max(ACCEL_SIGMA_FLOOR);
+            p.filter.accel_var = s * s;
+            // The flight's vibration is in this variance (and matched on the innovations
+            // below): not added again per measurement.
+            p.fusion.accel_noise_from_data = false;
+            out.push(NoiseValue::new(
+                "filter.accelVar",
+                p.filter.accel_var,
+                "(m/s²)²",
+                format!(
+                    "{name}: σ {s:.3} m/s² per sample (take-off window {w:.3} m/s², {} samples; vibration over the flight ½(Δa)² {f:.3} m/s², {} samples)",
+                    window.len(),
+                    series.len()
+                ),
+            ));
+        }
+        if let Some((q, n)) = jerk_density(&series) {
+            p.filter.jerk_psd = q.max(JERK_PSD_FLOOR);
+            out.push(NoiseValue::new(
+                "filter.jerkPsd",
+                p.filter.jerk_psd,
+                "m²/s⁵",
+                format!(
+                    "{name}: {n} pairs of adjacent {JERK_WINDOW_S} s means of the vertical acceleration{}",
+                    if q < JERK_PSD_FLOOR {
+                        format!(" gave {q:.2e}; floored")
+                    } else {
+                        String::new()
+                    }
+                ),
+            ));
+        }
+    }
+    (p, out)
+}
+
+/// The mean of ½(Δa)² between successive samples: the variance of the white part of `(t, a)`
+/// (`None` below [`MIN_SAMPLES`]).
+fn successive_variance(series: &[(f64, f64)]) -> Option<f64> {
+    if series.len() < MIN_SAMPLES {
+        return None;
+    }
+    let sum: f64 = series
+        .windows(2)
+        .map(|w| 0.5 * (w[1].1 - w[0].1).powi(2))
+        .sum();
+    Some(sum / (series.len() - 1) as f64)
+}
+
+/// The jerk density q (m²/s⁵) of a vertical-acceleration series `(t, a)`, and the number of
+/// window pairs it came from: for a random-walk acceleration the means of adjacent windows of
+/// T s differ with variance 2qT/3, and white noise of variance σ² adds 2σ²/N (N samples per
+/// window; σ² from successive differences, ½(Δa)²).
+fn jerk_density(series: &[(f64, f64)]) -> Option<(f64, usize)> {
+    let t0 = series.first()?.0;
+    let mut means: Vec<(i64, f64, usize)> = Vec::new();
+    for &(t, a) in series {
+        let k = ((t - t0) / JERK_WINDOW_S).floor() as i64;
+        match means.last_mut() {
+            Some(m) if m.0 == k => {
+                m.1 += a;
+                m.2 += 1;
+            }
+            _ => means.push((k, a, 1)),
+        }
+    }
+    let white = successive_variance(series)?;
+    let (mut sum, mut pairs) = (0.0, 0usize);
+    for w in means.windows(2) {
+        let ((k0, s0, n0), (k1, s1, n1)) = (w[0], w[1]);
+        if k1 != k0 + 1 || n0 < 2 || n1 < 2 {
+            continue;
+        }
+        let d = s1 / n1 as f64 - s0 / n0 as f64;
+        let noise = white * (1.0 / n0 as f64 + 1.0 / n1 as f64);
+        sum += d * d - noise;
+        pairs += 1;
+    }
+    if pairs < MIN_SAMPLES {
+        return None;
+    }
+    let q = (sum / pairs as f64) / (2.0 * JERK_WINDOW_S / 3.0);
+    q.is_finite().then_some((q, pairs))
+}
+
+/// Passes of covariance matching after the first estimates.
+const MATCHING_PASSES: usize = 5;
+/// Fewest accepted innovations of a sensor its variance is matched on.
+const MIN_INNOVATIONS: usize = 30;
+/// Largest change of a variance in one matching pass (factor either way).
+const MAX_STEP: f64 = 30.0;
+
+/// The part of `params` covariance matching sets for a kind of measurement.
+#[derive(Clone, Copy, PartialEq)]
+enum Matched {
+    Baro,
+    Accel,
+    Gps(usize),
+}
+
+impl Matched {
+    fn path(self) -> String {
+        match self {
+            Matched::Baro => "filter.baroVar".into(),
+            Matched::Accel => "filter.accelVar".into(),
+            Matched::Gps(i) => format!("filter.gpsVar[{i}]"),
+        }
+    }
+
+    fn get(self, p: &Params) -> f64 {
+        match self {
+            Matched::Baro => p.filter.baro_var,
+            Matched::Accel => p.filter.accel_var,
+            Matched::Gps(i) => p.filter.gps_var[i],
+        }
+    }
+
+    fn set(self, p: &mut Params, v: f64) {
+        match self {
+            Matched::Baro => p.filter.baro_var = v,
+            Matched::Accel => p.filter.accel_var = v,
+            Matched::Gps(i) => p.filter.gps_var[i] = v,
+        }
+    }
+}
+
+/// Covariance matching (Mehra 1972; Myers & Tapley 1976) of the variances estimated above: a
+/// measurement's innovation y has E[y²] = HP⁻Hᵀ + R = s. Over a sensor's accepted innovations
+/// its variance is scaled by the k that fits y² − HP⁻Hᵀ ≈ k·R in least squares weighted by
+/// 1/s² (the weights of the NIS y²/s, so that its mean comes out near 1):
+/// k = Σ (y² − s + R)·R/s² / Σ R²/s², at most ×[`MAX_STEP`] either way per pass, never below
+/// the floor, for up to [`MATCHING_PASSES`] passes. What the take-off window and the white part
+/// cannot see (vibration in flight, the baro's propwash) is measured on the flight itself.
+/// A GPS that reports its accuracy keeps the autopilots' rule (module documentation).
+pub(super) fn match_innovations(
+    log: &FlightLog,
+    p: &mut Params,
+    out: &mut [NoiseValue],
+) -> crate::error::Result<()> {
+    use crate::model::SensorKind;
+    if !p.fusion.noise_from_log {
+        return Ok(());
+    }
+    let all = [
+        Matched::Baro,
+        Matched::Accel,
+        Matched::Gps(0),
+        Matched::Gps(1),
+    ];
+    let initial: Vec<f64> = all.iter().map(|m| m.get(p)).collect();
+    let mut used = [0usize; 4];
+    for _ in 0..MATCHING_PASSES {
+        let prep = super::sensors::prepare(log, p)?;
+        let pass = super::pass::filter_pass(&prep, p, None, true)?;
+        // Per channel: Σ R over its events, and Σ (y² − s) and the count over its accepted
+        // innovations.
+        let nc = prep.channels.len();
+        let (mut r_sum, mut r_n) = (vec![0.0; nc], vec![0usize; nc]);
+        for ev in &prep.events {
+            let c = prep.channels[usize::from(ev.channel)];
+            r_sum[usize::from(ev.channel)] += c.sensor.variance(ev, c.index, p);
+            r_n[usize::from(ev.channel)] += 1;
+        }
+        let r_mean: Vec<f64> = r_sum
+            .iter()
+            .zip(&r_n)
+            .map(|(s, &n)| if n > 0 { s / n as f64 } else { f64::NAN })
+            .collect();
+        let (mut num, mut den, mut d_n) = (vec![0.0; nc], vec![0.0; nc], vec![0usize; nc]);
+        for inn in pass.innovations.iter().filter(|i| i.accepted && !i.reset) {
+            let (r, s2) = (r_mean[inn.sensor], inn.s * inn.s);
+            num[inn.sensor] += (inn.y * inn.y - inn.s + r) * r / s2;
+            den[inn.sensor] += r * r / s2;
+            d_n[inn.sensor] += 1;
+        }
+        let mut changed = false;
+        for (ch, c) in prep.channels.iter().enumerate() {
+            let what = match c.sensor.kind() {
+                SensorKind::Baro => Matched::Baro,
+                SensorKind::Accel => Matched::Accel,
+                SensorKind::Gps => {
+                    let reported = prep
+                        .events
+                        .iter()
+                        .any(|e| usize::from(e.channel) == ch && e.aux.is_finite());
+                    if reported {
+                        continue;
+                    }
+                    Matched::Gps(c.index)
+                }
+                _ => continue,
+            };
+            if d_n[ch] < MIN_INNOVATIONS || r_n[ch] == 0 {
+                continue;
+            }
+            let k = (num[ch] / den[ch]).clamp(1.0 / MAX_STEP, MAX_STEP);
+            if !k.is_finite() {
+                continue;
+            }
+            let floor = match what {
+                Matched::Baro => BARO_SIGMA_FLOOR_M * BARO_SIGMA_FLOOR_M,
+                Matched::Accel => 1e-6,
+                Matched::Gps(_) => p.fusion.gps_var_floor,
+            };
+            let v = (what.get(p) * k).max(floor);
+            if (v / what.get(p) - 1.0).abs() > 1e-3 {
+                changed = true;
+            }
+            what.set(p, v);
+            if let Some(i) = all.iter().position(|m| *m == what) {
+                used[i] = d_n[ch];
+            }
+        }
+        if !changed {
+            break;
+        }
+    }
+    for ((what, start), n) in all.iter().zip(initial).zip(used) {
+        let k = what.get(p) / start;
+        if n == 0 {
+            continue;
+        }
+        if let Some(o) = out.iter_mut().find(|o| o.parameter == what.path()) {
+            o.value = what.get(p);
+            o.source = format!(
+                "{}; ×{k:.3} by covariance matching on {n} innovations",
+                o.source
+            );
+        }
+    }
+    Ok(())
+}
