@@ -6,7 +6,7 @@ mod common;
 
 use altfuse::fusion::fuse;
 use altfuse::logs::{read_logs, read_logs_only, ColumnMap, FlightLog, InputFile};
-use altfuse::params::Params;
+use altfuse::params::{HeightRef, Params};
 
 fn inputs(data: &[(String, Vec<u8>)]) -> Vec<InputFile<'_>> {
     data.iter()
@@ -152,24 +152,35 @@ fn binaries_give_the_streams_of_their_csv_exports() {
     }
 }
 
+/// A CSV export carries no parameters, so `auto` could choose differently on the two: the
+/// same height reference is passed explicitly to both, each one in turn.
 #[test]
 fn fusing_a_binary_gives_the_track_of_its_csv_exports() {
-    let params = Params::default();
     for (folder, file, stem) in PAIRS {
-        let (b, c) = both(folder, file, stem);
-        let tb = fuse(&b, &params).unwrap();
-        let tc = fuse(&c, &params).unwrap();
-        assert_eq!(tb.epochs.len(), tc.epochs.len(), "{folder}: epochs");
-        let mut max_dh = 0.0f64;
-        for (x, y) in tb.epochs.iter().zip(&tc.epochs) {
-            assert!((x.t - y.t).abs() <= 1e-9, "{folder}: t {} vs {}", x.t, y.t);
-            max_dh = max_dh.max((x.h - y.h).abs());
+        for r in [HeightRef::Baro, HeightRef::Gnss] {
+            let mut params = Params::default();
+            params.fusion.height_ref = r;
+            let (b, c) = both(folder, file, stem);
+            let tb = fuse(&b, &params).unwrap();
+            let tc = fuse(&c, &params).unwrap();
+            assert_eq!(tb.summary.height_ref, tc.summary.height_ref, "{folder}");
+            assert_eq!(tb.epochs.len(), tc.epochs.len(), "{folder}: epochs");
+            let mut max_dh = 0.0f64;
+            for (x, y) in tb.epochs.iter().zip(&tc.epochs) {
+                assert!((x.t - y.t).abs() <= 1e-9, "{folder}: t {} vs {}", x.t, y.t);
+                max_dh = max_dh.max((x.h - y.h).abs());
+            }
+            println!(
+                "{folder} ({}): {} epochs, max |Δh| = {max_dh:e} m",
+                r.name(),
+                tb.epochs.len()
+            );
+            assert!(
+                max_dh <= 1e-6,
+                "{folder} ({}): max |Δh| = {max_dh} m",
+                r.name()
+            );
         }
-        println!(
-            "{folder}: {} epochs, max |Δh| = {max_dh:e} m",
-            tb.epochs.len()
-        );
-        assert!(max_dh <= 1e-6, "{folder}: max |Δh| = {max_dh} m");
     }
 }
 

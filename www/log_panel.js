@@ -197,6 +197,8 @@ export function createLogPanel(spec, { wasmModule, controls, hooks }) {
     p.fusion = p.fusion || {};
     const v = Number($('log-gate').value);
     p.fusion.gateSigma = $('log-gate-on').checked ? v : null;
+    p.fusion.heightRef = $('log-height-ref').value;
+    p.fusion.noiseFromLog = $('log-noise-from-log').checked;
     return p;
   }
 
@@ -219,7 +221,10 @@ export function createLogPanel(spec, { wasmModule, controls, hooks }) {
       controls.clearErrors();
       const s = r.summary;
       const sensors = r.sensors.map((x) => `${x.name}: ${x.accepted}/${x.measurements} used${x.rejected ? `, ${x.rejected} gated` : ''}`).join(' · ');
-      logStatus(`${recognised} — fused: ${s.epochs} epochs · log-likelihood ${fmt(s.logLikelihood)} · resets ${s.resets} · ${sensors}` + (r.warnings.length ? ` · ${r.warnings.join(' · ')}` : ''));
+      const noise = s.noise.length
+        ? s.noise.map((n) => `${n.parameter} ${fmt(n.value)} ${n.unit} (${n.source})`).join(' · ')
+        : 'the sliders\' values';
+      logStatus(`${recognised} — fused: ${s.epochs} epochs · log-likelihood ${fmt(s.logLikelihood)} · resets ${s.resets} · ${sensors} · height reference ${s.heightRef} · noise: ${noise}` + (r.warnings.length ? ` · ${r.warnings.join(' · ')}` : ''));
       hooks.redrawn(startedAt, { lastLog: r });
       return r;
     } catch (e) {
@@ -280,6 +285,8 @@ export function createLogPanel(spec, { wasmModule, controls, hooks }) {
   $('log-reread').addEventListener('click', () => rereadLog(true));
   $('log-gate-on').addEventListener('change', () => run(performance.now()));
   $('log-gate').addEventListener('change', () => run(performance.now()));
+  $('log-height-ref').addEventListener('change', () => run(performance.now()));
+  $('log-noise-from-log').addEventListener('change', () => run(performance.now()));
   $('log-csv').addEventListener('click', async () => {
     if (!logWorker || !logLoaded) return;
     try { download(new Blob([await ask(logWorker, 'csv')], { type: 'text/csv' }), 'altfuse-fused.csv'); } catch (e) { logStatus(e.message, true); }
@@ -296,6 +303,7 @@ export function createLogPanel(spec, { wasmModule, controls, hooks }) {
       if (p.fusion) { $('log-gate-on').checked = p.fusion.gateSigma !== null; if (p.fusion.gateSigma !== null) $('log-gate').value = String(p.fusion.gateSigma); }
       controls.set(p);
       controls.unlink();
+      $('log-noise-from-log').checked = false; // the sliders hold the fit: use them as given
       $('log-fit-status').textContent = `fitted ${f.fitted.join(', ')}: log-likelihood ${fmt(f.logLikelihoodBefore)} → ${fmt(f.logLikelihoodAfter)} (${f.iterations} iterations); the sliders now hold the fit`;
       hooks.record({ lastFit: f });
       run(performance.now());

@@ -134,8 +134,12 @@ fn synthetic(duration: f64, gps_fault: impl Fn(f64) -> f64, with_baro: bool) -> 
     log
 }
 
+/// The synthetic logs' parameters, used as given (not estimated from the log), GPS and baro
+/// both fused (`gnss`).
 fn log_params() -> Params {
     let mut p = Params::default();
+    p.fusion.noise_from_log = false;
+    p.fusion.height_ref = crate::params::HeightRef::Gnss;
     p.filter.baro_var = 0.09;
     p.filter.jerk_psd = 1e-3;
     p

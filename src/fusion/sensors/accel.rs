@@ -369,6 +369,7 @@ mod tests {
                 .collect(),
         ));
         let mut p = Params::default();
+        p.fusion.noise_from_log = false;
         p.fusion.accel_rate = 20.0;
         p.fusion.accel_noise_from_data = false;
         p.fusion.accel_bias_from_takeoff = false;

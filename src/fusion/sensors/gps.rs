@@ -116,6 +116,7 @@ mod tests {
                 .collect(),
         });
         let mut p = Params::default();
+        p.fusion.noise_from_log = false;
         p.fusion.gate_sigma = None;
         p.fusion.smooth = false;
         let track = fuse(&log, &p).unwrap();
