@@ -59,7 +59,7 @@ fn from_parameters(log: &FlightLog) -> (HeightRef, String) {
     let p = &log.parameters;
     let ekf = p.get("AHRS_EKF_TYPE").copied();
     let order: &[Mapping] = match ekf {
-        Some(t) if t == 2.0 => &[EK2_ALT, EK3_SRC, EK3_ALT, PX4_REF, PX4_MODE],
+        Some(2.0) => &[EK2_ALT, EK3_SRC, EK3_ALT, PX4_REF, PX4_MODE],
         _ => &[EK3_SRC, EK3_ALT, EK2_ALT, PX4_REF, PX4_MODE],
     };
     for &(name, baro, gnss, range) in order {
