@@ -105,6 +105,11 @@ impl Knob {
 pub fn fit_noise(log: &FlightLog, params: &Params) -> Result<FitResult> {
     params.validate()?;
     crate::logs::single_flight(log)?;
+    // The fit starts from the noise the log gives (when `fusion.noiseFromLog` is on) and then
+    // moves it: the parameters it tries, and the ones it returns, are used as given.
+    let mut configured = super::configure(log, params)?.params;
+    configured.fusion.noise_from_log = false;
+    let params = &configured;
     let prep = prepare(log, params)?;
     let first = filter_pass(&prep, params, None, false)?;
     let decisions = first.decisions;
