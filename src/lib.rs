@@ -23,6 +23,7 @@
 //! | [`controls`] | the dashboard's sliders, column roles and figures as data | |
 //! | [`fusion`] | real flight logs through the filter and smoother; noise fit by maximum likelihood | eqs. 10, 24–26 |
 //! | [`logs`] | flight-log readers: PX4, ArduPilot, MAVLink and generic CSV → sensor streams | |
+//! | [`photos`] | the photography altitude of every camera trigger on the fused track, as CSV and OpenDroneMap `geo.txt` | |
 //! | `batch` (native, `cli` feature) | fleet scale: every flight under some folders fused in parallel, one summary row each | |
 //! | `web` (wasm32 only) | the browser boundary: every `#[wasm_bindgen]` item | |
 //!
@@ -46,6 +47,7 @@ pub mod logs;
 pub mod model;
 pub mod montecarlo;
 pub mod params;
+pub mod photos;
 pub mod plot;
 pub mod sensors;
 pub mod simulation;

@@ -7,7 +7,13 @@
 //! altfuse isa --altitude H
 //! altfuse isa --pressure P [--ref-pressure Pb --ref-temperature Tb --ref-altitude Hb]
 //! altfuse fuse FILE... [--params FILE] [--map column=role[:unit]]... [--no-smooth] [--out FILE] [--fit]
+//! altfuse photos FILE... [--params FILE] [--map ...]... [--no-smooth] [--out photos.csv] [--geo geo.txt]
+//!                [--image-name PATTERN] [--image-offset N] [--horz-accuracy M]
 //! ```
+//!
+//! `photos` fuses the log as `fuse` does and writes one row per camera trigger
+//! ([`altfuse::photos`]: the fused height MSL and above take-off with their 1σ, beside the
+//! autopilot's) to `--out` or stdout, and with `--geo` OpenDroneMap's `geo.txt`.
 //!
 //! `fuse` reads flight-log CSVs, fuses them ([`altfuse::fusion::fuse`]) and writes the fused
 //! CSV (columns `t,h,v,a,b,p_hh,h_smooth,p_hh_smooth,h_rel,h_ref`) to `--out` or stdout; what
@@ -33,7 +39,7 @@ use altfuse::compensation::{self, CalibrationRow};
 use altfuse::error::{Error, Result};
 use altfuse::logs::{self, ColumnMap};
 use altfuse::params::Params;
-use altfuse::{export, fusion, simulation};
+use altfuse::{export, fusion, photos, simulation};
 use clap::{Parser, Subcommand, ValueEnum};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
@@ -129,6 +135,40 @@ enum Command {
     },
     /// Fuse every flight under some folders or log files, in parallel: one summary row each.
     Batch(BatchArgs),
+    /// The photography altitude of every camera trigger: CSV, and OpenDroneMap's geo.txt.
+    Photos(PhotosArgs),
+}
+
+/// The arguments of `altfuse photos`.
+#[derive(clap::Args)]
+struct PhotosArgs {
+    /// The log files of one flight (as for `fuse`), with its camera triggers.
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// Parameter JSON (missing fields take defaults).
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// Column override `column=role[:unit]` (repeatable).
+    #[arg(long = "map")]
+    map: Vec<String>,
+    /// Skip the RTS smoother (the heights and σ are then the filtered ones).
+    #[arg(long)]
+    no_smooth: bool,
+    /// Where to write the photo CSV (default stdout).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Also write OpenDroneMap's image geolocation file here.
+    #[arg(long)]
+    geo: Option<PathBuf>,
+    /// Image file name, `{}` or `{:0N}` standing for the image index.
+    #[arg(long, default_value = "IMG_{:04}.JPG")]
+    image_name: String,
+    /// Added to the image index before naming.
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true)]
+    image_offset: i64,
+    /// Horizontal 1σ accuracy (m) for geo.txt (the log gives none; 10 m is ODM's own default).
+    #[arg(long, default_value_t = 10.0)]
+    horz_accuracy: f64,
 }
 
 /// The arguments of `altfuse batch`.
@@ -630,19 +670,26 @@ fn read_calibration(input: &Input) -> Result<Vec<CalibrationRow>> {
     Ok(rows)
 }
 
-#[allow(clippy::too_many_arguments)]
-fn fuse_command(
+/// A flight log read for `fuse` and `photos`, with its parameters.
+struct Loaded {
+    log: logs::FlightLog,
+    params: Params,
+    /// The inputs' full names, for errors.
+    full: Vec<String>,
+}
+
+/// Checks the inputs (regular files or `-` once, no output an input), reads the parameters and
+/// the log, and reports what was recognised on stderr.
+fn load_flight(
     con: &mut Console,
     files: &[PathBuf],
     params: Option<&Path>,
     map: &[String],
     no_smooth: bool,
-    out: Option<&Path>,
-    fit: bool,
-) -> Result<()> {
+    outputs: &[(&str, &Output)],
+) -> Result<Loaded> {
     let params = params.map(Input::check).transpose()?;
     let mut inputs = check_inputs(files)?;
-    let out = Output::from(out);
     let all: Vec<Input> = inputs.iter().cloned().chain(params.clone()).collect();
     if params.is_some() && all.iter().filter(|i| matches!(i, Input::Stdin)).count() > 1 {
         return Err(Error::input(
@@ -652,7 +699,9 @@ fn fuse_command(
             "`-` (standard input) is given more than once",
         ));
     }
-    out.check_not_input("--out", &all)?;
+    for (flag, out) in outputs {
+        out.check_not_input(flag, &all)?;
+    }
     let mut p = load_params(params.as_ref())?;
     if no_smooth {
         p.fusion.smooth = false;
@@ -682,6 +731,43 @@ fn fuse_command(
     inputs.clear();
     con.lines(&log.report());
     con.summarise();
+    Ok(Loaded {
+        log,
+        params: p,
+        full,
+    })
+}
+
+/// Prints the track's warnings (those the reader did not already print) and its summary.
+fn report_track(con: &mut Console, log: &logs::FlightLog, track: &fusion::FusedTrack) {
+    let warnings: Vec<String> = track
+        .warnings
+        .iter()
+        .filter(|w| !log.warnings.contains(w))
+        .map(|w| format!("warning: {w}"))
+        .collect();
+    con.lines(&warnings.join("\n"));
+    con.summarise();
+    con.lines(&track.summary.to_string());
+    con.summarise();
+}
+
+#[allow(clippy::too_many_arguments)]
+fn fuse_command(
+    con: &mut Console,
+    files: &[PathBuf],
+    params: Option<&Path>,
+    map: &[String],
+    no_smooth: bool,
+    out: Option<&Path>,
+    fit: bool,
+) -> Result<()> {
+    let out = Output::from(out);
+    let Loaded {
+        log,
+        params: mut p,
+        full,
+    } = load_flight(con, files, params, map, no_smooth, &[("--out", &out)])?;
     if fit {
         let r = fusion::fit_noise(&log, &p)?;
         con.lines(&format!(
@@ -701,16 +787,7 @@ fn fuse_command(
         p = r.params;
     }
     let track = fusion::fuse(&log, &p)?;
-    let warnings: Vec<String> = track
-        .warnings
-        .iter()
-        .filter(|w| !log.warnings.contains(w))
-        .map(|w| format!("warning: {w}"))
-        .collect();
-    con.lines(&warnings.join("\n"));
-    con.summarise();
-    con.lines(&track.summary.to_string());
-    con.summarise();
+    report_track(con, &log, &track);
     drop(log);
     // Streamed: a 1-hour log's CSV is not held in memory a second time.
     out.write_with(|w| export::write_fused_csv(&track, w))
@@ -718,6 +795,82 @@ fn fuse_command(
             Error::Input(_) => e,
             other => Error::input(full.join(", "), None, None, format!("fusing: {other}")),
         })
+}
+
+fn photos_command(con: &mut Console, args: PhotosArgs) -> Result<()> {
+    let opts = photos::PhotoOptions {
+        pattern: args.image_name,
+        offset: args.image_offset,
+        horz_accuracy: args.horz_accuracy,
+    };
+    // The options are checked before the log is read.
+    opts.name(0)?;
+    if !(opts.horz_accuracy.is_finite() && opts.horz_accuracy > 0.0) {
+        return Err(Error::InvalidParameter {
+            name: "--horz-accuracy".into(),
+            value: opts.horz_accuracy.to_string(),
+            reason: "must be a positive number of metres".into(),
+        });
+    }
+    let out = Output::from(args.out.as_deref());
+    let geo = args.geo.as_deref().map(|g| Output::from(Some(g)));
+    let mut outputs = vec![("--out", &out)];
+    if let Some(g) = &geo {
+        check_distinct(("--out", &out), ("--geo", g))?;
+        outputs.push(("--geo", g));
+    }
+    let Loaded { log, params, full } = load_flight(
+        con,
+        &args.files,
+        args.params.as_deref(),
+        &args.map,
+        args.no_smooth,
+        &outputs,
+    )?;
+    if log.photos.iter().all(|s| s.samples.is_empty()) {
+        return Err(Error::input(
+            full.join(", "),
+            None,
+            None,
+            "no camera triggers in the log (ArduPilot CAM/TRIG, PX4 camera_capture, MAVLink CAMERA_FEEDBACK)",
+        ));
+    }
+    let track = fusion::fuse(&log, &params)?;
+    report_track(con, &log, &track);
+    let table = photos::photo_table(&log, &track, &opts)?;
+    drop(log);
+    let named = |e: Error| match e {
+        Error::Input(_) => e,
+        other => Error::input(full.join(", "), None, None, format!("photos: {other}")),
+    };
+    let lines: Vec<String> = table
+        .warnings
+        .iter()
+        .map(|w| format!("warning: {w}"))
+        .collect();
+    con.lines(&lines.join("\n"));
+    con.lines(&format!(
+        "photos: {} trigger(s), {} with a fused MSL height and a position",
+        table.rows.len(),
+        table.placed()
+    ));
+    con.summarise();
+    out.write_with(|w| photos::write_photos_csv(&table, w))
+        .map_err(named)?;
+    if let Some(g) = geo {
+        let mut left_out = 0;
+        g.write_with(|w| {
+            left_out = photos::write_geo_txt(&table, &opts, w)?;
+            Ok(())
+        })
+        .map_err(named)?;
+        if left_out > 0 {
+            con.lines(&format!(
+                "warning: geo.txt: {left_out} photo(s) left out (no fused MSL height, latitude or longitude)"
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn simulate_command(
@@ -912,6 +1065,7 @@ fn run(cli: Cli, con: &mut Console) -> Result<()> {
             fit,
         ),
         Command::Batch(args) => batch_command(con, args),
+        Command::Photos(args) => photos_command(con, args),
     }
 }
 
