@@ -96,7 +96,12 @@ impl MemTable {
         for v in &mut self.values {
             v.push(f64::NAN);
         }
-        for (t, _) in self.text.iter_mut().zip(&self.is_text).filter(|(_, &is)| is) {
+        for (t, _) in self
+            .text
+            .iter_mut()
+            .zip(&self.is_text)
+            .filter(|(_, &is)| is)
+        {
             t.push(String::new());
         }
     }

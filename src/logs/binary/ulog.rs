@@ -225,9 +225,8 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
     };
     let mut on_text =
         |m: &LoggedStringMessage| on_string(m.log_level, m.timestamp, m.logged_message);
-    let mut on_tagged = |m: &TaggedLoggedStringMessage| {
-        on_string(m.log_level, m.timestamp, m.logged_message)
-    };
+    let mut on_tagged =
+        |m: &TaggedLoggedStringMessage| on_string(m.log_level, m.timestamp, m.logged_message);
     let mut warnings = Vec::new();
     let mut skips = Skips::default();
     let mut cut = None;

@@ -51,12 +51,7 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Option<Vec<EventRaw>>> {
     for (ty, fields) in [
         (
             "HEARTBEAT",
-            &[
-                "type",
-                "autopilot",
-                "custom_mode",
-                "srcComponent",
-            ][..],
+            &["type", "autopilot", "custom_mode", "srcComponent"][..],
         ),
         ("STATUSTEXT", &["severity"][..]),
         (
@@ -80,9 +75,7 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Option<Vec<EventRaw>>> {
         names.extend(fields.iter().map(|f| format!("{ty}.{f}")));
     }
     let refs: Vec<&str> = names.iter().map(String::as_str).collect();
-    let text = events
-        .contains(&"STATUSTEXT")
-        .then_some("STATUSTEXT.text");
+    let text = events.contains(&"STATUSTEXT").then_some("STATUSTEXT.text");
     let c = Cols::read(ctx, &refs, text, "MAVLink event")?;
     let epoch = epoch_axis(ctx, &c);
     let Some(epoch) = epoch else {
@@ -122,7 +115,10 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Option<Vec<EventRaw>>> {
                     && (comp[i].is_nan() || comp[i] == 1.0)
             })
             .collect();
-        let numbers: Vec<u32> = mode.iter().map(|&m| code(m, u32::MAX).unwrap_or(0)).collect();
+        let numbers: Vec<u32> = mode
+            .iter()
+            .map(|&m| code(m, u32::MAX).unwrap_or(0))
+            .collect();
         let names: Vec<Option<String>> = (0..n)
             .map(|i| {
                 let number = numbers[i];
@@ -220,7 +216,11 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Option<Vec<EventRaw>>> {
         }
         let id: Vec<f64> = {
             let all = c.get("DISTANCE_SENSOR.id");
-            all.iter().zip(&keep).filter(|(_, k)| **k).map(|(v, _)| *v).collect()
+            all.iter()
+                .zip(&keep)
+                .filter(|(_, k)| **k)
+                .map(|(v, _)| *v)
+                .collect()
         };
         let raw = base("DISTANCE_SENSOR", &keep, Items::Ranges(ranges), times);
         for r in split(raw, &id) {

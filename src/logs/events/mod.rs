@@ -114,15 +114,13 @@ pub(crate) struct Cols {
 impl Cols {
     /// Reads the numeric columns `names` (those present) and the text column `text`, in one
     /// pass; records each column used in the report.
-    pub fn read(
-        ctx: &mut Ctx,
-        names: &[&str],
-        text: Option<&str>,
-        used_as: &str,
-    ) -> Result<Cols> {
+    pub fn read(ctx: &mut Ctx, names: &[&str], text: Option<&str>, used_as: &str) -> Result<Cols> {
         let idx: Vec<Option<usize>> = names.iter().map(|n| ctx.col(n)).collect();
-        let mut specs: Vec<(usize, CellKind)> =
-            idx.iter().flatten().map(|&i| (i, CellKind::Number)).collect();
+        let mut specs: Vec<(usize, CellKind)> = idx
+            .iter()
+            .flatten()
+            .map(|&i| (i, CellKind::Number))
+            .collect();
         let text_col = text.and_then(|t| ctx.col(t));
         if let Some(c) = text_col {
             specs.push((c, CellKind::Text));
@@ -286,13 +284,12 @@ pub(crate) fn clock_offsets(raws: &[(usize, Raw)], clock: &Clock) -> Vec<(Clock,
             if out.iter().any(|(c, _)| c == &other.clock) {
                 continue;
             }
-            let d: Vec<f64> = on
-                .t
-                .iter()
-                .zip(&other.t)
-                .map(|(a, b)| a - b)
-                .filter(|x| x.is_finite())
-                .collect();
+            let d: Vec<f64> =
+                on.t.iter()
+                    .zip(&other.t)
+                    .map(|(a, b)| a - b)
+                    .filter(|x| x.is_finite())
+                    .collect();
             if let Some(m) = units::median(&d) {
                 out.push((other.clock.clone(), m));
             }
@@ -402,13 +399,14 @@ pub(crate) fn place(
         });
     let mut unnamed = false;
     for (t, number, name) in modes {
-        let name = name.unwrap_or_else(|| match vehicle.and_then(|v| modes::ardupilot(v, number)) {
-            Some(n) => n.to_owned(),
-            None => {
-                unnamed = true;
-                modes::unnamed(number)
-            }
-        });
+        let name =
+            name.unwrap_or_else(|| match vehicle.and_then(|v| modes::ardupilot(v, number)) {
+                Some(n) => n.to_owned(),
+                None => {
+                    unnamed = true;
+                    modes::unnamed(number)
+                }
+            });
         if log
             .modes
             .last()
@@ -486,12 +484,8 @@ impl FlightLog {
             );
         }
         if !self.messages.is_empty() {
-            let count = |sev: Severity| {
-                self.messages
-                    .iter()
-                    .filter(|m| m.severity() == sev)
-                    .count()
-            };
+            let count =
+                |sev: Severity| self.messages.iter().filter(|m| m.severity() == sev).count();
             let _ = writeln!(
                 s,
                 "messages: {} ({} errors, {} warnings)",

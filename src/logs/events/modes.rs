@@ -257,7 +257,10 @@ mod tests {
         assert_eq!(px4_nav_state(15), Some("STAB"));
         assert_eq!(px4_nav_state(18), Some("AUTO_LAND"));
         // PX4 custom_mode: AUTO (4) << 16 | MISSION (4) << 24; POSCTL (3) << 16.
-        assert_eq!(px4_custom_mode(4 << 16 | 4 << 24).as_deref(), Some("AUTO_MISSION"));
+        assert_eq!(
+            px4_custom_mode(4 << 16 | 4 << 24).as_deref(),
+            Some("AUTO_MISSION")
+        );
         assert_eq!(px4_custom_mode(3 << 16).as_deref(), Some("POSCTL"));
         assert_eq!(Vehicle::from_name("Copter (QUAD)"), Some(Vehicle::Copter));
         assert_eq!(Vehicle::from_mav_type(2), Some(Vehicle::Copter));

@@ -78,10 +78,7 @@ pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<EventRaw>> {
             let names = numbers
                 .iter()
                 .map(|&k| {
-                    Some(
-                        modes::px4_nav_state(k)
-                            .map_or_else(|| modes::unnamed(k), str::to_owned),
-                    )
+                    Some(modes::px4_nav_state(k).map_or_else(|| modes::unnamed(k), str::to_owned))
                 })
                 .collect();
             let mut r = raw(Items::Modes { numbers, names });
