@@ -1,5 +1,7 @@
 //! The photography altitude of every photo ([`altfuse::photos`]): on a synthetic survey with
 //! known truth, and on a real ArduCopter 3.6.4 log's export with a CAM table added.
+#![cfg(not(target_arch = "wasm32"))]
+#![allow(clippy::unwrap_used, clippy::expect_used)]
 
 mod survey;
 
