@@ -55,8 +55,8 @@ mod toolkit;
 mod types;
 pub mod units;
 
-use map::MapUse;
 pub use flights::{select_flight, single_flight, FlightSpan, FLIGHT_GAP_S};
+use map::MapUse;
 pub use map::{ColumnMap, MapEntry, Role};
 pub use types::*;
 pub use units::{Quantity, Unit};
