@@ -25,10 +25,15 @@ fn read(data: &[(String, Vec<u8>)]) -> FlightLog {
 /// Every (name, log) to check: each folder's CSV exports, and its binary log when it has one.
 fn every_log() -> Vec<(String, FlightLog)> {
     let mut out = Vec::new();
+    // Each flight of a log on its own (the forum log holds two, 628 s apart).
+    let mut push = |what: String, log: FlightLog| match log.flights().len() {
+        0 | 1 => out.push((what, log)),
+        n => out.extend((0..n).map(|k| (format!("{what} #{}", k + 1), log.flight(k).unwrap()))),
+    };
     for name in common::log_dirs() {
-        out.push((format!("{name} (csv)"), read(&common::log_folder(&name))));
+        push(format!("{name} (csv)"), read(&common::log_folder(&name)));
         for (file, bytes) in common::log_binaries(&name) {
-            out.push((format!("{name} ({file})"), read(&[(file, bytes)])));
+            push(format!("{name} ({file})"), read(&[(file, bytes)]));
         }
     }
     assert!(out.len() >= 12, "{} logs", out.len());

@@ -26,7 +26,12 @@ fn track_and_table(files: &[(String, Vec<u8>)], params: &Params) -> (FusedTrack,
         .iter()
         .map(|(n, b)| InputFile { name: n, bytes: b })
         .collect();
-    let log = read_logs(&inputs, &ColumnMap::default()).expect("the log reads");
+    // The forum log holds two flights (a 628 s pause): its longest, as `altfuse photos` takes.
+    let log = altfuse::logs::select_flight(
+        read_logs(&inputs, &ColumnMap::default()).expect("the log reads"),
+        None,
+    )
+    .expect("a flight");
     let track = fuse(&log, params).expect("the log fuses");
     let table = photo_table(&log, &track, &PhotoOptions::default()).expect("the photos are placed");
     (track, table)
@@ -95,7 +100,12 @@ struct Survey {
 /// The photo heights of the survey against the known truth, with the default parameters
 /// (nothing tuned to the generator).
 fn survey_errors(gps: survey::GpsError) -> Survey {
-    let table = table_of(&survey_files(gps), &Params::default());
+    // The survey's tables carry no parameters, so `auto` would assume the baro reference
+    // (ArduPilot's default), whose height drifts with the baro: photogrammetry wants the GNSS
+    // reference, which estimates the drift.
+    let mut params = Params::default();
+    params.fusion.height_ref = altfuse::params::HeightRef::Gnss;
+    let table = table_of(&survey_files(gps), &params);
     let times = survey::trigger_times();
     assert_eq!(table.rows.len(), times.len(), "one row per trigger");
     let mut msl = Vec::new();
@@ -189,7 +199,7 @@ fn copter364() -> Vec<(String, Vec<u8>)> {
         let path = data("ap_copter364_fmuv5_forum42329").join(&name);
         files.push((name, std::fs::read(&path).expect("fixture present")));
     }
-    let cam = data("ap_copter364_cam_added/sample_CAM.csv");
+    let cam = data("ap_copter364_fmuv5_sample_CAM.csv");
     files.push((
         "sample_CAM.csv".into(),
         std::fs::read(&cam).expect("fixture present"),
@@ -200,13 +210,21 @@ fn copter364() -> Vec<(String, Vec<u8>)> {
 #[test]
 fn real_log_with_a_cam_table() {
     let (track, table) = track_and_table(&copter364(), &Params::default());
-    let cam = std::fs::read_to_string(data("ap_copter364_cam_added/sample_CAM.csv")).unwrap();
+    let cam = std::fs::read_to_string(data("ap_copter364_fmuv5_sample_CAM.csv")).unwrap();
     let rows: Vec<Vec<&str>> = cam
         .lines()
         .skip(1)
         .map(|l| l.split(',').collect())
         .collect();
-    assert_eq!(table.rows.len(), rows.len());
+    // The log's first flight is its longest: its photos are the CAM rows before the pause of
+    // over 10 min in their own `TimeUS`.
+    let time_us = |r: &Vec<&str>| r[1].parse::<f64>().unwrap();
+    let first_flight = 1 + rows
+        .windows(2)
+        .position(|w| time_us(&w[1]) - time_us(&w[0]) > 600e6)
+        .expect("the CAM table spans both flights");
+    assert!(first_flight < rows.len());
+    assert_eq!(table.rows.len(), first_flight);
     let mut d = Vec::new();
     for (i, (r, c)) in table.rows.iter().zip(&rows).enumerate() {
         // 3.6 logs no image index: numbered in time order from 1.
@@ -279,7 +297,7 @@ fn cli_photos() {
         .iter()
         .map(|t| data(&format!("ap_copter364_fmuv5_forum42329/sample_{t}.csv")))
         .collect();
-    args.push(data("ap_copter364_cam_added/sample_CAM.csv"));
+    args.push(data("ap_copter364_fmuv5_sample_CAM.csv"));
     let (out, geo) = (dir.join("photos.csv"), dir.join("geo.txt"));
     let run = |extra: &[&std::ffi::OsStr]| {
         std::process::Command::new(bin)
@@ -300,14 +318,26 @@ fn cli_photos() {
         "100".as_ref(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The log holds two flights: the longest by default, the other with --flight 2; between
+    // them, every one of the table's 36 triggers, once.
     let csv = std::fs::read_to_string(&out).unwrap();
-    assert_eq!(csv.lines().count(), 37);
     let g = std::fs::read_to_string(&geo).unwrap();
     assert!(g.starts_with("EPSG:4326\nDSC00101.JPG "), "{g}");
-    assert_eq!(g.lines().count(), 37);
+    assert_eq!(g.lines().count(), csv.lines().count());
+    let o2 = run(&["--flight".as_ref(), "2".as_ref()]);
+    assert!(
+        o2.status.success(),
+        "{}",
+        String::from_utf8_lossy(&o2.stderr)
+    );
+    let csv2 = String::from_utf8(o2.stdout).unwrap();
+    let cam_rows = std::fs::read_to_string(&args[6]).unwrap().lines().count() - 1;
+    assert_eq!(cam_rows, 36);
+    assert!(csv.lines().count() > 1 && csv2.lines().count() > 1);
+    assert_eq!(csv.lines().count() - 1 + csv2.lines().count() - 1, cam_rows);
 
     // --out an input, --geo the same file as --out, a pattern without a placeholder.
-    let cam = data("ap_copter364_cam_added/sample_CAM.csv");
+    let cam = data("ap_copter364_fmuv5_sample_CAM.csv");
     let o = run(&["--out".as_ref(), cam.as_os_str()]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("refusing to overwrite an input"));

@@ -10,12 +10,12 @@ photo every 2 s) of both logged segments, and each CAM row carries what ArduPilo
   RelAlt                            <- POS.RelHomeAlt of that row
   GPSTime, GPSWeek, GPSAlt          <- the last GPS row at or before it (GMS, GWk, Alt)
   Roll, Pitch, Yaw                  <- the last AHR2 row at or before it
-Deterministic (no randomness): run from this folder, `python3 make_cam.py > sample_CAM.csv`.
+Deterministic (no randomness): run from tests/data, `python3 make_cam.py > ap_copter364_fmuv5_sample_CAM.csv`.
 """
 import csv
 import sys
 
-SRC = "../ap_copter364_fmuv5_forum42329/sample_"
+SRC = "ap_copter364_fmuv5_forum42329/sample_"
 
 
 def rows(ty):
