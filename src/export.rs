@@ -641,6 +641,8 @@ mod tests {
         }
     }
 
+    // proptest is a native dev-dependency (the wasm-bindgen tests build this module too).
+    #[cfg(not(target_arch = "wasm32"))]
     proptest::proptest! {
         #![proptest_config(proptest::prelude::ProptestConfig::with_cases(20_000))]
 
