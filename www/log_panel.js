@@ -323,6 +323,8 @@ export function createLogPanel(spec, { wasmModule, controls, hooks }) {
     ready: Promise.all([logWorker.ready, spareWorker.ready]),
     loaded: () => logLoaded,
     run,
+    // A slider was moved: fuse with the sliders' values, not the noise estimated from the log.
+    slidersMoved: () => { $('log-noise-from-log').checked = false; },
     // The figures again at the canvases' new sizes.
     resized: () => refigure('figures'),
     // No log request is pending, none is queued and no read is under way.

@@ -35,7 +35,9 @@ async function main() {
     requestAnimationFrame(() => { ranAt = performance.now(); runNow(); });
   };
 
-  const controls = createControls(spec, defaultParams(), { normalize: normalizeParams, onChange: requestRun });
+  // A slider moved on the log tab is the user's value: the noise estimated from the log gives way.
+  const onChange = (inputAt) => { if (mode === 'log') log.slidersMoved(); requestRun(inputAt); };
+  const controls = createControls(spec, defaultParams(), { normalize: normalizeParams, onChange });
   const sim = createSimPanel(spec, { controls, hooks });
   const log = createLogPanel(spec, { wasmModule, controls, hooks });
 

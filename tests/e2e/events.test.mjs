@@ -67,6 +67,8 @@ test('modes are shaded bands and messages are marks on the altitude plots', asyn
   // The innovations figure has no bands.
   assert.ok((await bandFraction(page, 'plot-log-innovations')).all < 0.01);
   // Hover across the altitude plot: the mode is always said; an error message somewhere.
+  // The plot may sit below the fold (the status above it lists the noise taken from the log).
+  await page.locator('#plot-log-altitude').scrollIntoViewIfNeeded();
   const box = await page.locator('#plot-log-altitude').boundingBox();
   const seen = new Set();
   for (let k = 1; k < 120; k++) {
