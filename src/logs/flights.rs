@@ -197,23 +197,13 @@ impl FlightLog {
     fn clone_without_streams(&self) -> FlightLog {
         FlightLog {
             files: self.files.clone(),
-            gps: Vec::new(),
-            baro: Vec::new(),
-            accel: Vec::new(),
-            attitude: None,
-            reference: Vec::new(),
-            modes: Vec::new(),
-            messages: Vec::new(),
-            photos: Vec::new(),
-            ranges: Vec::new(),
             warnings: self.warnings.clone(),
             notes: self.notes.clone(),
-            clock: self.clock.clone(),
-            time_origin: self.time_origin,
             breaks: self.breaks.clone(),
             parameters: self.parameters.clone(),
             firmware: self.firmware.clone(),
             vehicle: self.vehicle.clone(),
+            ..FlightLog::empty(self.clock.clone(), self.time_origin)
         }
     }
 }
@@ -330,6 +320,36 @@ pub fn single_flight(log: &FlightLog) -> Result<()> {
 mod tests {
     use super::*;
     use crate::logs::{BaroSample, Clock, Datum, GpsSample};
+
+    #[test]
+    fn a_flight_keeps_the_mode_in_force_at_its_start_and_its_own_changes() {
+        let m = |t: f64, name: &str| ModeChange {
+            t,
+            number: 0,
+            name: name.into(),
+        };
+        let modes = [m(0.0, "A"), m(5.0, "B"), m(700.0, "C"), m(900.0, "D")];
+        let span = FlightSpan {
+            start: 650.0,
+            end: 800.0,
+        };
+        let got: Vec<(f64, String)> = modes_in(&modes, span, 650.0)
+            .into_iter()
+            .map(|x| (x.t, x.name))
+            .collect();
+        assert_eq!(got, [(0.0, "B".into()), (50.0, "C".into())]);
+        // A change exactly at the start is the one in force, once.
+        let got = modes_in(
+            &modes,
+            FlightSpan {
+                start: 5.0,
+                end: 6.0,
+            },
+            5.0,
+        );
+        assert_eq!(got.len(), 1);
+        assert_eq!((got[0].t, got[0].name.as_str()), (0.0, "B"));
+    }
 
     fn gps(times: &[f64]) -> crate::logs::GpsStream {
         Stream {
