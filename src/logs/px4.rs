@@ -27,7 +27,7 @@ use super::{nan, AccelAxes, AltFrame, Clock, Ctx, Fields, Raw, TimeAxis, Unit, U
 use crate::error::{Error, Result};
 
 /// Topics this reader turns into streams.
-const USED: [&str; 9] = [
+pub(crate) const USED: [&str; 9] = [
     "vehicle_air_data",
     "sensor_baro",
     "vehicle_gps_position",

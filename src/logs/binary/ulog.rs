@@ -32,23 +32,14 @@ use std::collections::HashMap;
 /// The first bytes of every ULog file (the version byte follows).
 pub(super) const MAGIC: &[u8] = b"ULog\x01\x12\x35";
 
-/// The topics the PX4 reader makes streams of, kept as tables.
-const TABLES: [&str; 12] = [
-    // the events (`logs::events`)
-    "vehicle_status",
-    "distance_sensor",
-    "camera_capture",
-    // the sensor streams
-    "vehicle_air_data",
-    "sensor_baro",
-    "vehicle_gps_position",
-    "sensor_gps",
-    "sensor_combined",
-    "sensor_accel",
-    "vehicle_attitude",
-    "vehicle_local_position",
-    "vehicle_global_position",
-];
+/// The topics `logs::events` reads from a ULog.
+const EVENT_TOPICS: [&str; 3] = ["vehicle_status", "distance_sensor", "camera_capture"];
+
+/// Whether `topic`'s records are kept as a table: the sensor streams' topics (the PX4 reader's
+/// own list) and the events'.
+fn tabled(topic: &str) -> bool {
+    EVENT_TOPICS.contains(&topic) || crate::logs::px4::USED.contains(&topic)
+}
 
 /// The columns the PX4 topic readers (`logs::px4`) read from the topics that carry most of a
 /// log's values (`sensor_combined` at up to 400 Hz, the 40 fields of `vehicle_local_position`):
@@ -184,7 +175,7 @@ impl State {
             .get(&m.msg_id)
             .is_none_or(|s| s.topic != topic || s.multi != multi);
         if fresh {
-            let table = TABLES.contains(&topic).then(|| {
+            let table = tabled(topic).then(|| {
                 let (tables, bare) = (&mut self.tables, &mut self.bare);
                 let ti = *self
                     .by_name
