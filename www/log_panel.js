@@ -4,6 +4,7 @@
 // it succeeds: cancelling it, or a file that cannot be read, leaves the previous log on screen.
 import { LogView } from './pkg/altfuse.js';
 import { $, el, fmt, dpr, clone, errorMessage, sizeCanvases, download, buildFigure } from './dom.js';
+import { createPhotoPanel } from './photo_panel.js';
 
 const MB = (b) => `${(b / 1048576).toFixed(b < 10485760 ? 1 : 0)} MB`;
 
@@ -22,6 +23,7 @@ export function createLogPanel(spec, { wasmModule, controls, hooks }) {
   let reqId = 0;
   let hoverInFlight = false;
   let memoryBytes = null; // the last worker's wasm memory
+  const photos = createPhotoPanel({ hooks }); // the Photos section, refreshed after every fuse
 
   // A log worker, started with the page's compiled module.
   function spawnWorker() {
@@ -214,7 +216,9 @@ export function createLogPanel(spec, { wasmModule, controls, hooks }) {
     logFusing = true;
     try {
       const asked = performance.now();
-      const r = await ask(logWorker, 'fuse', { params: logParams(), widths: logView.widths() });
+      const params = logParams();
+      const r = await ask(logWorker, 'fuse', { params, widths: logView.widths() });
+      r.params = params; // what was fused with (the page tests pass it to the CLI)
       r.answerMs = performance.now() - asked;
       r.drawMs = logView.draw(r.figures.figures, r.figures.points, dpr());
       delete r.figures;
@@ -224,6 +228,8 @@ export function createLogPanel(spec, { wasmModule, controls, hooks }) {
       const noise = s.noise.length
         ? s.noise.map((n) => `${n.parameter} ${fmt(n.value)} ${n.unit} (${n.source})`).join(' · ')
         : 'the sliders\' values';
+      // The photo table of this fusion (null: the log has no camera triggers).
+      try { photos.show(await ask(logWorker, 'photos')); } catch (e) { photos.failed(errorMessage(e)); }
       logStatus(`${recognised} — fused: ${s.epochs} epochs · log-likelihood ${fmt(s.logLikelihood)} · resets ${s.resets} · ${sensors} · height reference ${s.heightRef} · noise: ${noise}` + (r.warnings.length ? ` · ${r.warnings.join(' · ')}` : ''));
       hooks.redrawn(startedAt, { lastLog: r });
       return r;

@@ -69,6 +69,7 @@ const ops = {
   figures(id, { widths }) { return need().figures(widths); },
   hover(id, { t }) { return need().hover(t); },
   csv() { return need().csv(); },
+  photos() { return need().photos(); },
   fit(id, { params }) { return need().fit(params); },
 };
 

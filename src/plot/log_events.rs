@@ -86,6 +86,7 @@ pub fn message_marks(log: &FlightLog, x_range: (f64, f64), columns: usize) -> Ve
                 color,
                 length,
                 label: format!("{}: {}", m.severity(), m.text),
+                edge: super::Edge::Top,
             }
         })
         .collect()

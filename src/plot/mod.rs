@@ -16,6 +16,7 @@ pub mod decimate;
 pub mod figures;
 pub mod log_events;
 pub mod log_figures;
+pub mod log_photos;
 pub mod packed;
 pub mod ticks;
 
@@ -73,18 +74,33 @@ pub struct Span {
     pub color: Rgb,
 }
 
-/// A mark at one x along the top edge of the plot (a logged message): a tick down from the
-/// frame, longer and thicker for the more severe.
+/// A mark at one x along an edge of the plot: a tick from the frame into the plot. Logged
+/// messages are ticks down from the top (longer for the more severe); camera triggers are
+/// ticks up from the bottom ([`log_photos`]).
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Mark {
     /// Where (x).
     pub x: f64,
     /// Colour.
     pub color: Rgb,
-    /// Tick length (CSS px) down from the top of the plot.
+    /// Tick length (CSS px) from the edge into the plot.
     pub length: f64,
     /// What it says (for a tooltip or a list).
     pub label: String,
+    /// The edge it stands on (the top unless said).
+    #[serde(default)]
+    pub edge: Edge,
+}
+
+/// The edge of the plotting area a [`Mark`] stands on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Edge {
+    /// A tick down from the top (logged messages).
+    #[default]
+    Top,
+    /// A tick up from the bottom, thinner (camera triggers, which come every few seconds).
+    Bottom,
 }
 
 /// Everything one chart shows.
@@ -111,8 +127,8 @@ pub struct Figure {
     /// Shaded stretches of x (flight modes), drawn before everything else.
     #[serde(default)]
     pub spans: Vec<Span>,
-    /// Marks along the top (logged messages), drawn last; `(label, colour)` legend entries
-    /// for them in `mark_legend`.
+    /// Marks along the top (logged messages) or the bottom (camera triggers), drawn last;
+    /// `(label, colour)` legend entries for them in `mark_legend`.
     #[serde(default)]
     pub marks: Vec<Mark>,
     /// Legend entries of the marks: label and colour.
@@ -529,10 +545,11 @@ fn draw_spans<DB: DrawingBackend>(p: &Pixels<DB>, spans: &[Span], s: f64) -> Res
     Ok(())
 }
 
-/// Draws each mark as a tick down from the top of the plot.
+/// Draws each mark as a tick from its edge of the plot into it: 2 CSS px wide from the top,
+/// 1 px from the bottom (triggers come a few pixels apart on a whole survey).
 fn draw_marks<DB: DrawingBackend>(p: &Pixels<DB>, marks: &[Mark], s: f64) -> Result<()> {
     let rect = p.map.rect();
-    let top = rect.top.round() as i32;
+    let (top, bottom) = (rect.top.round() as i32, rect.bottom.round() as i32);
     for m in marks {
         let x = p.map.x(m.x);
         if !(x.is_finite() && x >= rect.left && x <= rect.right) {
@@ -540,9 +557,14 @@ fn draw_marks<DB: DrawingBackend>(p: &Pixels<DB>, marks: &[Mark], s: f64) -> Res
         }
         let x = x.round() as i32;
         let len = (m.length.clamp(2.0, 40.0) * s).round() as i32;
-        let st = ShapeStyle::from(&color(m.color)).stroke_width((2.0 * s).round().max(1.0) as u32);
+        let (from, to, width) = match m.edge {
+            Edge::Top => (top, top + len, 2.0),
+            Edge::Bottom => (bottom, bottom - len, 1.0),
+        };
+        let st =
+            ShapeStyle::from(&color(m.color)).stroke_width((width * s).round().max(1.0) as u32);
         p.area
-            .draw(&PathElement::new(vec![(x, top), (x, top + len)], st))
+            .draw(&PathElement::new(vec![(x, from), (x, to)], st))
             .map_err(plot_err)?;
     }
     Ok(())

@@ -10,9 +10,11 @@ use super::*;
 #[wasm_bindgen]
 pub struct LogSession {
     log: Option<crate::logs::FlightLog>,
-    track: Option<crate::fusion::FusedTrack>,
+    pub(super) track: Option<crate::fusion::FusedTrack>,
     params: Params,
     window: Option<(f64, f64)>,
+    /// The photo table of the track, when the log has camera triggers ([`super::photos`]).
+    pub(super) photos: Option<std::result::Result<crate::photos::PhotoTable, String>>,
 }
 
 #[derive(Serialize)]
@@ -98,6 +100,7 @@ impl LogSession {
             track: None,
             params: Params::default(),
             window: None,
+            photos: None,
         }
     }
 
@@ -144,6 +147,7 @@ impl LogSession {
         // the others.
         let log = crate::logs::select_flight(log, None)?;
         self.track = None;
+        self.photos = None;
         self.window = None;
         let out = to_js(&LogReport {
             report: log.report(),
@@ -193,6 +197,7 @@ impl LogSession {
         let t0 = now_ms();
         let track = crate::fusion::fuse(log, &p)?;
         let t1 = now_ms();
+        self.photos = super::photos::table(log, &track);
         self.track = Some(track);
         self.params = p;
         let figures = figures_packed(&self.build_figures(&widths)?)?;
@@ -240,7 +245,14 @@ impl LogSession {
             .enumerate()
             .map(|(i, kind)| {
                 let columns = widths.get(i).copied().unwrap_or(800).clamp(1, 20_000);
-                crate::plot::log_figures::build(*kind, log, track, range, columns, gate)
+                let mut fig =
+                    crate::plot::log_figures::build(*kind, log, track, range, columns, gate);
+                if let (crate::plot::log_figures::LogFigure::Altitude, Some(Ok(photos))) =
+                    (kind, &self.photos)
+                {
+                    crate::plot::log_photos::add_photo_marks(&mut fig, photos, columns);
+                }
+                fig
             })
             .collect())
     }
@@ -258,10 +270,14 @@ impl LogSession {
         let (w0, w1) = self
             .window
             .unwrap_or_else(|| crate::plot::log_figures::full_range(track));
-        let notes = match &self.log {
-            Some(log) => crate::plot::log_events::events_at(log, t, (w1 - w0).abs() / 300.0),
+        let tolerance = (w1 - w0).abs() / 300.0;
+        let mut notes = match &self.log {
+            Some(log) => crate::plot::log_events::events_at(log, t, tolerance),
             None => Vec::new(),
         };
+        if let Some(Ok(photos)) = &self.photos {
+            notes.extend(crate::plot::log_photos::photos_at(photos, t, tolerance));
+        }
         to_js(&Hover {
             t: track.epochs[i].t,
             rows: crate::plot::log_figures::values_at(track, i),

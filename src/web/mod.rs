@@ -159,6 +159,7 @@ mod canvas;
 mod dashboard;
 mod log_session;
 mod log_view;
+mod photos;
 
 pub use dashboard::Dashboard;
 pub use log_session::LogSession;
