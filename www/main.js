@@ -5,7 +5,7 @@
 // (pkg/altfuse.js); the modules beside this one do DOM, events and files only:
 //   controls.js   the parameters, their controls and the URL     dom.js         DOM helpers
 //   sim_panel.js  the paper experiment and Monte Carlo           test_hooks.js  window.altfuse
-//   log_panel.js  the flight log (its worker: log_worker.js)
+//   log_panel.js  the flight log (its worker: log_worker.js; its photo table: photo_panel.js)
 import init, { pageSpec, defaultParams, normalizeParams } from './pkg/altfuse.js';
 import { $, clone, errorMessage, sizeCanvases } from './dom.js';
 import { createControls } from './controls.js';

@@ -23,7 +23,7 @@ function columns(rows) {
     any('autopilotAltMsl') && ['autopilot alt MSL (m)', (r) => num(r.autopilotAltMsl, 2), true],
     any('autopilotRelAlt') && ['autopilot rel. alt (m)', (r) => num(r.autopilotRelAlt, 2), true],
     any('autopilotAgl') && ['autopilot above ground (m)', (r) => num(r.autopilotAgl, 2), true],
-    ['flag', (r) => r.note || '', false],
+    ['note', (r) => r.note || '', false],
   ].filter(Boolean);
 }
 
@@ -47,7 +47,7 @@ export function createPhotoPanel({ hooks }) {
     const n = p.rows.length;
     const stream = n ? p.rows[0].stream : '';
     $('log-photos-count').textContent = `${n} photo${n === 1 ? '' : 's'}, ${p.flagged} flagged`
-      + (p.flagged ? ' (no fused height: see the flag column)' : '')
+      + (p.flagged ? ' (no fused height: see the note column)' : '')
       + ` · ${p.placed} in geo.txt`;
     $('photos-geo').disabled = !geo;
     $('photos-geo-note').textContent = geo ? '' : `no geo.txt: ${p.geoError}`;
@@ -60,7 +60,7 @@ export function createPhotoPanel({ hooks }) {
       const cells = cols.map(([h, cell, isNum, scope]) => {
         const text = cell(r, i);
         if (scope === 'row') return el('th', { scope: 'row', text });
-        return el('td', { class: h === 'flag' ? 'flag' : (isNum ? 'num' : ''), text });
+        return el('td', { class: h === 'note' ? 'flag' : (isNum ? 'num' : ''), text });
       });
       body.append(el('tr', r.note ? { class: 'flagged' } : {}, ...cells));
     });

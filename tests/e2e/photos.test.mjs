@@ -237,6 +237,37 @@ test('the survey log shows one table row per camera trigger, and downloads the C
   await context.close();
 });
 
+test('a trigger after the log ends is flagged, kept out of geo.txt, and said why in its row', async () => {
+  // The survey with one more CAM row (image 121) a second after its last sample (IMU at
+  // TimeUS 427 000 000): outside the fused span.
+  const files = csvs(SURVEY).map((f) => ({ name: path.basename(f), mimeType: 'text/csv', buffer: fs.readFileSync(f) }));
+  const cam = files.find((f) => f.name === 'survey_CAM.csv');
+  const lastImu = fs.readFileSync(path.join(SURVEY, 'survey_IMU.csv'), 'utf8').trim().split('\n').pop().split(',')[1];
+  assert.equal(lastImu, '427000000');
+  cam.buffer = Buffer.concat([cam.buffer, Buffer.from('1700000428.000000,428000000,0,121,300398000,2290,47.3977420,8.5457002,112.40,0.40,111.30,0,0,90\n')]);
+  const triggers = cam.buffer.toString('utf8').trim().split('\n').length - 1;
+  const { page, context, errors } = await openPage(browser, srv.url);
+  await page.click('#tab-log');
+  await loadLog(page, files);
+  assert.match(await page.$eval('#log-photos-count', (e) => e.textContent), new RegExp(`^${triggers} photos, 1 flagged .* · ${triggers - 1} in geo.txt`));
+  const flagged = await page.$$eval('#photo-table tbody tr.flagged', (trs) => trs.map((tr) => [...tr.children].map((c) => c.textContent)));
+  assert.equal(flagged.length, 1);
+  const cols = await headers(page);
+  assert.equal(flagged[0][cols.indexOf('image')], 'IMG_0121.JPG');
+  assert.match(flagged[0][cols.indexOf('note')], /^outside the fused span/);
+  assert.equal(flagged[0][cols.indexOf('h MSL ± σ (m)')], '—');
+  // The autopilot's altitude logged with it is still shown.
+  assert.equal(flagged[0][cols.indexOf('autopilot alt MSL (m)')], '112.40');
+  assert.match(await page.$eval('#log-photos-warnings', (e) => e.textContent), /1 of 121 trigger\(s\) of CAM have no fused height/);
+  const geo = await downloadText(page, '#photos-geo');
+  assert.equal(geo.text.trim().split('\n').length, triggers);
+  assert.doesNotMatch(geo.text, /IMG_0121/);
+  await page.$eval('.photo-table-wrap', (w) => { w.scrollTop = w.scrollHeight; });
+  await page.locator('#log-photos').screenshot({ path: path.join(ROOT, 'tests/e2e/screenshots/log-photos-flagged.png') });
+  assert.deepEqual(errors, []);
+  await context.close();
+});
+
 test('a log without camera triggers never shows the Photos section', async () => {
   const { page, context, errors } = await openPage(browser, srv.url);
   await page.click('#tab-log');
