@@ -20,9 +20,9 @@ function columns(rows) {
     ['h MSL ± σ (m)', (r) => pm(r.hMsl, r.hMslSigma), true],
     ['h above take-off ± σ (m)', (r) => pm(r.hRel, r.hRelSigma), true],
     any('hAgl') && ['h above ground ± σ (m)', (r) => pm(r.hAgl, r.hAglSigma), true],
-    any('autopilotAltMsl') && ['autopilot alt MSL (m)', (r) => num(r.autopilotAltMsl, 2), true],
-    any('autopilotRelAlt') && ['autopilot rel. alt (m)', (r) => num(r.autopilotRelAlt, 2), true],
-    any('autopilotAgl') && ['autopilot above ground (m)', (r) => num(r.autopilotAgl, 2), true],
+    any('autopilotAltMsl') && ['autopilot MSL (m)', (r) => num(r.autopilotAltMsl, 2), true],
+    any('autopilotRelAlt') && ['autopilot rel. (m)', (r) => num(r.autopilotRelAlt, 2), true],
+    any('autopilotAgl') && ['autopilot AGL (m)', (r) => num(r.autopilotAgl, 2), true],
     ['note', (r) => r.note || '', false],
   ].filter(Boolean);
 }
@@ -52,7 +52,8 @@ export function createPhotoPanel({ hooks }) {
     $('photos-geo').disabled = !geo;
     $('photos-geo-note').textContent = geo ? '' : `no geo.txt: ${p.geoError}`;
     const cols = columns(p.rows);
-    $('photo-table-caption').textContent = `Photography altitude of every camera trigger (${stream}): the fused, smoothed height with its 1σ, beside the altitudes the autopilot logged with the trigger.`;
+    // Short enough to stay in view when a narrow screen scrolls the table sideways.
+    $('photo-table-caption').textContent = `Every camera trigger (${stream}): fused, smoothed height ± 1σ; the autopilot's logged altitudes.`;
     const table = $('photo-table');
     table.tHead.replaceChildren(el('tr', {}, ...cols.map(([h, , isNum]) => el('th', { scope: 'col', class: isNum ? 'num' : '', text: h }))));
     const body = document.createDocumentFragment();

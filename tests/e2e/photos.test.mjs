@@ -257,13 +257,31 @@ test('a trigger after the log ends is flagged, kept out of geo.txt, and said why
   assert.match(flagged[0][cols.indexOf('note')], /^outside the fused span/);
   assert.equal(flagged[0][cols.indexOf('h MSL ± σ (m)')], '—');
   // The autopilot's altitude logged with it is still shown.
-  assert.equal(flagged[0][cols.indexOf('autopilot alt MSL (m)')], '112.40');
+  assert.equal(flagged[0][cols.indexOf('autopilot MSL (m)')], '112.40');
   assert.match(await page.$eval('#log-photos-warnings', (e) => e.textContent), /1 of 121 trigger\(s\) of CAM have no fused height/);
   const geo = await downloadText(page, '#photos-geo');
   assert.equal(geo.text.trim().split('\n').length, triggers);
   assert.doesNotMatch(geo.text, /IMG_0121/);
   await page.$eval('.photo-table-wrap', (w) => { w.scrollTop = w.scrollHeight; });
   await page.locator('#log-photos').screenshot({ path: path.join(ROOT, 'tests/e2e/screenshots/log-photos-flagged.png') });
+  assert.deepEqual(errors, []);
+  await context.close();
+});
+
+test('at tablet width the photo table scrolls inside its box and the page does not overflow', async () => {
+  const { page, context, errors } = await openPage(browser, srv.url, { width: 768, height: 1000 });
+  await page.click('#tab-log');
+  await loadLog(page, csvs(SURVEY));
+  const m = await page.evaluate(() => {
+    const wrap = document.querySelector('.photo-table-wrap');
+    const range = document.createRange();
+    range.selectNodeContents(document.getElementById('photo-table-caption'));
+    return { page: document.documentElement.scrollWidth, inner: window.innerWidth, box: wrap.clientWidth, table: wrap.scrollWidth, caption: range.getBoundingClientRect().width };
+  });
+  assert.ok(m.page <= m.inner, `the page is ${m.page} px wide in a ${m.inner} px window`);
+  assert.ok(m.table > m.box, `the table (${m.table} px) fits its box (${m.box} px): nothing to check`);
+  assert.ok(m.caption <= m.box, `the caption (${m.caption} px) is cut off in its ${m.box} px box`);
+  await page.locator('#log-photos').screenshot({ path: path.join(ROOT, 'tests/e2e/screenshots/log-photos-tablet.png') });
   assert.deepEqual(errors, []);
   await context.close();
 });
