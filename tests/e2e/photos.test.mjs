@@ -2,9 +2,11 @@
 // every 2 s on the lawn-mower legs) is uploaded through the file input. The Photos section has one
 // row per trigger of the CAM table (counted here from the file itself); photos.csv and geo.txt
 // download as the debug CLI's `altfuse photos` writes them for the same parameters, byte for
-// byte; a change of the height reference refreshes the table; the altitude plot carries a tick
-// per photo along its bottom edge and hovering there names the image with the table's height; a
-// log without camera triggers shows no Photos section. Needs the debug CLI (`cargo build`).
+// byte; a change of the height reference or a slider refreshes the table; the altitude plot
+// carries a tick per photo along its bottom edge and hovering there names the image with the
+// table's height; a trigger after the log's end is flagged with its note; at tablet width the
+// table scrolls inside its box; a log without camera triggers shows no Photos section. Needs the
+// debug CLI (`cargo build`).
 //
 // "Byte for byte" holds for every cell but the last digits of the fused numbers: the browser's
 // libm (wasm32: Rust's own, from musl) and the native one (glibc) round pow/exp differently in
@@ -217,6 +219,16 @@ test('the survey log shows one table row per camera trigger, and downloads the C
   const csv2 = await downloadText(page, '#photos-csv');
   assert.notEqual(csv2.text, csv.text);
   sameFile(csv2.text, cli(await page.evaluate(() => window.altfuse.lastLog.params)).csv, ',', 'photos.csv (gnss)');
+
+  // So does a slider (it turns 'noise from the log' off: the sliders' values are fused).
+  const redraws = await page.evaluate(() => window.altfuse.redraws);
+  await page.$eval('#c-filter-jerkPsd-r', (e) => { e.value = '900'; e.dispatchEvent(new Event('input', { bubbles: true })); });
+  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 30000 });
+  await settled(page);
+  const rows3 = await tableRows(page);
+  assert.equal(rows3.length, triggers);
+  assert.notDeepEqual(rows3.map((r) => r[hCol]), rows2.map((r) => r[hCol]), 'the table did not follow the slider');
+  sameFile((await downloadText(page, '#photos-csv')).text, cli(await page.evaluate(() => window.altfuse.lastLog.params)).csv, ',', 'photos.csv (slider)');
 
   // The section passes axe (no serious or critical violation).
   await page.evaluate(axeSource);
