@@ -196,9 +196,38 @@ pub const FUSED_COLUMNS: [&str; 10] = [
     "h_ref",
 ];
 
-/// Writes `track` as CSV with [`FUSED_COLUMNS`], one row per epoch, an empty cell where a value
-/// is `None`; numbers in their shortest round-trip form ([`push_number`]).
+/// The columns of a fused-track CSV when a rangefinder was fused: [`FUSED_COLUMNS`] then the
+/// height above ground and its 1σ.
+pub const FUSED_AGL_COLUMNS: [&str; 12] = [
+    "t",
+    "h",
+    "v",
+    "a",
+    "b",
+    "p_hh",
+    "h_smooth",
+    "p_hh_smooth",
+    "h_rel",
+    "h_ref",
+    "h_agl",
+    "h_agl_sigma",
+];
+
+/// Writes `track` as CSV with [`FUSED_COLUMNS`] (with [`FUSED_AGL_COLUMNS`] when a rangefinder
+/// was fused: `track.summary.rangefinder`), one row per epoch, an empty cell where a value is
+/// `None`; numbers in their shortest round-trip form ([`push_number`]).
 pub fn write_fused_csv<W: std::io::Write>(track: &crate::fusion::FusedTrack, out: W) -> Result<()> {
+    if track.summary.rangefinder.is_some() {
+        let rows = track.epochs.iter().map(|e| {
+            #[rustfmt::skip]
+            let values: [Option<f64>; FUSED_AGL_COLUMNS.len()] = [
+                Some(e.t), Some(e.h), Some(e.v), Some(e.a), Some(e.b), Some(e.p_hh),
+                e.h_smooth, e.p_hh_smooth, Some(e.h_rel), e.h_ref, e.h_agl, e.h_agl_sigma,
+            ];
+            values
+        });
+        return write_rows(out, &FUSED_AGL_COLUMNS, rows);
+    }
     let rows = track.epochs.iter().map(|e| {
         #[rustfmt::skip]
         let values: [Option<f64>; FUSED_COLUMNS.len()] = [

@@ -14,7 +14,7 @@
 //!   correlation time τ_b (s): `φ_b = exp(−T/τ_b)`, process variance `σ_b²·(1 − φ_b²)`; or a
 //!   random walk (`τ_b = ∞`) with variance growth q_b (m²/s): `φ_b = 1`, process variance `q_b·T`.
 //!
-//! Observation rows (eqs. 16–17 and 23): GPS `[1, 0, 0, 0]`, barometer `[1 + λ̂, 0, 0, 1]` with
+//! Observation rows (eqs. 16–17 and 23): GPS (and a rangefinder height) `[1, 0, 0, 0]`, barometer `[1 + λ̂, 0, 0, 1]` with
 //! the assumed scale-factor error λ̂, accelerometer `[0, 0, 1, 0]`, air-data climb rate
 //! `[0, 1, 0, 0]`. Each measurement is fused as a scalar update at its own time.
 
@@ -131,6 +131,9 @@ pub enum SensorKind {
     Accel,
     /// An air-data climb rate (eq. 23), `v + ω`.
     Climb,
+    /// A rangefinder height over flat ground at the take-off plane (`--height-ref range`),
+    /// `h + ω`: the GPS row, a sensor of its own in the reports.
+    Range,
 }
 
 /// One scalar measurement: what it is, its value and its noise variance.
@@ -147,7 +150,7 @@ pub struct Measurement {
 /// Observation row h for a sensor kind; `baro_scale` is the assumed λ̂.
 pub fn observation_row(kind: SensorKind, baro_scale: f64) -> State {
     match kind {
-        SensorKind::Gps => State::new(1.0, 0.0, 0.0, 0.0),
+        SensorKind::Gps | SensorKind::Range => State::new(1.0, 0.0, 0.0, 0.0),
         SensorKind::Baro => State::new(1.0 + baro_scale, 0.0, 0.0, 1.0),
         SensorKind::Accel => State::new(0.0, 0.0, 1.0, 0.0),
         SensorKind::Climb => State::new(0.0, 1.0, 0.0, 0.0),
@@ -157,7 +160,7 @@ pub fn observation_row(kind: SensorKind, baro_scale: f64) -> State {
 /// [`observation_row`] as its (at most two) non-zero entries: `h = c·e_a + d·e_b`.
 pub(crate) fn sparse_row(kind: SensorKind, baro_scale: f64) -> [(usize, f64); 2] {
     match kind {
-        SensorKind::Gps => [(0, 1.0), (0, 0.0)],
+        SensorKind::Gps | SensorKind::Range => [(0, 1.0), (0, 0.0)],
         SensorKind::Baro => [(0, 1.0 + baro_scale), (3, 1.0)],
         SensorKind::Accel => [(2, 1.0), (2, 0.0)],
         SensorKind::Climb => [(1, 1.0), (1, 0.0)],

@@ -353,7 +353,9 @@ pub struct FusionParams {
     /// The height reference, as the autopilots choose it: `"auto"` (the log's own parameters
     /// say; `baro` when it has none), `"baro"` (GPS height not fused; ArduPilot
     /// `EK3_SRC1_POSZ = 1`), `"gnss"` (GPS height fused, the baro bias estimated; PX4
-    /// `EKF2_HGT_REF = 1`), `"range"` (refused: no rangefinder fusion yet). Default auto.
+    /// `EKF2_HGT_REF = 1`), `"range"` (the downward rangefinder over flat ground at the
+    /// take-off plane, GPS height not fused, the baro bias estimated; PX4 `EKF2_HGT_REF = 2`).
+    /// Default auto.
     pub height_ref: HeightRef,
 }
 
@@ -369,7 +371,8 @@ pub enum HeightRef {
     Baro,
     /// The GNSS receiver: GPS height fused, the baro bias estimated.
     Gnss,
-    /// The rangefinder (not fused yet: refused).
+    /// The downward rangefinder: its height over flat ground at the take-off plane is fused,
+    /// GPS height is not, the baro bias is estimated.
     Range,
 }
 

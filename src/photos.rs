@@ -38,8 +38,10 @@
 //!   set the take-off plane); empty otherwise.
 //! * `h_rel`: height above the take-off plane (the fused CSV's `h_rel`). Its σ is the
 //!   altitude's: H_b is the frame's zero, not an estimate of this module.
-//! * `h_agl`: height above ground — only once the track carries a terrain state; until then
-//!   the column is empty (it is not made up from `h_rel`).
+//! * `h_agl`: height above ground, from the track's terrain filter
+//!   ([`crate::fusion::terrain`]), interpolated like the altitude with the same variance bound
+//!   (the larger σ² of the two epochs plus the curvature term); empty without a rangefinder, or
+//!   where the track has none yet (it is not made up from `h_rel`).
 //! * `lat`, `lon`: as logged with the trigger (the readers keep no GPS horizontal position to
 //!   interpolate from).
 //! * `autopilot_*`: the altitudes the autopilot logged with the trigger, unchanged.
@@ -262,6 +264,8 @@ struct AtTrigger {
     h: f64,
     h_rel: f64,
     var: f64,
+    /// Height above ground and its variance, where both epochs have one.
+    agl: Option<(f64, f64)>,
     from_epoch: f64,
     gap: f64,
 }
@@ -307,10 +311,19 @@ fn at_trigger(
     let var = |e: &FusedEpoch| e.p_hh_smooth.unwrap_or(e.p_hh);
     let lin = |a: f64, b: f64| (1.0 - w) * a + w * b;
     let curvature = e0.a.abs().max(e1.a.abs()) * gap * gap / 8.0;
+    // The same bound for the height above ground: the larger variance of the two epochs plus
+    // the interpolation error of the height's curvature.
+    let agl = match (e0.h_agl, e0.h_agl_sigma, e1.h_agl, e1.h_agl_sigma) {
+        (Some(a0), Some(s0), Some(a1), Some(s1)) => {
+            Some((lin(a0, a1), (s0 * s0).max(s1 * s1) + curvature * curvature))
+        }
+        _ => None,
+    };
     Ok(AtTrigger {
         h: lin(best(e0), best(e1)),
         h_rel: lin(e0.h_rel, e1.h_rel),
         var: var(e0).max(var(e1)) + curvature * curvature,
+        agl,
         from_epoch: (t - e0.t).min(e1.t - t),
         gap,
     })
@@ -403,6 +416,16 @@ pub fn photo_table(log: &FlightLog, track: &FusedTrack, opts: &PhotoOptions) -> 
                 }
                 row.h_rel = Some(a.h_rel);
                 row.h_rel_sigma = Some(sigma);
+                if let Some((h, var)) = a.agl {
+                    if !(h.is_finite() && var.is_finite() && var >= 0.0) {
+                        return Err(Error::NonFinite(format!(
+                            "the height above ground of photo {} ({} at {t:.3} s)",
+                            row.image_name, stream.name
+                        )));
+                    }
+                    row.h_agl = Some(h);
+                    row.h_agl_sigma = Some(var.sqrt());
+                }
                 row.time_from_epoch = Some(a.from_epoch);
                 row.epoch_gap = Some(a.gap);
             }
@@ -575,6 +598,8 @@ mod tests {
             p_hh_smooth: Some(p),
             h_rel: h - 100.0,
             h_ref: None,
+            h_agl: None,
+            h_agl_sigma: None,
         }
     }
 

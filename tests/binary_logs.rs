@@ -153,14 +153,28 @@ fn binaries_give_the_streams_of_their_csv_exports() {
 }
 
 /// A CSV export carries no parameters, so `auto` could choose differently on the two: the
-/// same height reference is passed explicitly to both, each one in turn.
+/// same height reference is passed explicitly to both, each one in turn (`range` where the
+/// export includes the rangefinder). The height above ground must agree too.
 #[test]
 fn fusing_a_binary_gives_the_track_of_its_csv_exports() {
+    let mut ranged = 0;
     for (folder, file, stem) in PAIRS {
-        for r in [HeightRef::Baro, HeightRef::Gnss] {
+        for r in [HeightRef::Baro, HeightRef::Gnss, HeightRef::Range] {
             let mut params = Params::default();
             params.fusion.height_ref = r;
             let (b, c) = both(folder, file, stem);
+            let downward = |l: &FlightLog| {
+                l.ranges
+                    .iter()
+                    .any(|s| s.samples.iter().any(|x| x.downward()))
+            };
+            assert_eq!(downward(&b), downward(&c), "{folder}: rangefinder");
+            if r == HeightRef::Range {
+                if !downward(&c) {
+                    continue;
+                }
+                ranged += 1;
+            }
             // The forum log holds two flights: the longest of each, as `altfuse fuse` chooses.
             let b = altfuse::logs::select_flight(b, None).unwrap();
             let c = altfuse::logs::select_flight(c, None).unwrap();
@@ -168,10 +182,19 @@ fn fusing_a_binary_gives_the_track_of_its_csv_exports() {
             let tc = fuse(&c, &params).unwrap();
             assert_eq!(tb.summary.height_ref, tc.summary.height_ref, "{folder}");
             assert_eq!(tb.epochs.len(), tc.epochs.len(), "{folder}: epochs");
+            assert_eq!(
+                tb.summary.rangefinder.is_some(),
+                tc.summary.rangefinder.is_some(),
+                "{folder}"
+            );
             let mut max_dh = 0.0f64;
             for (x, y) in tb.epochs.iter().zip(&tc.epochs) {
                 assert!((x.t - y.t).abs() <= 1e-9, "{folder}: t {} vs {}", x.t, y.t);
                 max_dh = max_dh.max((x.h - y.h).abs());
+                assert_eq!(x.h_agl.is_some(), y.h_agl.is_some(), "{folder} at {}", x.t);
+                if let (Some(p), Some(q)) = (x.h_agl, y.h_agl) {
+                    max_dh = max_dh.max((p - q).abs());
+                }
             }
             println!(
                 "{folder} ({}): {} epochs, max |Δh| = {max_dh:e} m",
@@ -185,6 +208,7 @@ fn fusing_a_binary_gives_the_track_of_its_csv_exports() {
             );
         }
     }
+    assert!(ranged >= 1, "no pair was fused with --height-ref range");
 }
 
 #[test]

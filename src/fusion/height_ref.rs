@@ -4,7 +4,7 @@
 //! |---|---|---|
 //! | `baro` | the barometer; GPS height is not fused (it still sets H_b, the take-off plane's MSL height) | ArduPilot `EK3_SRC1_POSZ = 1`, `EK2_ALT_SOURCE = 0`; PX4 `EKF2_HGT_REF = 0`, `EKF2_HGT_MODE = 0` |
 //! | `gnss` | GPS height and the barometer, whose bias is estimated | ArduPilot `EK3_SRC1_POSZ = 3`, `EK2_ALT_SOURCE = 2`; PX4 `EKF2_HGT_REF = 1`, `EKF2_HGT_MODE = 1` |
-//! | `range` | refused: no rangefinder fusion yet | `EK3_SRC1_POSZ = 2`, `EK2_ALT_SOURCE = 1`, `EKF2_HGT_REF = 2` |
+//! | `range` | the downward rangefinder over flat ground at the take-off plane (`H_b + d·cos φ·cos θ`); GPS height is not fused, the baro bias is estimated; refused for a log without a downward rangefinder | ArduPilot `EK3_SRC1_POSZ = 2`, `EK2_ALT_SOURCE = 1`; PX4 `EKF2_HGT_REF = 2`, `EKF2_HGT_MODE = 2` |
 //!
 //! `auto` reads the log's own parameters: ArduPilot's `AHRS_EKF_TYPE` says which EKF flew
 //! (3: `EK3_SRC1_POSZ`, else `EK3_ALT_SOURCE`; 2: `EK2_ALT_SOURCE`), PX4's `EKF2_HGT_REF`
@@ -28,19 +28,28 @@ const EK2_ALT: Mapping = ("EK2_ALT_SOURCE", 0.0, 2.0, 1.0);
 const PX4_REF: Mapping = ("EKF2_HGT_REF", 0.0, 1.0, 2.0);
 const PX4_MODE: Mapping = ("EKF2_HGT_MODE", 0.0, 1.0, 2.0);
 
-/// The reference to fuse with, never `Auto`, and a line saying why; `Range` is an error.
+/// Whether `log` has a rangefinder with a downward sample.
+fn has_range(log: &FlightLog) -> bool {
+    log.ranges
+        .iter()
+        .any(|r| r.samples.iter().any(|s| s.downward()))
+}
+
+/// The reference to fuse with, never `Auto`, and a line saying why; `Range` for a log without
+/// a downward rangefinder is an error.
 pub(super) fn resolve(log: &FlightLog, wanted: HeightRef) -> Result<(HeightRef, String)> {
     let (has_baro, has_gps) = (!log.baro.is_empty(), !log.gps.is_empty());
-    let (r, why) =
-        match wanted {
-            HeightRef::Range => return Err(Error::param(
+    let (r, why) = match wanted {
+        HeightRef::Range if !has_range(log) => {
+            return Err(Error::param(
                 "fusion.heightRef",
                 "range",
-                "is not available yet: altfuse does not fuse a rangefinder; use baro, gnss or auto",
-            )),
-            HeightRef::Baro | HeightRef::Gnss => (wanted, "asked for".to_owned()),
-            HeightRef::Auto => from_parameters(log),
-        };
+                "needs a downward-facing rangefinder (RFND, distance_sensor, DISTANCE_SENSOR), which the log does not have; use baro, gnss or auto",
+            ))
+        }
+        HeightRef::Range | HeightRef::Baro | HeightRef::Gnss => (wanted, "asked for".to_owned()),
+        HeightRef::Auto => from_parameters(log),
+    };
     Ok(match r {
         HeightRef::Baro if !has_baro && has_gps => (
             HeightRef::Gnss,
@@ -71,11 +80,13 @@ fn from_parameters(log: &FlightLog) -> (HeightRef, String) {
             (HeightRef::Baro, said)
         } else if v == gnss {
             (HeightRef::Gnss, said)
+        } else if v == range && has_range(log) {
+            (HeightRef::Range, said)
         } else if v == range {
             (
                 HeightRef::Baro,
                 format!(
-                    "{said} names the rangefinder, which altfuse does not fuse yet: baro assumed"
+                    "{said} names the rangefinder, but the log has no downward rangefinder: baro assumed"
                 ),
             )
         } else {
@@ -96,7 +107,7 @@ fn from_parameters(log: &FlightLog) -> (HeightRef, String) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::logs::{AltFrame, BaroStream, Clock, Datum, GpsStream};
+    use crate::logs::{AltFrame, BaroStream, Clock, Datum, GpsStream, RangeSample, RangeStream};
 
     fn log_with(params: &[(&str, f64)]) -> FlightLog {
         let mut log = FlightLog::empty(Clock::Boot, 0.0);
@@ -150,12 +161,38 @@ mod tests {
         }
         let (_, why) = resolve(&log_with(&[]), HeightRef::Auto).unwrap();
         assert!(why.contains("assumed"), "{why}");
-        // A rangefinder height is not fused yet: auto falls back to the baro, saying so; asked
-        // for, it is refused.
+        // The parameters name the rangefinder but the log has none: auto falls back to the
+        // baro, saying so; asked for, it is refused.
         let (got, why) = resolve(&log_with(&[("EK2_ALT_SOURCE", 1.0)]), HeightRef::Auto).unwrap();
         assert_eq!(got, HeightRef::Baro);
         assert!(why.contains("rangefinder"), "{why}");
         let e = resolve(&log_with(&[]), HeightRef::Range).unwrap_err();
         assert!(e.to_string().contains("fusion.heightRef"), "{e}");
+        // With a downward rangefinder, each autopilot's "range" value picks it.
+        for params in [
+            &[("EK3_SRC1_POSZ", 2.0)][..],
+            &[("AHRS_EKF_TYPE", 2.0), ("EK2_ALT_SOURCE", 1.0)],
+            &[("EKF2_HGT_REF", 2.0)],
+            &[("EKF2_HGT_MODE", 2.0)],
+        ] {
+            let mut log = log_with(params);
+            log.ranges.push(RangeStream {
+                name: "distance_sensor_0".into(),
+                sources: Vec::new(),
+                meta: (),
+                samples: vec![RangeSample {
+                    t: 0.0,
+                    distance: 3.0,
+                    min: None,
+                    max: None,
+                    quality: None,
+                    orientation: Some(25),
+                    status: None,
+                }],
+            });
+            let (got, why) = resolve(&log, HeightRef::Auto).unwrap();
+            assert_eq!(got, HeightRef::Range, "{params:?}: {why}");
+            assert_eq!(resolve(&log, HeightRef::Range).unwrap().0, HeightRef::Range);
+        }
     }
 }

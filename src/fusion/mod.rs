@@ -5,8 +5,9 @@
 //! | part | what |
 //! |---|---|
 //! | this module | the output types and [`fuse`] |
-//! | `sensors/` | one module per kind of measurement: GPS, barometer, accelerometer (conversion, noise, gate, reset) |
+//! | `sensors/` | one module per kind of measurement: GPS, barometer, rangefinder, accelerometer (conversion, noise, gate, reset) |
 //! | [`takeoff`] | the take-off plane (P_b, T_b, H_b of eq. 10) |
+//! | [`terrain`] | height above ground: the one-state terrain filter and smoother on the rangefinder |
 //! | `pass` | the filter pass: epochs, gating, resets, the log-likelihood |
 //! | `reference` | the autopilot's own estimate on the fused epochs |
 //! | [`fit`] | the maximum-likelihood noise fit |
@@ -73,12 +74,15 @@ mod pass;
 mod reference;
 mod sensors;
 mod takeoff;
+pub mod terrain;
 
 pub use fit::{fit_noise, FitResult};
 pub use noise::NoiseValue;
 pub use optimise::nelder_mead;
 pub use sensors::accel::{vertical_acceleration, vertical_acceleration_level};
+pub use sensors::range::{vertical_ranges, RangeRejections, RangeSet, Vertical};
 pub use takeoff::{takeoff_plane, TakeoffPlane};
+pub use terrain::RangefinderSummary;
 
 use crate::error::{Error, Result};
 use crate::estimator::smooth;
@@ -117,6 +121,13 @@ pub struct FusedEpoch {
     /// The autopilot's own altitude estimate at `t`, in the same frame (m); `None` where there
     /// is none.
     pub h_ref: Option<f64>,
+    /// Height above ground (m): the smoothed altitude minus the terrain filter's smoothed
+    /// ground height ([`terrain`]); under `--height-ref range` the height above the take-off
+    /// plane (flat ground). `None` without a rangefinder, and before its first accepted sample.
+    pub h_agl: Option<f64>,
+    /// 1σ of `h_agl` (m): √P_gg of the terrain filter (the fused height's error is common to
+    /// the altitude and the ground height and cancels), √P_hh under `range`.
+    pub h_agl_sigma: Option<f64>,
 }
 
 /// One recorded measurement update.
@@ -186,6 +197,8 @@ pub struct FusionSummary {
     /// The noise values estimated from the log, each with its source (empty when
     /// `fusion.noiseFromLog` is off: the `filter` values were used as given).
     pub noise: Vec<NoiseValue>,
+    /// The rangefinder, when one was fused: its NIS, what was left out, its noise source.
+    pub rangefinder: Option<RangefinderSummary>,
 }
 
 impl fmt::Display for FusionSummary {
@@ -235,6 +248,29 @@ impl fmt::Display for FusionSummary {
                 "  noise {:<24} {:>10.4e} {:<8} {}",
                 n.parameter, n.value, n.unit, n.source
             )?;
+        }
+        if let Some(r) = &self.rangefinder {
+            let l = &r.left_out;
+            writeln!(
+                f,
+                "  rangefinder {} ({}): {} used, {} accepted, {} rejected, {} resets, mean NIS {:.3}; left out: {} outside [min, max], {} tilted > 45°, {} bad quality, {} not facing down, {} no distance; noise {}",
+                r.name,
+                r.fused_in,
+                r.measurements,
+                r.accepted,
+                r.rejected,
+                r.resets,
+                r.mean_nis,
+                l.out_of_limits,
+                l.tilted,
+                l.bad_quality,
+                l.not_downward,
+                l.no_value,
+                r.noise_source
+            )?;
+            if let Some(q) = &r.terrain_psd_source {
+                writeln!(f, "  terrain random walk q {q}")?;
+            }
         }
         Ok(())
     }
@@ -319,6 +355,7 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
     let mut warnings = log.warnings.clone();
     warnings.extend(prep_warnings);
     warnings.extend(restarts);
+    let rangefinder = above_ground(log, params, &mut epochs, &sensors, &mut warnings)?;
     let summary = FusionSummary {
         epochs: epochs.len(),
         sensors: sensors.clone(),
@@ -329,6 +366,7 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
         reference,
         height_ref,
         noise,
+        rangefinder,
     };
     Ok(FusedTrack {
         epochs,
@@ -337,6 +375,60 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
         warnings,
         summary,
     })
+}
+
+/// Fills each epoch's height above ground from the rangefinder (module [`terrain`]) and
+/// returns its summary; `None` (and the columns empty) without a rangefinder sample accepted.
+fn above_ground(
+    log: &FlightLog,
+    params: &Params,
+    epochs: &mut [FusedEpoch],
+    sensors: &[SensorSummary],
+    warnings: &mut Vec<String>,
+) -> Result<Option<RangefinderSummary>> {
+    let Some(set) = sensors::range::vertical_ranges(log) else {
+        return Ok(None);
+    };
+    if params.fusion.height_ref == crate::params::HeightRef::Range {
+        // The range is the height: above the take-off plane is above the (flat) ground. Its
+        // warnings are already in (the sensor's prepare).
+        let Some(s) = sensors.iter().find(|s| s.kind == SensorKind::Range) else {
+            return Ok(None);
+        };
+        if s.accepted == 0 {
+            return Ok(None);
+        }
+        for e in epochs.iter_mut() {
+            e.h_agl = Some(e.h_rel);
+            e.h_agl_sigma = Some(e.p_hh_smooth.unwrap_or(e.p_hh).max(0.0).sqrt());
+        }
+        return Ok(Some(RangefinderSummary {
+            name: set.name,
+            fused_in: "height reference".into(),
+            measurements: s.measurements,
+            accepted: s.accepted,
+            rejected: s.rejected,
+            resets: s.resets,
+            mean_nis: s.mean_nis,
+            left_out: set.rejected,
+            noise_sigma: set.sigma,
+            noise_source: set.noise_source,
+            terrain_psd: None,
+            terrain_psd_source: None,
+        }));
+    }
+    warnings.extend(set.warnings.iter().cloned());
+    if set.samples.is_empty() {
+        return Ok(None);
+    }
+    let t = terrain::terrain(epochs, &set)?;
+    if t.summary.accepted == 0 {
+        return Ok(None);
+    }
+    for (e, a) in epochs.iter_mut().zip(t.agl) {
+        (e.h_agl, e.h_agl_sigma) = (a.map(|a| a.0), a.map(|a| a.1));
+    }
+    Ok(Some(t.summary))
 }
 
 /// The parameters a log is fused with: the height reference resolved (never `auto`), the noise
@@ -392,7 +484,7 @@ fn nis_report(sensors: &mut [SensorSummary], innovations: &[InnovationRecord]) -
     for (s, sum) in sensors.iter_mut().zip(&nis_sum) {
         let used = s.accepted.saturating_sub(s.resets);
         s.mean_nis = if used > 0 { sum / used as f64 } else { 0.0 };
-        if matches!(s.kind, SensorKind::Gps | SensorKind::Baro) {
+        if matches!(s.kind, SensorKind::Gps | SensorKind::Baro | SensorKind::Range) {
             height_sum += sum;
             height_count += used;
         }

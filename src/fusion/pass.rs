@@ -52,6 +52,8 @@ impl Epochs for LogEpochs {
             p_hh_smooth: None,
             h_rel: 0.0,
             h_ref: None,
+            h_agl: None,
+            h_agl_sigma: None,
         });
         self.rest.push(Rest {
             dt,

@@ -14,7 +14,7 @@
 //! | `sensor_combined` | accel | `accelerometer_m_s2[0..2]` m/s² FRD at `timestamp + accelerometer_timestamp_relative` |
 //! | `sensor_accel` | accel | `x`, `y`, `z` m/s² |
 //! | `vehicle_attitude` | attitude | quaternion `q[0..3]` (w, x, y, z), body FRD → NED |
-//! | `vehicle_local_position` | reference | `−z + ref_alt` m MSL when the origin is global (`z_global`, or `ref_alt` ≠ 0), else `−z` m above the EKF origin; rows with `z_valid = 0` dropped |
+//! | `vehicle_local_position` | reference | `−z + ref_alt` m MSL when the origin is global (`z_global`, or `ref_alt` ≠ 0), else `−z` m above the EKF origin; rows with `z_valid = 0` dropped. `dist_bottom` m: the EKF's height above ground, a second reference (frame `Ground`), rows with `dist_bottom_valid = 0` dropped |
 //! | `vehicle_global_position` | reference | `alt` m MSL |
 //!
 //! Other topics (`airspeed`, `vehicle_land_detected`, `vehicle_imu`, …) are recognised and
@@ -164,7 +164,10 @@ pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<Raw>> {
         "vehicle_gps_position" | "sensor_gps" => read_gps(ctx, src)?,
         "sensor_combined" | "sensor_accel" => read_accel(ctx, src)?,
         "vehicle_attitude" => read_attitude(ctx, src)?,
-        "vehicle_local_position" => read_local_position(ctx, src)?,
+        "vehicle_local_position" => {
+            let (raw, agl) = read_local_position(ctx, src)?;
+            return Ok(std::iter::once(raw).chain(agl).collect());
+        }
         _ => read_global_position(ctx, src)?,
     };
     Ok(vec![raw])
@@ -433,16 +436,48 @@ fn read_attitude(ctx: &mut Ctx, src: Source) -> Result<Raw> {
 }
 
 /// `vehicle_local_position`: the reference altitude `−z + ref_alt` (m MSL) when every row's
-/// origin is global, else `−z` (m above the EKF origin); rows with `z_valid = 0` marked.
-fn read_local_position(ctx: &mut Ctx, src: Source) -> Result<Raw> {
+/// origin is global, else `−z` (m above the EKF origin); rows with `z_valid = 0` marked. Beside
+/// it, where the topic has `dist_bottom`, the EKF's own height above ground as a reference
+/// stream of frame [`AltFrame::Ground`] (rows with `dist_bottom_valid = 0` marked).
+fn read_local_position(ctx: &mut Ctx, src: Source) -> Result<(Raw, Option<Raw>)> {
     let zc = need(ctx, src.topic, "z")?;
     let mut w = src.wanted();
     let sz = w.add(zc);
     let sref = ctx.col("ref_alt").map(|c| w.add(c));
     let svalid = ctx.col("z_valid").map(|c| w.add(c));
     let sglobal = ctx.col("z_global").map(|c| w.add(c));
+    let dist = ctx.col("dist_bottom");
+    let sdist = dist.map(|c| w.add(c));
+    let sdist_valid = ctx.col("dist_bottom_valid").map(|c| w.add(c));
     let mut c = ctx.read(&w.0)?;
     let t = time(ctx, &mut c.values, &src);
+    let agl = match (sdist, dist) {
+        (Some(s), Some(dc)) => {
+            let mut d = std::mem::take(&mut c.values[s]);
+            ctx.convert(
+                &mut d,
+                dc,
+                "EKF height above ground",
+                Unit::M,
+                UnitSource::Format,
+            );
+            let invalid: Vec<bool> = match sdist_valid {
+                Some(i) => c.values[i].iter().map(|&v| v != 1.0).collect(),
+                None => Vec::new(),
+            };
+            Some(
+                Raw::new(
+                    format!("{}.dist_bottom", src.name),
+                    c.lines.clone(),
+                    Fields::Reference { alt: d },
+                )
+                .time(t.clone())
+                .frame(AltFrame::Ground, "the ground under the vehicle")
+                .mark(&invalid, "dist_bottom_valid = 0"),
+            )
+        }
+        _ => None,
+    };
     let n = c.rows();
     let mut z = std::mem::take(&mut c.values[sz]);
     ctx.convert(
@@ -485,10 +520,11 @@ fn read_local_position(ctx: &mut Ctx, src: Source) -> Result<Raw> {
             "EKF origin (−z)",
         )
     };
-    Ok(Raw::new(src.name, c.lines, Fields::Reference { alt })
+    let raw = Raw::new(src.name, c.lines, Fields::Reference { alt })
         .time(t)
         .frame(frame, datum)
-        .mark(&invalid, "z_valid = 0"))
+        .mark(&invalid, "z_valid = 0");
+    Ok((raw, agl))
 }
 
 /// `vehicle_global_position`: the EKF's `alt` (m MSL) as a reference stream.

@@ -85,6 +85,9 @@ pub enum AltFrame {
     Relative,
     /// A generic table's column whose name does not say.
     Unknown,
+    /// Above the ground under the vehicle: an autopilot's own height above ground (PX4
+    /// `vehicle_local_position.dist_bottom`), never a reference for the altitude.
+    Ground,
 }
 
 /// Where a column's unit came from.
@@ -569,7 +572,7 @@ pub fn is_height_parameter(name: &str) -> bool {
 
 impl FlightLog {
     /// A log with no files and no streams yet, on `clock` with times from `time_origin`.
-    pub(crate) fn empty(clock: Clock, time_origin: f64) -> FlightLog {
+    pub fn empty(clock: Clock, time_origin: f64) -> FlightLog {
         FlightLog {
             files: Vec::new(),
             gps: Vec::new(),

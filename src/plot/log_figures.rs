@@ -143,6 +143,16 @@ pub fn build(
                 1.0,
                 cols.line(|i| Some(e[i].h_rel)),
             ));
+            if e.iter().any(|x| x.h_agl.is_some()) {
+                // The terrain filter's height above ground (rangefinder), where it has one.
+                fig.lines.push(Line::new(
+                    "above ground (rangefinder)",
+                    palette::GPS2,
+                    1.5,
+                    0.9,
+                    cols.line(|i| e[i].h_agl),
+                ));
+            }
             if let Some(tp) = plane {
                 let hb = tp.plane.altitude;
                 if e.iter().any(|x| x.h_ref.is_some()) {
@@ -162,7 +172,10 @@ pub fn build(
             fig.y_label = "standard deviations".into();
             let inn = &track.innovations;
             for (si, sensor) in track.sensors.iter().enumerate() {
-                if !matches!(sensor.kind, SensorKind::Gps | SensorKind::Baro) {
+                if !matches!(
+                    sensor.kind,
+                    SensorKind::Gps | SensorKind::Baro | SensorKind::Range
+                ) {
                     continue;
                 }
                 let idx: Vec<usize> = (0..inn.len()).filter(|&k| inn[k].sensor == si).collect();

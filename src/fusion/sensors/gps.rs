@@ -27,10 +27,11 @@ impl Sensor for Gps {
         let fp = &params.fusion;
         for (i, g) in log.gps.iter().enumerate() {
             let id = out.channel(self, &g.name, i.min(1))?;
-            if fp.height_ref == HeightRef::Baro {
+            if matches!(fp.height_ref, HeightRef::Baro | HeightRef::Range) {
                 out.warnings.push(format!(
-                    "{}: GPS height not fused (height reference baro); it sets the take-off plane's H_b only",
-                    g.name
+                    "{}: GPS height not fused (height reference {}); it sets the take-off plane's H_b only",
+                    g.name,
+                    fp.height_ref.name()
                 ));
                 out.dropped(id, g.samples.len());
                 continue;

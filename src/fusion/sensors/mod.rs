@@ -8,6 +8,7 @@
 //! |---|---|---|
 //! | [`gps`] | every receiver with a 3D fix: the altitude, R from the reported vertical accuracy | `[1, 0, 0, 0]` |
 //! | [`baro`] | the primary barometer: pressure → altitude against the take-off plane (eq. 10) | `[1 + λ̂, 0, 0, 1]` |
+//! | [`range`] | the downward rangefinder under `--height-ref range`: `H_b + d·cos φ·cos θ` (else it feeds the terrain filter) | `[1, 0, 0, 0]` |
 //! | [`accel`] | the primary accelerometer: specific force rotated to vertical, block-averaged | `[0, 0, 1, 0]` |
 //!
 //! A new sensor is a new module implementing [`Sensor`], its reader mappings in
@@ -16,6 +17,7 @@
 pub(super) mod accel;
 pub(super) mod baro;
 pub(super) mod gps;
+pub(super) mod range;
 
 use super::{takeoff, SensorSummary, TakeoffPlane};
 use crate::error::{Error, Result};
@@ -25,7 +27,8 @@ use crate::params::Params;
 
 /// Every kind of measurement the log fusion takes, in the order their measurements are fused
 /// at one time (the heights before the accelerometer).
-pub(super) static SENSORS: [&dyn Sensor; 3] = [&gps::Gps, &baro::Baro, &accel::Accel];
+pub(super) static SENSORS: [&dyn Sensor; 4] =
+    [&gps::Gps, &baro::Baro, &range::Range, &accel::Accel];
 
 /// One kind of measurement (module documentation).
 pub(super) trait Sensor: Sync {

@@ -78,6 +78,8 @@ const KEPT: [(&str, &[&str]); 3] = [
             "ref_alt",
             "z_valid",
             "z_global",
+            "dist_bottom",
+            "dist_bottom_valid",
         ],
     ),
 ];

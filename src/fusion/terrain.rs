@@ -1,0 +1,358 @@
+//! Height above ground: a one-state terrain filter and its Rauch–Tung–Striebel smoother, run
+//! after the main smoother on the rangefinder's vertical distances
+//! ([`super::sensors::range`]), as both autopilots have done beside their main filter (PX4
+//! EKF2's `terrain_estimator.cpp` before 1.14; ArduPilot EKF3's single-state
+//! `EstimateTerrainOffset`).
+//!
+//! ## Model
+//!
+//! State g: the ground's height under the vehicle in the fused height's own frame, so that the
+//! height above ground is `h_agl = ĥ − g`. A random walk, `g_{k+1} = g_k + w`,
+//! `w ~ N(0, q·Δt)`. Both autopilots grow the terrain variance with (gradient × horizontal
+//! speed)² (PX4 `EKF2_TERR_GRAD` 0.5 plus `EKF2_TERR_NOISE` 5 m/s; ArduPilot `EK3_TERR_GRAD`
+//! 0.1); the logs give altfuse no horizontal velocity, and PX4's defaults grow the variance by
+//! tens of m² per second, which puts the range innovations' NIS far below 1 on a real flight.
+//! So q is **fitted to the data**: the value that maximises the range innovations'
+//! log-likelihood `−½ Σ (ln s + y²/s)` (golden-section search on ln q over
+//! [`TERRAIN_PSD_BOUNDS`]), as `--fit` does for the main filter's noise. (A moment estimate
+//! from the spread of z's increments at two lags was tried first: a real z drifts smoothly, not
+//! as a random walk, and a q fitted at lags of seconds made the one-step NIS 0.3 on the real
+//! log, one at lags of a sample drowned in the range noise on the synthetic one.) With fewer
+//! than [`MIN_FIT_SAMPLES`] samples q = [`TERRAIN_PSD`] = (0.1 · 5 m/s)² (ArduPilot's gradient
+//! at a typical survey speed). q covers the terrain's own change and the
+//! drift of the fused height's error, which g absorbs as well.
+//!
+//! Measurement: `z = ĥ(t) − d_v` (ĥ the smoothed altitude interpolated at the sample time,
+//! d_v the vertical range) with row 1 and R the rangefinder's variance. The fused height's
+//! error e is common to ĥ and to every z, so g absorbs it and `h_agl = ĥ − ĝ` does not carry
+//! it: `σ(h_agl) = √P_gg` (the smoothed variance), not `√(P_hh + P_gg)`.
+//!
+//! Gate and reset: an innovation beyond [`TERRAIN_GATE_SIGMA`] σ (PX4 `EKF2_RNG_GATE`,
+//! ArduPilot `EK3_RNG_I_GATE`, both 5) is rejected; when every sample has been rejected for
+//! [`TERRAIN_RESET_S`] (the vehicle went over a step: a roof, a wall), the state restarts from
+//! the next sample, g = z with P = R, and the smoother does not smooth across the restart.
+//!
+//! Where no sample has been accepted yet, h_agl is empty; past the last sample it is the last
+//! estimate with a σ that grows with the random walk.
+
+use super::sensors::range::RangeSet;
+use super::FusedEpoch;
+use crate::error::{Error, Result};
+use serde::Serialize;
+
+/// The terrain random walk's variance growth q (m²/s) where the data cannot measure it:
+/// (0.1 · 5 m/s)², ArduPilot's `EK3_TERR_GRAD` at a typical horizontal speed.
+pub const TERRAIN_PSD: f64 = 0.25;
+/// The bounds of the measured q (m²/s).
+pub const TERRAIN_PSD_BOUNDS: (f64, f64) = (1e-4, 25.0);
+/// Steps of the golden-section search for q (each narrows ln q by 0.618).
+pub const Q_SEARCH_STEPS: usize = 30;
+/// Fewest range samples q is fitted on.
+pub const MIN_FIT_SAMPLES: usize = 30;
+/// The range innovation gate of the terrain filter (standard deviations).
+pub const TERRAIN_GATE_SIGMA: f64 = 5.0;
+/// After this long (s) with every range sample rejected, the terrain state restarts.
+pub const TERRAIN_RESET_S: f64 = 1.0;
+
+/// What the terrain filter (or, under `--height-ref range`, the main filter) made of the
+/// rangefinder.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub struct RangefinderSummary {
+    /// The rangefinder stream used.
+    pub name: String,
+    /// `"terrain filter"`, or `"height reference"` under `--height-ref range`.
+    pub fused_in: String,
+    /// Samples offered to the filter (after the rejections below).
+    pub measurements: usize,
+    /// Of those, accepted by the gate.
+    pub accepted: usize,
+    /// Rejected by the gate.
+    pub rejected: usize,
+    /// Restarts of the terrain state (resets of the main filter under `range`).
+    pub resets: usize,
+    /// Mean NIS of the accepted samples (about 1 for a consistent filter).
+    pub mean_nis: f64,
+    /// Samples left out before the filter, by reason.
+    pub left_out: super::sensors::range::RangeRejections,
+    /// The noise σ̂ measured from the data (m), when there were enough samples.
+    pub noise_sigma: Option<f64>,
+    /// Where R came from.
+    pub noise_source: String,
+    /// The terrain filter's random-walk q (m²/s); `None` under `--height-ref range`.
+    pub terrain_psd: Option<f64>,
+    /// Where q came from.
+    pub terrain_psd_source: Option<String>,
+}
+
+/// The terrain filter's output: per epoch the height above ground and its 1σ (None before the
+/// first accepted sample), and the summary.
+pub(super) struct Terrain {
+    pub agl: Vec<Option<(f64, f64)>>,
+    pub summary: RangefinderSummary,
+}
+
+/// One node of the terrain pass: an epoch or a range sample.
+#[derive(Clone, Copy)]
+struct Node {
+    t: f64,
+    g: f64,
+    p: f64,
+    /// The state restarted here (no smoothing across).
+    restart: bool,
+    /// Index of the epoch this node is, if it is one.
+    epoch: Option<usize>,
+}
+
+/// The altitude `epochs` give at `t` (smoothed where present), linearly interpolated; `k` is a
+/// cursor moving forward; `None` outside their span.
+fn height_at(epochs: &[FusedEpoch], k: &mut usize, t: f64) -> Option<f64> {
+    let best = |e: &FusedEpoch| e.h_smooth.unwrap_or(e.h);
+    let first = epochs.first()?;
+    if t < first.t || t > epochs.last()?.t {
+        return None;
+    }
+    while *k + 1 < epochs.len() && epochs[*k + 1].t <= t {
+        *k += 1;
+    }
+    let a = &epochs[*k];
+    match epochs.get(*k + 1) {
+        Some(b) if t > a.t => {
+            let w = (t - a.t) / (b.t - a.t);
+            Some(best(a) + w * (best(b) - best(a)))
+        }
+        _ => Some(best(a)),
+    }
+}
+
+/// One range measurement of the terrain: z = ĥ(t) − d_v and its variance.
+#[derive(Clone, Copy)]
+struct Obs {
+    t: f64,
+    z: f64,
+    var: f64,
+}
+
+/// The forward pass at one q: the nodes, the counts and the innovation log-likelihood.
+struct Forward {
+    nodes: Vec<Node>,
+    measurements: usize,
+    accepted: usize,
+    rejected: usize,
+    resets: usize,
+    nis_sum: f64,
+    nis_n: usize,
+    /// `−½ Σ (ln s + y²/s)` over the gated, accepted updates (2π left out).
+    ll: f64,
+}
+
+/// The terrain filter forward over the epochs and the observations, with random walk `q`.
+fn forward(epochs: &[FusedEpoch], obs: &[Obs], q: f64, keep: bool) -> Forward {
+    let mut f = Forward {
+        nodes: Vec::with_capacity(if keep { epochs.len() + obs.len() } else { 0 }),
+        measurements: 0,
+        accepted: 0,
+        rejected: 0,
+        resets: 0,
+        nis_sum: 0.0,
+        nis_n: 0,
+        ll: 0.0,
+    };
+    let mut state: Option<(f64, f64, f64)> = None; // (t, g, P)
+    let mut last_accept = f64::NEG_INFINITY;
+    let (mut i, mut j) = (0usize, 0usize);
+    let gate2 = TERRAIN_GATE_SIGMA * TERRAIN_GATE_SIGMA;
+    let predict = |s: (f64, f64, f64), t: f64| (t, s.1, s.2 + q * (t - s.0).max(0.0));
+    while i < epochs.len() || j < obs.len() {
+        // Range samples at an epoch's time come first, so that the epoch holds their update.
+        let take_sample = j < obs.len() && (i >= epochs.len() || obs[j].t <= epochs[i].t);
+        if !take_sample {
+            let e = &epochs[i];
+            if let Some(s) = state {
+                let s = predict(s, e.t);
+                state = Some(s);
+                if keep {
+                    f.nodes.push(Node {
+                        t: e.t,
+                        g: s.1,
+                        p: s.2,
+                        restart: false,
+                        epoch: Some(i),
+                    });
+                }
+            }
+            i += 1;
+            continue;
+        }
+        let v = obs[j];
+        j += 1;
+        f.measurements += 1;
+        let restart = match state {
+            None => {
+                f.accepted += 1;
+                true
+            }
+            Some(s) => {
+                let (t, g, p) = predict(s, v.t);
+                let sv = p + v.var;
+                let y = v.z - g;
+                let nis = y * y / sv;
+                if nis <= gate2 {
+                    let k = p / sv;
+                    // Scalar Joseph form: (1 − k)²P + k²R, never negative.
+                    let p_new = (1.0 - k) * (1.0 - k) * p + k * k * v.var;
+                    state = Some((t, g + k * y, p_new));
+                    f.accepted += 1;
+                    f.nis_sum += nis;
+                    f.nis_n += 1;
+                    f.ll -= 0.5 * (sv.ln() + nis);
+                    last_accept = v.t;
+                    false
+                } else {
+                    f.rejected += 1;
+                    state = Some((t, g, p));
+                    if v.t - last_accept >= TERRAIN_RESET_S {
+                        f.resets += 1;
+                        true
+                    } else {
+                        false
+                    }
+                }
+            }
+        };
+        if restart {
+            state = Some((v.t, v.z, v.var));
+            last_accept = v.t;
+        }
+        if let (true, Some(s)) = (keep, state) {
+            f.nodes.push(Node {
+                t: v.t,
+                g: s.1,
+                p: s.2,
+                restart,
+                epoch: None,
+            });
+        }
+    }
+    f
+}
+
+/// The q (m²/s) that maximises the range innovations' likelihood: golden-section search on
+/// ln q over [`TERRAIN_PSD_BOUNDS`] ([`Q_SEARCH_STEPS`] steps).
+fn fit_psd(epochs: &[FusedEpoch], obs: &[Obs]) -> f64 {
+    let ll = |x: f64| forward(epochs, obs, x.exp(), false).ll;
+    let (mut a, mut b) = (TERRAIN_PSD_BOUNDS.0.ln(), TERRAIN_PSD_BOUNDS.1.ln());
+    let r = (5f64.sqrt() - 1.0) / 2.0;
+    let (mut c, mut d) = (b - r * (b - a), a + r * (b - a));
+    let (mut fc, mut fd) = (ll(c), ll(d));
+    for _ in 0..Q_SEARCH_STEPS {
+        if fc >= fd {
+            b = d;
+            (d, fd) = (c, fc);
+            c = b - r * (b - a);
+            fc = ll(c);
+        } else {
+            a = c;
+            (c, fc) = (d, fd);
+            d = a + r * (b - a);
+            fd = ll(d);
+        }
+    }
+    (0.5 * (a + b)).exp()
+}
+
+/// Runs the terrain filter and smoother over `epochs` with the rangefinder `set`.
+pub(super) fn terrain(epochs: &[FusedEpoch], set: &RangeSet) -> Result<Terrain> {
+    let mut cursor = 0usize;
+    let mut obs = Vec::with_capacity(set.samples.len());
+    for v in &set.samples {
+        let Some(h) = height_at(epochs, &mut cursor, v.t) else {
+            continue;
+        };
+        let z = h - v.z;
+        if !(z.is_finite() && v.var > 0.0 && v.var.is_finite()) {
+            return Err(Error::NonFinite(format!(
+                "a terrain measurement ({} at {:.3} s)",
+                set.name, v.t
+            )));
+        }
+        obs.push(Obs { t: v.t, z, var: v.var });
+    }
+    let (q, psd_source) = if obs.len() >= MIN_FIT_SAMPLES {
+        let q = fit_psd(epochs, &obs);
+        (
+            q,
+            format!(
+                "{q:.3e} m²/s, the maximum likelihood of {} range innovations",
+                obs.len()
+            ),
+        )
+    } else {
+        (
+            TERRAIN_PSD,
+            format!("{TERRAIN_PSD} m²/s (too few samples to fit: ArduPilot EK3_TERR_GRAD 0.1 at 5 m/s)"),
+        )
+    };
+    let Forward {
+        mut nodes,
+        measurements,
+        accepted,
+        rejected,
+        resets,
+        nis_sum,
+        nis_n,
+        ..
+    } = forward(epochs, &obs, q, true);
+    // Rauch–Tung–Striebel, backwards within each segment: P⁻ = P_k + qΔt, C = P_k/P⁻,
+    // g_k ← g_k + C(g_{k+1} − g_k), P_k ← P_k + C²(P_{k+1} − P⁻).
+    for k in (0..nodes.len().saturating_sub(1)).rev() {
+        let next = nodes[k + 1];
+        if next.restart {
+            continue;
+        }
+        let cur = &mut nodes[k];
+        let prior = cur.p + q * (next.t - cur.t).max(0.0);
+        if prior <= 0.0 {
+            continue;
+        }
+        let c = cur.p / prior;
+        cur.g += c * (next.g - cur.g);
+        cur.p = (cur.p + c * c * (next.p - prior)).max(0.0);
+    }
+    let mut agl = vec![None; epochs.len()];
+    for n in &nodes {
+        if let Some(k) = n.epoch {
+            let e = &epochs[k];
+            let h = e.h_smooth.unwrap_or(e.h);
+            let (a, var) = (h - n.g, n.p);
+            if !(a.is_finite() && var.is_finite() && var >= 0.0) {
+                return Err(Error::NonFinite(format!(
+                    "the height above ground at {:.3} s",
+                    e.t
+                )));
+            }
+            agl[k] = Some((a, var.sqrt()));
+        }
+    }
+    Ok(Terrain {
+        agl,
+        summary: RangefinderSummary {
+            name: set.name.clone(),
+            fused_in: "terrain filter".into(),
+            measurements,
+            accepted,
+            rejected,
+            resets,
+            mean_nis: if nis_n > 0 {
+                nis_sum / nis_n as f64
+            } else {
+                0.0
+            },
+            left_out: set.rejected,
+            noise_sigma: set.sigma,
+            noise_source: set.noise_source.clone(),
+            terrain_psd: Some(q),
+            terrain_psd_source: Some(psd_source),
+        },
+    })
+}
