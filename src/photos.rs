@@ -40,8 +40,9 @@
 //!   altitude's: H_b is the frame's zero, not an estimate of this module.
 //! * `h_agl`: height above ground, from the track's terrain filter
 //!   ([`crate::fusion::terrain`]), interpolated like the altitude with the same variance bound
-//!   (the larger σ² of the two epochs plus the curvature term); empty without a rangefinder, or
-//!   where the track has none yet (it is not made up from `h_rel`).
+//!   (the larger σ² of the two epochs plus the curvature term); empty without a rangefinder,
+//!   where the track has none yet (it is not made up from `h_rel`), and between two epochs
+//!   that a restart of the terrain filter (a step in the ground) separates.
 //! * `lat`, `lon`: as logged with the trigger (the readers keep no GPS horizontal position to
 //!   interpolate from).
 //! * `autopilot_*`: the altitudes the autopilot logged with the trigger, unchanged.
@@ -273,6 +274,7 @@ struct AtTrigger {
 fn at_trigger(
     epochs: &[FusedEpoch],
     resets: &[f64],
+    terrain_restarts: &[f64],
     t: f64,
 ) -> std::result::Result<AtTrigger, (String, Option<f64>)> {
     let (Some(first), Some(last)) = (epochs.first(), epochs.last()) else {
@@ -313,8 +315,10 @@ fn at_trigger(
     let curvature = e0.a.abs().max(e1.a.abs()) * gap * gap / 8.0;
     // The same bound for the height above ground: the larger variance of the two epochs plus
     // the interpolation error of the height's curvature.
+    // Not across a restart of the terrain filter (a step in the ground between the epochs).
+    let step = terrain_restarts.iter().any(|&r| r > e0.t && r <= e1.t);
     let agl = match (e0.h_agl, e0.h_agl_sigma, e1.h_agl, e1.h_agl_sigma) {
-        (Some(a0), Some(s0), Some(a1), Some(s1)) => {
+        (Some(a0), Some(s0), Some(a1), Some(s1)) if !step => {
             Some((lin(a0, a1), (s0 * s0).max(s1 * s1) + curvature * curvature))
         }
         _ => None,
@@ -362,6 +366,11 @@ pub fn photo_table(log: &FlightLog, track: &FusedTrack, opts: &PhotoOptions) -> 
         .filter(|i| i.reset)
         .map(|i| i.t)
         .collect();
+    let terrain_restarts: &[f64] = track
+        .summary
+        .rangefinder
+        .as_ref()
+        .map_or(&[], |r| r.restarts.as_slice());
     let mut rows = Vec::with_capacity(stream.samples.len());
     let mut unplaced = 0usize;
     for (n, s) in stream.samples.iter().enumerate() {
@@ -401,7 +410,7 @@ pub fn photo_table(log: &FlightLog, track: &FusedTrack, opts: &PhotoOptions) -> 
             epoch_gap: None,
             note: None,
         };
-        match at_trigger(&track.epochs, &resets, t) {
+        match at_trigger(&track.epochs, &resets, terrain_restarts, t) {
             Ok(a) => {
                 if !(a.var.is_finite() && a.var >= 0.0 && a.h.is_finite() && a.h_rel.is_finite()) {
                     return Err(Error::NonFinite(format!(

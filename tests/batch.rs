@@ -10,7 +10,7 @@
 mod common;
 
 use altfuse::batch::{discover, run_batch, write_summary_csv, BatchOptions, FlightSummary};
-use altfuse::export::FUSED_COLUMNS;
+use altfuse::export::{FUSED_AGL_COLUMNS, FUSED_COLUMNS};
 use altfuse::fusion::{fuse, FusedTrack};
 use altfuse::logs::{read_logs, ColumnMap, InputFile};
 use altfuse::model::SensorKind;
@@ -190,7 +190,14 @@ fn the_out_folder_has_one_fused_csv_per_flight_and_the_rms_is_that_of_its_column
     for row in &ok {
         let text = std::fs::read_to_string(out.join(&row.fused_csv)).unwrap();
         let header = text.lines().next().unwrap();
-        assert_eq!(header, FUSED_COLUMNS.join(","), "{}", row.path);
+        // A log with a rangefinder adds the height above ground (the aero log).
+        let ranged = row.path.contains("px4_aero_rangefinder");
+        let want = if ranged {
+            FUSED_AGL_COLUMNS.join(",")
+        } else {
+            FUSED_COLUMNS.join(",")
+        };
+        assert_eq!(header, want, "{}", row.path);
         let cols = common::read_columns(&text);
         let (t, h_rel) = (&cols["t"], &cols["h_rel"]);
         // Independently of the library: the mean difference removed, then the RMS.

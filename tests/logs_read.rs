@@ -245,7 +245,22 @@ fn px4_cubeorange_vtol_ground_pyulog() {
 
     assert_eq!(
         names(&log.reference, |r| &r.name),
-        ["vehicle_local_position_0"]
+        [
+            "vehicle_local_position_0",
+            "vehicle_local_position_0.dist_bottom"
+        ]
+    );
+    // The EKF's height above ground (`dist_bottom`, all 636 rows valid): 0.10–0.198 m on the
+    // ground, as pyulog reads it.
+    let agl = &log.reference[1];
+    assert_eq!(agl.meta.frame, AltFrame::Ground);
+    assert_eq!(agl.samples.len(), 636);
+    assert_span(
+        "dist_bottom",
+        agl.samples.iter().map(|s| s.alt),
+        0.1,
+        0.198,
+        0.001,
     );
     let lp = &log.reference[0];
     assert_eq!(lp.samples.len(), 636);

@@ -161,7 +161,11 @@ fn out_of_range_bad_quality_and_sideways_samples_are_rejected() {
         (2, 2, 1, 1, 0),
         "{r:?}"
     );
-    assert!(set.warnings.iter().any(|w| w.contains("6 of 11")), "{:?}", set.warnings);
+    assert!(
+        set.warnings.iter().any(|w| w.contains("6 of 11")),
+        "{:?}",
+        set.warnings
+    );
 
     // ArduPilot: no limits in the message, the parameters give [0.5, 7] m.
     let mut log = FlightLog::empty(Clock::Boot, 0.0);
@@ -346,7 +350,11 @@ fn over_the_box(sigma: fn(f64) -> f64) -> (f64, f64, f64) {
     let mut p = Params::default();
     p.fusion.height_ref = HeightRef::Gnss;
     let track = fuse(&s.log, &p).unwrap();
-    let r = track.summary.rangefinder.clone().expect("rangefinder summary");
+    let r = track
+        .summary
+        .rangefinder
+        .clone()
+        .expect("rangefinder summary");
     println!("{}", track.summary);
     let (mut inside, mut n, mut se, mut n_away) = (0usize, 0usize, 0.0, 0usize);
     let mut sigma_box = Vec::new();
@@ -398,7 +406,9 @@ fn over_the_box(sigma: fn(f64) -> f64) -> (f64, f64, f64) {
 #[test]
 fn no_height_above_ground_before_the_first_range_and_a_growing_sigma_after_the_last() {
     let mut s = survey(laser);
-    s.log.ranges[0].samples.retain(|x| (20.0..40.0).contains(&x.t));
+    s.log.ranges[0]
+        .samples
+        .retain(|x| (20.0..40.0).contains(&x.t));
     let mut p = Params::default();
     p.fusion.height_ref = HeightRef::Gnss;
     let track = fuse(&s.log, &p).unwrap();
@@ -407,8 +417,17 @@ fn no_height_above_ground_before_the_first_range_and_a_growing_sigma_after_the_l
         assert_eq!(e.h_agl.is_some(), e.t >= first, "at {}", e.t);
     }
     let at = |t: f64| track.epochs.iter().find(|e| e.t >= t).unwrap();
-    let (s50, s100) = (at(50.0).h_agl_sigma.unwrap(), at(100.0).h_agl_sigma.unwrap());
-    let q = track.summary.rangefinder.as_ref().unwrap().terrain_psd.unwrap();
+    let (s50, s100) = (
+        at(50.0).h_agl_sigma.unwrap(),
+        at(100.0).h_agl_sigma.unwrap(),
+    );
+    let q = track
+        .summary
+        .rangefinder
+        .as_ref()
+        .unwrap()
+        .terrain_psd
+        .unwrap();
     let want = (s50 * s50 + q * (at(100.0).t - at(50.0).t)).sqrt();
     assert!((s100 - want).abs() < 1e-6 * want, "σ {s100} vs {want}");
     s.log.ranges.clear();
@@ -465,7 +484,11 @@ fn the_aero_logs_height_above_ground_follows_px4s_dist_bottom() {
     let log = aero();
     let track = fuse(&log, &Params::default()).unwrap();
     println!("{}", track.summary);
-    let r = track.summary.rangefinder.clone().expect("rangefinder fused");
+    let r = track
+        .summary
+        .rangefinder
+        .clone()
+        .expect("rangefinder fused");
     assert_eq!(r.fused_in, "terrain filter");
     let db = dist_bottom(&log);
     let d: Vec<f64> = track
@@ -485,7 +508,11 @@ fn the_aero_logs_height_above_ground_follows_px4s_dist_bottom() {
     );
     assert!(d.len() > 400, "{} epochs compared", d.len());
     assert!(rms < 0.25, "RMS {rms} m against dist_bottom");
-    assert!((0.5..=2.0).contains(&r.mean_nis), "rangefinder NIS {}", r.mean_nis);
+    assert!(
+        (0.5..=2.0).contains(&r.mean_nis),
+        "rangefinder NIS {}",
+        r.mean_nis
+    );
 }
 
 /// `--height-ref range` on the aero log: the rangefinder is the height, so the height above
@@ -500,7 +527,11 @@ fn under_height_ref_range_the_height_above_take_off_follows_the_range() {
     let track = fuse(&log, &p).unwrap();
     println!("{}", track.summary);
     assert!(track.summary.height_ref.starts_with("range"));
-    let r = track.summary.rangefinder.clone().expect("rangefinder fused");
+    let r = track
+        .summary
+        .rangefinder
+        .clone()
+        .expect("rangefinder fused");
     assert_eq!(r.fused_in, "height reference");
     assert!(track
         .warnings
@@ -526,4 +557,68 @@ fn under_height_ref_range_the_height_above_take_off_follows_the_range() {
     for x in e {
         assert_eq!(x.h_agl, Some(x.h_rel));
     }
+}
+
+/// The photo table takes its `h_agl` and `h_agl_sigma` from the terrain filter: triggers every
+/// 2 s over the box flight (laser rangefinder) each get a height above ground within 3σ of the
+/// truth (and ≥ 90 % within 2σ), a σ of the epochs' size, and the CSV cells filled; the two
+/// 13 ms after the steps onto and off the box, across the terrain filter's restarts, get none.
+#[test]
+fn photos_over_the_box_get_their_height_above_ground() {
+    let mut s = survey(laser);
+    s.log.photos.push(altfuse::logs::PhotoStream {
+        name: "camera_capture_0".into(),
+        sources: Vec::new(),
+        meta: (),
+        samples: (0..70)
+            .map(|k| altfuse::logs::PhotoSample {
+                t: 10.0 + 2.0 * k as f64 + 0.013,
+                image: Some(k + 1),
+                lat: None,
+                lon: None,
+                alt_msl: None,
+                rel_alt: None,
+                gps_alt: None,
+                agl: None,
+            })
+            .collect(),
+    });
+    let mut p = Params::default();
+    p.fusion.height_ref = HeightRef::Gnss;
+    let track = fuse(&s.log, &p).unwrap();
+    let table =
+        altfuse::photos::photo_table(&s.log, &track, &altfuse::photos::PhotoOptions::default())
+            .unwrap();
+    assert_eq!(table.rows.len(), 70);
+    let restarts = &track.summary.rangefinder.as_ref().unwrap().restarts;
+    assert_eq!(restarts.len(), 2, "{restarts:?}");
+    assert!(restarts[0] > 60.0 && restarts[0] < 60.1, "{restarts:?}");
+    assert!(restarts[1] > 90.0 && restarts[1] < 90.1, "{restarts:?}");
+    let mut within2 = 0;
+    for r in &table.rows {
+        if (r.t - 60.0).abs() < 0.05 || (r.t - 90.0).abs() < 0.05 {
+            // The photos 13 ms after the steps onto and off the box, between the epoch before
+            // the terrain filter's restart and the one after it: no height above ground.
+            assert_eq!(r.h_agl, None, "at {}", r.t);
+            continue;
+        }
+        let (a, sd) = (r.h_agl.unwrap(), r.h_agl_sigma.unwrap());
+        let err = a - (s.agl)(r.t);
+        assert!(
+            err.abs() <= 3.0 * sd,
+            "photo at {}: error {err} m, σ {sd}",
+            r.t
+        );
+        assert!(sd > 0.0 && sd < 0.5, "σ {sd}");
+        if err.abs() <= 2.0 * sd {
+            within2 += 1;
+        }
+    }
+    assert!(within2 >= 62, "{within2} of 68 within 2σ");
+    let mut csv = Vec::new();
+    altfuse::photos::write_photos_csv(&table, &mut csv).unwrap();
+    let text = String::from_utf8(csv).unwrap();
+    let cols = common::read_columns(&text);
+    assert_eq!(cols["h_agl"].iter().filter(|v| v.is_finite()).count(), 68);
+    assert!(cols["h_agl_sigma"].iter().all(|v| v.is_nan() || *v > 0.0));
 }

@@ -413,6 +413,7 @@ fn above_ground(
             left_out: set.rejected,
             noise_sigma: set.sigma,
             noise_source: set.noise_source,
+            restarts: Vec::new(),
             terrain_psd: None,
             terrain_psd_source: None,
         }));
@@ -484,7 +485,10 @@ fn nis_report(sensors: &mut [SensorSummary], innovations: &[InnovationRecord]) -
     for (s, sum) in sensors.iter_mut().zip(&nis_sum) {
         let used = s.accepted.saturating_sub(s.resets);
         s.mean_nis = if used > 0 { sum / used as f64 } else { 0.0 };
-        if matches!(s.kind, SensorKind::Gps | SensorKind::Baro | SensorKind::Range) {
+        if matches!(
+            s.kind,
+            SensorKind::Gps | SensorKind::Baro | SensorKind::Range
+        ) {
             height_sum += sum;
             height_count += used;
         }

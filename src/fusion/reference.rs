@@ -20,7 +20,11 @@ pub(super) fn reference_on(
 ) -> Option<(Vec<Option<f64>>, String)> {
     let gps_msl = log.gps.first().is_some_and(|g| g.meta == AltFrame::Msl);
     // A height above ground (frame `Ground`, PX4 `dist_bottom`) is no altitude reference.
-    let altitude = || log.reference.iter().filter(|r| r.meta.frame != AltFrame::Ground);
+    let altitude = || {
+        log.reference
+            .iter()
+            .filter(|r| r.meta.frame != AltFrame::Ground)
+    };
     let r = altitude()
         .find(|r| gps_msl && r.meta.frame == AltFrame::Msl && !r.samples.is_empty())
         .or_else(|| altitude().find(|r| !r.samples.is_empty()))?;

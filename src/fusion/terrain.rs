@@ -29,8 +29,9 @@
 //!
 //! Gate and reset: an innovation beyond [`TERRAIN_GATE_SIGMA`] σ (PX4 `EKF2_RNG_GATE`,
 //! ArduPilot `EK3_RNG_I_GATE`, both 5) is rejected; when every sample has been rejected for
-//! [`TERRAIN_RESET_S`] (the vehicle went over a step: a roof, a wall), the state restarts from
-//! the next sample, g = z with P = R, and the smoother does not smooth across the restart.
+//! [`TERRAIN_RESET_S`] (the vehicle went over a step: a roof, a wall), the state restarts at
+//! the first sample of that run of rejections (where the ground changed), g = z with P = R, the
+//! run is fused again from there, and the smoother does not smooth across the restart.
 //!
 //! Where no sample has been accepted yet, h_agl is empty; past the last sample it is the last
 //! estimate with a σ that grows with the random walk.
@@ -79,6 +80,9 @@ pub struct RangefinderSummary {
     pub noise_sigma: Option<f64>,
     /// Where R came from.
     pub noise_source: String,
+    /// The times (s) the terrain state restarted (a step in the ground): the height above
+    /// ground is not interpolated across one.
+    pub restarts: Vec<f64>,
     /// The terrain filter's random-walk q (m²/s); `None` under `--height-ref range`.
     pub terrain_psd: Option<f64>,
     /// Where q came from.
@@ -161,6 +165,11 @@ fn forward(epochs: &[FusedEpoch], obs: &[Obs], q: f64, keep: bool) -> Forward {
     let mut state: Option<(f64, f64, f64)> = None; // (t, g, P)
     let mut last_accept = f64::NEG_INFINITY;
     let (mut i, mut j) = (0usize, 0usize);
+    // Where the current run of rejections began: (epoch index, sample index, nodes, measurements,
+    // rejected) then. A restart goes back there: the ground changed at the first rejection, not
+    // a second later.
+    let mut run: Option<(usize, usize, usize, usize, usize)> = None;
+    let mut force_restart = false;
     let gate2 = TERRAIN_GATE_SIGMA * TERRAIN_GATE_SIGMA;
     let predict = |s: (f64, f64, f64), t: f64| (t, s.1, s.2 + q * (t - s.0).max(0.0));
     while i < epochs.len() || j < obs.len() {
@@ -192,6 +201,10 @@ fn forward(epochs: &[FusedEpoch], obs: &[Obs], q: f64, keep: bool) -> Forward {
                 f.accepted += 1;
                 true
             }
+            Some(_) if force_restart => {
+                force_restart = false;
+                true
+            }
             Some(s) => {
                 let (t, g, p) = predict(s, v.t);
                 let sv = p + v.var;
@@ -207,15 +220,25 @@ fn forward(epochs: &[FusedEpoch], obs: &[Obs], q: f64, keep: bool) -> Forward {
                     f.nis_n += 1;
                     f.ll -= 0.5 * (sv.ln() + nis);
                     last_accept = v.t;
+                    run = None;
                     false
                 } else {
+                    if run.is_none() {
+                        run = Some((i, j - 1, f.nodes.len(), f.measurements - 1, f.rejected));
+                    }
                     f.rejected += 1;
                     state = Some((t, g, p));
-                    if v.t - last_accept >= TERRAIN_RESET_S {
-                        f.resets += 1;
-                        true
-                    } else {
-                        false
+                    match run {
+                        Some((ri, rj, rn, rm, rr)) if v.t - last_accept >= TERRAIN_RESET_S => {
+                            // Back to the run's first sample, which restarts the state.
+                            f.nodes.truncate(rn);
+                            (i, j, f.measurements, f.rejected) = (ri, rj, rm, rr + 1);
+                            f.resets += 1;
+                            run = None;
+                            force_restart = true;
+                            continue;
+                        }
+                        _ => false,
                     }
                 }
             }
@@ -276,7 +299,11 @@ pub(super) fn terrain(epochs: &[FusedEpoch], set: &RangeSet) -> Result<Terrain> 
                 set.name, v.t
             )));
         }
-        obs.push(Obs { t: v.t, z, var: v.var });
+        obs.push(Obs {
+            t: v.t,
+            z,
+            var: v.var,
+        });
     }
     let (q, psd_source) = if obs.len() >= MIN_FIT_SAMPLES {
         let q = fit_psd(epochs, &obs);
@@ -290,7 +317,9 @@ pub(super) fn terrain(epochs: &[FusedEpoch], set: &RangeSet) -> Result<Terrain> 
     } else {
         (
             TERRAIN_PSD,
-            format!("{TERRAIN_PSD} m²/s (too few samples to fit: ArduPilot EK3_TERR_GRAD 0.1 at 5 m/s)"),
+            format!(
+                "{TERRAIN_PSD} m²/s (too few samples to fit: ArduPilot EK3_TERR_GRAD 0.1 at 5 m/s)"
+            ),
         )
     };
     let Forward {
@@ -303,6 +332,12 @@ pub(super) fn terrain(epochs: &[FusedEpoch], set: &RangeSet) -> Result<Terrain> 
         nis_n,
         ..
     } = forward(epochs, &obs, q, true);
+    let restarts: Vec<f64> = nodes
+        .iter()
+        .skip(1)
+        .filter(|n| n.restart)
+        .map(|n| n.t)
+        .collect();
     // Rauch–Tung–Striebel, backwards within each segment: P⁻ = P_k + qΔt, C = P_k/P⁻,
     // g_k ← g_k + C(g_{k+1} − g_k), P_k ← P_k + C²(P_{k+1} − P⁻).
     for k in (0..nodes.len().saturating_sub(1)).rev() {
@@ -351,6 +386,7 @@ pub(super) fn terrain(epochs: &[FusedEpoch], set: &RangeSet) -> Result<Terrain> 
             left_out: set.rejected,
             noise_sigma: set.sigma,
             noise_source: set.noise_source.clone(),
+            restarts,
             terrain_psd: Some(q),
             terrain_psd_source: Some(psd_source),
         },

@@ -144,7 +144,10 @@ fn param_limits(log: &FlightLog, inst: usize) -> (Option<f64>, Option<f64>) {
             .or_else(|| p.get(&format!("RNGFND{n}_{m}")).copied())
             .filter(|v| v.is_finite() && *v >= 0.0)
     };
-    (get("MIN_CM", "MIN"), get("MAX_CM", "MAX").filter(|v| *v > 0.0))
+    (
+        get("MIN_CM", "MIN"),
+        get("MAX_CM", "MAX").filter(|v| *v > 0.0),
+    )
 }
 
 /// Why sample `s` is left out (before the tilt), if it is; `limits` are the parameters' `[min,
@@ -269,7 +272,11 @@ pub fn vertical_ranges(log: &FlightLog) -> Option<RangeSet> {
     };
     let samples = kept
         .iter()
-        .map(|&(t, z, d)| Vertical { t, z, var: var_of(d) })
+        .map(|&(t, z, d)| Vertical {
+            t,
+            z,
+            var: var_of(d),
+        })
         .collect();
     let r = rejected;
     if r.total() > 0 {
