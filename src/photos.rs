@@ -615,14 +615,14 @@ mod tests {
     #[test]
     fn interpolation_is_linear_and_variance_the_larger_neighbour() {
         let e = [epoch(0.0, 100.0, 4.0, 0.0), epoch(0.5, 101.0, 1.0, 0.0)];
-        let a = at_trigger(&e, &[], 0.125).unwrap();
+        let a = at_trigger(&e, &[], &[], 0.125).unwrap();
         assert!((a.h - 100.25).abs() < 1e-12);
         assert!((a.h_rel - 0.25).abs() < 1e-12);
         assert_eq!(a.var, 4.0);
         assert!((a.from_epoch - 0.125).abs() < 1e-12);
         // Curvature: |a| = 2 m/s², Δ = 0.5 s → 2·0.25/8 = 0.0625 m.
         let e = [epoch(0.0, 100.0, 1.0, 2.0), epoch(0.5, 101.0, 1.0, -1.0)];
-        let a = at_trigger(&e, &[], 0.25).unwrap();
+        let a = at_trigger(&e, &[], &[], 0.25).unwrap();
         assert!((a.var - (1.0 + 0.0625 * 0.0625)).abs() < 1e-12);
     }
 
@@ -633,13 +633,22 @@ mod tests {
             epoch(0.5, 100.0, 1.0, 0.0),
             epoch(3.0, 100.0, 1.0, 0.0),
         ];
-        assert!(at_trigger(&e, &[], -0.1).unwrap_err().0.contains("outside"));
-        assert!(at_trigger(&e, &[], 3.1).unwrap_err().0.contains("outside"));
-        assert!(at_trigger(&e, &[], 1.0).unwrap_err().0.contains("gap"));
-        assert!(at_trigger(&e, &[0.4], 0.2).unwrap_err().0.contains("reset"));
+        assert!(at_trigger(&e, &[], &[], -0.1)
+            .unwrap_err()
+            .0
+            .contains("outside"));
+        assert!(at_trigger(&e, &[], &[], 3.1)
+            .unwrap_err()
+            .0
+            .contains("outside"));
+        assert!(at_trigger(&e, &[], &[], 1.0).unwrap_err().0.contains("gap"));
+        assert!(at_trigger(&e, &[0.4], &[], 0.2)
+            .unwrap_err()
+            .0
+            .contains("reset"));
         // The ends of the span are inside it.
-        assert!(at_trigger(&e, &[], 0.0).is_ok());
-        assert!(at_trigger(&e, &[], 3.0).is_ok());
+        assert!(at_trigger(&e, &[], &[], 0.0).is_ok());
+        assert!(at_trigger(&e, &[], &[], 3.0).is_ok());
     }
 
     #[test]

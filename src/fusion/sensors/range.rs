@@ -249,7 +249,8 @@ pub fn vertical_ranges(log: &FlightLog) -> Option<RangeSet> {
             }
             None => 1.0,
         };
-        if !(c >= cos_max) {
+        // NaN (an attitude sample without a value) is tilted too.
+        if c.is_nan() || c < cos_max {
             rejected.tilted += 1;
             continue;
         }
