@@ -224,7 +224,9 @@ export function createLogPanel(spec, { wasmModule, controls, hooks }) {
       const noise = s.noise.length
         ? s.noise.map((n) => `${n.parameter} ${fmt(n.value)} ${n.unit} (${n.source})`).join(' · ')
         : 'the sliders\' values';
-      logStatus(`${recognised} — fused: ${s.epochs} epochs · log-likelihood ${fmt(s.logLikelihood)} · resets ${s.resets} · ${sensors} · height reference ${s.heightRef} · noise: ${noise}` + (r.warnings.length ? ` · ${r.warnings.join(' · ')}` : ''));
+      const rf = s.rangefinder;
+      const range = rf ? ` · rangefinder ${rf.name} (${rf.fusedIn}): ${rf.accepted}/${rf.measurements} used, mean NIS ${fmt(rf.meanNis)}, noise ${rf.noiseSource}` : '';
+      logStatus(`${recognised} — fused: ${s.epochs} epochs · log-likelihood ${fmt(s.logLikelihood)} · resets ${s.resets} · ${sensors}${range} · height reference ${s.heightRef} · noise: ${noise}` + (r.warnings.length ? ` · ${r.warnings.join(' · ')}` : ''));
       hooks.redrawn(startedAt, { lastLog: r });
       return r;
     } catch (e) {

@@ -41,3 +41,25 @@ for (const [file, format, params] of CASES) {
     assert.deepEqual(errors, []);
   });
 }
+
+// The aero ULog has a downward rangefinder: the status names it (its NIS and noise source), and
+// the height reference `range` fuses it as the height.
+test('the rangefinder of the aero ULog is fused, and the range height reference is offered', async () => {
+  const full = path.join(LOGS, CASES[0][0]);
+  if (!fs.existsSync(full)) throw new Error(`fixture ${full} is missing: tests/data is part of the repository`);
+  const { page, errors } = await openPage(browser, srv.url);
+  await page.click('#tab-log');
+  let redraws = await page.evaluate(() => window.altfuse.redraws);
+  await page.setInputFiles('#log-files', [full]);
+  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+  let status = await page.$eval('#log-status', (e) => e.textContent);
+  assert.match(status, /rangefinder distance_sensor_0 \(terrain filter\): \d+\/\d+ used, mean NIS/, status);
+  redraws = await page.evaluate(() => window.altfuse.redraws);
+  await page.selectOption('#log-height-ref', 'range');
+  await page.waitForFunction((n) => window.altfuse.redraws > n, redraws, { timeout: 60000 });
+  status = await page.$eval('#log-status', (e) => e.textContent);
+  assert.match(status, /height reference range/, status);
+  assert.match(status, /\(height reference\)/, status);
+  await screenshot(page, 'log-binary-ulg-range');
+  assert.deepEqual(errors, []);
+});
