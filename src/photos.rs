@@ -38,8 +38,11 @@
 //!   set the take-off plane); empty otherwise.
 //! * `h_rel`: height above the take-off plane (the fused CSV's `h_rel`). Its σ is the
 //!   altitude's: H_b is the frame's zero, not an estimate of this module.
-//! * `h_agl`: height above ground — only once the track carries a terrain state; until then
-//!   the column is empty (it is not made up from `h_rel`).
+//! * `h_agl`: height above ground, from the track's terrain filter
+//!   ([`crate::fusion::terrain`]), interpolated like the altitude with the same variance bound
+//!   (the larger σ² of the two epochs plus the curvature term); empty without a rangefinder,
+//!   where the track has none yet (it is not made up from `h_rel`), and between two epochs
+//!   that a restart of the terrain filter (a step in the ground) separates.
 //! * `lat`, `lon`: as logged with the trigger (the readers keep no GPS horizontal position to
 //!   interpolate from).
 //! * `autopilot_*`: the altitudes the autopilot logged with the trigger, unchanged.
@@ -262,6 +265,8 @@ struct AtTrigger {
     h: f64,
     h_rel: f64,
     var: f64,
+    /// Height above ground and its variance, where both epochs have one.
+    agl: Option<(f64, f64)>,
     from_epoch: f64,
     gap: f64,
 }
@@ -269,6 +274,7 @@ struct AtTrigger {
 fn at_trigger(
     epochs: &[FusedEpoch],
     resets: &[f64],
+    terrain_restarts: &[f64],
     t: f64,
 ) -> std::result::Result<AtTrigger, (String, Option<f64>)> {
     let (Some(first), Some(last)) = (epochs.first(), epochs.last()) else {
@@ -307,10 +313,21 @@ fn at_trigger(
     let var = |e: &FusedEpoch| e.p_hh_smooth.unwrap_or(e.p_hh);
     let lin = |a: f64, b: f64| (1.0 - w) * a + w * b;
     let curvature = e0.a.abs().max(e1.a.abs()) * gap * gap / 8.0;
+    // The same bound for the height above ground: the larger variance of the two epochs plus
+    // the interpolation error of the height's curvature.
+    // Not across a restart of the terrain filter (a step in the ground between the epochs).
+    let step = terrain_restarts.iter().any(|&r| r > e0.t && r <= e1.t);
+    let agl = match (e0.h_agl, e0.h_agl_sigma, e1.h_agl, e1.h_agl_sigma) {
+        (Some(a0), Some(s0), Some(a1), Some(s1)) if !step => {
+            Some((lin(a0, a1), (s0 * s0).max(s1 * s1) + curvature * curvature))
+        }
+        _ => None,
+    };
     Ok(AtTrigger {
         h: lin(best(e0), best(e1)),
         h_rel: lin(e0.h_rel, e1.h_rel),
         var: var(e0).max(var(e1)) + curvature * curvature,
+        agl,
         from_epoch: (t - e0.t).min(e1.t - t),
         gap,
     })
@@ -349,6 +366,11 @@ pub fn photo_table(log: &FlightLog, track: &FusedTrack, opts: &PhotoOptions) -> 
         .filter(|i| i.reset)
         .map(|i| i.t)
         .collect();
+    let terrain_restarts: &[f64] = track
+        .summary
+        .rangefinder
+        .as_ref()
+        .map_or(&[], |r| r.restarts.as_slice());
     let mut rows = Vec::with_capacity(stream.samples.len());
     let mut unplaced = 0usize;
     for (n, s) in stream.samples.iter().enumerate() {
@@ -388,7 +410,7 @@ pub fn photo_table(log: &FlightLog, track: &FusedTrack, opts: &PhotoOptions) -> 
             epoch_gap: None,
             note: None,
         };
-        match at_trigger(&track.epochs, &resets, t) {
+        match at_trigger(&track.epochs, &resets, terrain_restarts, t) {
             Ok(a) => {
                 if !(a.var.is_finite() && a.var >= 0.0 && a.h.is_finite() && a.h_rel.is_finite()) {
                     return Err(Error::NonFinite(format!(
@@ -403,6 +425,16 @@ pub fn photo_table(log: &FlightLog, track: &FusedTrack, opts: &PhotoOptions) -> 
                 }
                 row.h_rel = Some(a.h_rel);
                 row.h_rel_sigma = Some(sigma);
+                if let Some((h, var)) = a.agl {
+                    if !(h.is_finite() && var.is_finite() && var >= 0.0) {
+                        return Err(Error::NonFinite(format!(
+                            "the height above ground of photo {} ({} at {t:.3} s)",
+                            row.image_name, stream.name
+                        )));
+                    }
+                    row.h_agl = Some(h);
+                    row.h_agl_sigma = Some(var.sqrt());
+                }
                 row.time_from_epoch = Some(a.from_epoch);
                 row.epoch_gap = Some(a.gap);
             }
@@ -575,20 +607,22 @@ mod tests {
             p_hh_smooth: Some(p),
             h_rel: h - 100.0,
             h_ref: None,
+            h_agl: None,
+            h_agl_sigma: None,
         }
     }
 
     #[test]
     fn interpolation_is_linear_and_variance_the_larger_neighbour() {
         let e = [epoch(0.0, 100.0, 4.0, 0.0), epoch(0.5, 101.0, 1.0, 0.0)];
-        let a = at_trigger(&e, &[], 0.125).unwrap();
+        let a = at_trigger(&e, &[], &[], 0.125).unwrap();
         assert!((a.h - 100.25).abs() < 1e-12);
         assert!((a.h_rel - 0.25).abs() < 1e-12);
         assert_eq!(a.var, 4.0);
         assert!((a.from_epoch - 0.125).abs() < 1e-12);
         // Curvature: |a| = 2 m/s², Δ = 0.5 s → 2·0.25/8 = 0.0625 m.
         let e = [epoch(0.0, 100.0, 1.0, 2.0), epoch(0.5, 101.0, 1.0, -1.0)];
-        let a = at_trigger(&e, &[], 0.25).unwrap();
+        let a = at_trigger(&e, &[], &[], 0.25).unwrap();
         assert!((a.var - (1.0 + 0.0625 * 0.0625)).abs() < 1e-12);
     }
 
@@ -599,13 +633,22 @@ mod tests {
             epoch(0.5, 100.0, 1.0, 0.0),
             epoch(3.0, 100.0, 1.0, 0.0),
         ];
-        assert!(at_trigger(&e, &[], -0.1).unwrap_err().0.contains("outside"));
-        assert!(at_trigger(&e, &[], 3.1).unwrap_err().0.contains("outside"));
-        assert!(at_trigger(&e, &[], 1.0).unwrap_err().0.contains("gap"));
-        assert!(at_trigger(&e, &[0.4], 0.2).unwrap_err().0.contains("reset"));
+        assert!(at_trigger(&e, &[], &[], -0.1)
+            .unwrap_err()
+            .0
+            .contains("outside"));
+        assert!(at_trigger(&e, &[], &[], 3.1)
+            .unwrap_err()
+            .0
+            .contains("outside"));
+        assert!(at_trigger(&e, &[], &[], 1.0).unwrap_err().0.contains("gap"));
+        assert!(at_trigger(&e, &[0.4], &[], 0.2)
+            .unwrap_err()
+            .0
+            .contains("reset"));
         // The ends of the span are inside it.
-        assert!(at_trigger(&e, &[], 0.0).is_ok());
-        assert!(at_trigger(&e, &[], 3.0).is_ok());
+        assert!(at_trigger(&e, &[], &[], 0.0).is_ok());
+        assert!(at_trigger(&e, &[], &[], 3.0).is_ok());
     }
 
     #[test]
