@@ -355,6 +355,11 @@ pub struct FusionParams {
     /// `EK3_SRC1_POSZ = 1`), `"gnss"` (GPS height fused, the baro bias estimated; PX4
     /// `EKF2_HGT_REF = 1`), `"range"` (refused: no rangefinder fusion yet). Default auto.
     pub height_ref: HeightRef,
+    /// Baro ground-effect dead zone (m): near a take-off or a landing
+    /// (`crate::fusion::ground`), a negative baro innovation (the baro reads low: propwash
+    /// raises the static pressure) is moved towards zero by up to this much, as PX4 EKF2
+    /// (`EKF2_GND_EFF_DZ`) and ArduPilot EKF3 (`EK3_GND_EFF_DZ`) do; 0 = off. Default 4.
+    pub ground_effect_dead_zone: f64,
 }
 
 /// Which sensor is the height reference ([`FusionParams::height_ref`]).
@@ -405,6 +410,7 @@ impl Default for FusionParams {
             fit_max_evaluations: 400,
             noise_from_log: true,
             height_ref: HeightRef::Auto,
+            ground_effect_dead_zone: 4.0,
         }
     }
 }
@@ -429,6 +435,7 @@ impl FusionParams {
             bounds::STATE_VARIANCE[i].check(&format!("fusion.initVar[{i}]"), *v)?;
         }
         bounds::WINDOW.check("fusion.referenceMaxGap", self.reference_max_gap)?;
+        bounds::DEAD_ZONE.check("fusion.groundEffectDeadZone", self.ground_effect_dead_zone)?;
         if !(1..=bounds::MAX_FIT_EVALUATIONS).contains(&self.fit_max_evaluations) {
             return Err(Error::param(
                 "fusion.fitMaxEvaluations",
@@ -776,6 +783,8 @@ pub mod bounds {
     );
     /// Windows and gaps of the fusion (s).
     pub const WINDOW: Bound = b(1e-3, MONTH, "s", "from 1 ms to 30 days");
+    /// A baro ground-effect dead zone: ArduPilot's `EK3_GND_EFF_DZ` range.
+    pub const DEAD_ZONE: Bound = b(0.0, 10.0, "m", "from 0 (off) to 10 m");
     /// A temperature (K).
     pub const TEMPERATURE: Bound = b(
         crate::atmosphere::T11,

@@ -112,6 +112,7 @@ mod tests {
             meta: Datum {
                 frame: AltFrame::Unknown,
                 name: String::new(),
+                origin_msl: None,
             },
             samples: Vec::new(),
         });

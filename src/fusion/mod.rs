@@ -6,7 +6,8 @@
 //! |---|---|
 //! | this module | the output types and [`fuse`] |
 //! | `sensors/` | one module per kind of measurement: GPS, barometer, accelerometer (conversion, noise, gate, reset) |
-//! | [`takeoff`] | the take-off plane (P_b, T_b, H_b of eq. 10) |
+//! | [`takeoff`] | the take-off plane (P_b, T_b, H_b of eq. 10) and the zero of the height above take-off |
+//! | [`ground`] | whether the log starts on the ground; the baro's ground-effect windows and dead zone |
 //! | `pass` | the filter pass: epochs, gating, resets, the log-likelihood |
 //! | `reference` | the autopilot's own estimate on the fused epochs |
 //! | [`fit`] | the maximum-likelihood noise fit |
@@ -66,6 +67,7 @@
 //! prediction is deterministic) instead of storing it.
 
 mod fit;
+pub mod ground;
 mod height_ref;
 pub mod noise;
 pub mod optimise;
@@ -78,7 +80,7 @@ pub use fit::{fit_noise, FitResult};
 pub use noise::NoiseValue;
 pub use optimise::nelder_mead;
 pub use sensors::accel::{vertical_acceleration, vertical_acceleration_level};
-pub use takeoff::{takeoff_plane, TakeoffPlane};
+pub use takeoff::{takeoff_plane, TakeoffPlane, Zero};
 
 use crate::error::{Error, Result};
 use crate::estimator::smooth;
@@ -112,7 +114,8 @@ pub struct FusedEpoch {
     /// Smoothed altitude variance (m²); `None` when smoothing is off.
     pub p_hh_smooth: Option<f64>,
     /// Height above the take-off plane (m): the smoothed altitude (filtered without smoothing)
-    /// minus H_b.
+    /// minus H_b; for a log that starts in the air, minus the autopilot's origin where the log
+    /// gives one ([`TakeoffPlane::h_zero`]).
     pub h_rel: f64,
     /// The autopilot's own altitude estimate at `t`, in the same frame (m); `None` where there
     /// is none.
@@ -186,6 +189,10 @@ pub struct FusionSummary {
     /// The noise values estimated from the log, each with its source (empty when
     /// `fusion.noiseFromLog` is off: the `filter` values were used as given).
     pub noise: Vec<NoiseValue>,
+    /// Whether the log starts on the ground, with the evidence ([`ground::detect`]).
+    pub start: Option<String>,
+    /// The baro ground-effect dead zone: where it applied and how many innovations it changed.
+    pub ground_effect: String,
 }
 
 impl fmt::Display for FusionSummary {
@@ -222,6 +229,10 @@ impl fmt::Display for FusionSummary {
                 p.baro_samples
             )?;
         }
+        if let Some(s) = &self.start {
+            writeln!(f, "  start: {s}")?;
+        }
+        writeln!(f, "  ground effect: {}", self.ground_effect)?;
         if let Some(r) = &self.reference {
             writeln!(f, "  reference: {r}")?;
         }
@@ -276,6 +287,8 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
         sensors,
         warnings: prep_warnings,
         takeoff,
+        start,
+        ground_effect: windows,
         ..
     } = prep;
     let LogPass {
@@ -284,6 +297,7 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
         decisions,
         log_likelihood,
         restarts,
+        dead_zoned,
     } = pass;
     // The events are needed only for counting the skipped ones: freed before the smoother runs
     // (peak memory).
@@ -297,7 +311,9 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
     }
     drop(events);
     drop(decisions);
-    let h_b = takeoff.map_or(0.0, |t| t.plane.altitude);
+    let h_b = takeoff.map_or(0.0, |t| t.h_zero);
+    let ground_effect =
+        ground_effect_report(&params.fusion, takeoff.as_ref(), &windows, dead_zoned);
     let mut kept = kept;
     if params.fusion.smooth {
         smooth(&mut kept, &params.process_model()?)?;
@@ -329,6 +345,8 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
         reference,
         height_ref,
         noise,
+        start: start.map(|s| s.evidence),
+        ground_effect,
     };
     Ok(FusedTrack {
         epochs,
@@ -353,7 +371,7 @@ pub(crate) struct Configured {
 /// Resolves the height reference and estimates the noise of `log` ([`Configured`]).
 pub(crate) fn configure(log: &FlightLog, params: &Params) -> Result<Configured> {
     let (r, why) = height_ref::resolve(log, params.fusion.height_ref)?;
-    let takeoff = takeoff::find(log, params).map(|(t, _)| t);
+    let takeoff = takeoff::find(log, params).map(|f| f.plane);
     let (mut p, mut noise) = noise::from_log(log, params, takeoff.as_ref());
     p.fusion.height_ref = r;
     p.validate()?;
@@ -364,6 +382,37 @@ pub(crate) fn configure(log: &FlightLog, params: &Params) -> Result<Configured> 
         height_ref: why,
         noise,
     })
+}
+
+/// The report line of the baro ground-effect dead zone: its size, its windows and the number of
+/// innovations it changed.
+fn ground_effect_report(
+    fp: &crate::params::FusionParams,
+    takeoff: Option<&TakeoffPlane>,
+    windows: &[(f64, f64)],
+    dead_zoned: usize,
+) -> String {
+    let dz = fp.ground_effect_dead_zone;
+    if dz <= 0.0 {
+        return "dead zone off (fusion.groundEffectDeadZone = 0)".into();
+    }
+    if takeoff.is_some_and(|t| !t.on_ground) {
+        return "none: the log starts in the air (no ground to measure from)".into();
+    }
+    if windows.is_empty() {
+        return format!("{dz} m dead zone never applied: no lift-off or touch-down seen");
+    }
+    let shown: Vec<String> = windows
+        .iter()
+        .take(4)
+        .map(|(a, b)| format!("{a:.1}–{b:.1} s"))
+        .collect();
+    format!(
+        "{dz} m dead zone on negative baro innovations within {} s of a lift-off or touch-down ({}{}): {dead_zoned} innovations changed",
+        ground::GROUND_EFFECT_S,
+        shown.join(", "),
+        if windows.len() > shown.len() { ", …" } else { "" }
+    )
 }
 
 /// Each sensor's NIS report from the innovations (measurements, accepted, rejected, resets,
@@ -422,5 +471,7 @@ fn name_the_files(e: Error, log: &FlightLog) -> Error {
     }
 }
 
+#[cfg(test)]
+mod ground_tests;
 #[cfg(test)]
 mod tests;

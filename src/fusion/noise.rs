@@ -10,6 +10,10 @@
 //! | `filter.jerkPsd` (m²/s⁵) | the accelerometer's own vertical signal: for a random-walk acceleration of density q the means of two adjacent windows of T s differ by var = 2qT/3; the white noise's 2σ²/N is removed first |
 //! | bias | a random walk (`filter.biasTau = null`) of density 0.13 m/s/√Hz (PX4 EKF2 `baro_bias_nsd`), `filter.biasWalkPsd` = 0.0169 m²/s |
 //!
+//! A log that starts in the air ([`super::ground`]) has no stationary window: its baro and
+//! accelerometer variances come from their white part over the flight alone, and the source
+//! says so.
+//!
 //! A value the log cannot give (too few samples) keeps the value passed in, and says so.
 
 use super::sensors::accel::vertical_series;
@@ -90,7 +94,12 @@ pub(super) fn from_log(
     if !params.fusion.noise_from_log {
         return (p, out);
     }
-    let inside = |t: f64| takeoff.is_some_and(|tk| t >= tk.t_start && t <= tk.t_end);
+    // A window that is not on the ground is flight, not "stationary" noise: left out, and the
+    // white part over the flight is the next-best source.
+    let in_air = takeoff.is_some_and(|tk| !tk.on_ground);
+    let inside =
+        |t: f64| takeoff.is_some_and(|tk| tk.on_ground && t >= tk.t_start && t <= tk.t_end);
+    let no_window = "the log starts in the air: no stationary window";
     // Barometer.
     if let (Some(b), Some(tk)) = (log.baro.first(), takeoff) {
         let z: Vec<(f64, f64)> = b
@@ -112,12 +121,17 @@ pub(super) fn from_log(
             } else {
                 format!("white part over the flight, {} samples", all.len())
             };
+            let window_text = if in_air {
+                no_window.to_owned()
+            } else {
+                format!("take-off window {w:.3} m")
+            };
             out.push(NoiseValue::new(
                 "filter.baroVar",
                 p.filter.baro_var,
                 "m²",
                 format!(
-                    "{}: σ {sigma:.3} m ({why}; take-off window {w:.3} m, flight {f:.3} m)",
+                    "{}: σ {sigma:.3} m ({why}; {window_text}, flight {f:.3} m)",
                     b.name
                 ),
             ));
@@ -199,8 +213,12 @@ pub(super) fn from_log(
                 p.filter.accel_var,
                 "(m/s²)²",
                 format!(
-                    "{name}: σ {s:.3} m/s² per sample (take-off window {w:.3} m/s², {} samples; vibration over the flight ½(Δa)² {f:.3} m/s², {} samples)",
-                    window.len(),
+                    "{name}: σ {s:.3} m/s² per sample ({}; vibration over the flight ½(Δa)² {f:.3} m/s², {} samples)",
+                    if in_air {
+                        no_window.to_owned()
+                    } else {
+                        format!("take-off window {w:.3} m/s², {} samples", window.len())
+                    },
                     series.len()
                 ),
             ));

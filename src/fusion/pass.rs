@@ -1,13 +1,16 @@
 //! The filter pass over a log's measurements: one [`crate::estimator::Pass`] epoch per distinct
 //! time, each measurement fused with its sensor's noise and gate, a re-initialisation after a
 //! sustained rejection of every height, the innovation log-likelihood, and the accept / reject /
-//! reset decisions (which the noise fit replays with the parameters it tries).
+//! reset decisions (which the noise fit replays with the parameters it tries). A measurement
+//! with a dead zone (the baro in ground effect) is fused as the one whose innovation is the
+//! dead-zoned one.
 
+use super::ground::{self, dead_zone};
 use super::sensors::Prepared;
 use super::{FusedEpoch, InnovationRecord};
 use crate::error::{Error, Result};
 use crate::estimator::{AltitudeFilter, Epochs, Estimate, Innovation, Pass};
-use crate::model::{Mat4, Measurement, ProcessModel, State, NX};
+use crate::model::{observation_row, Mat4, Measurement, ProcessModel, State, NX};
 use crate::params::Params;
 
 /// The upper triangle of P past P₀₀, row by row (P₀₀ is in the output row): the estimator's
@@ -121,6 +124,8 @@ pub(super) struct LogPass {
     pub log_likelihood: f64,
     /// The estimator's restarts after a step too long for the model, as warnings.
     pub restarts: Vec<String>,
+    /// Baro innovations the ground-effect dead zone changed ([`super::ground::dead_zone`]).
+    pub dead_zoned: usize,
 }
 
 /// The estimate a height `h` starts or re-initialises the filter at: v = a = 0, bias `b`,
@@ -182,11 +187,12 @@ pub(super) fn filter_pass(
     let mut decisions = Vec::with_capacity(if replay.is_none() { n } else { 0 });
     let mut ll = 0.0;
     let mut last_height_accept = f64::NEG_INFINITY;
+    let mut dead_zoned = 0usize;
     let ln2pi = (2.0 * std::f64::consts::PI).ln();
     for (k, ev) in prep.events.iter().enumerate() {
         let channel = &prep.channels[usize::from(ev.channel)];
         let sensor = channel.sensor;
-        let m = Measurement {
+        let mut m = Measurement {
             kind: sensor.kind(),
             z: ev.z,
             r: sensor.variance(ev, channel.index, params),
@@ -214,6 +220,22 @@ pub(super) fn filter_pass(
             p.epoch(ev.t)?;
         }
         let before = *p.estimate();
+        // Only within the dead zone's own height of the take-off plane: above it the ground is
+        // too far for a propwash offset of that size.
+        let low = |x: f64| {
+            prep.takeoff
+                .is_some_and(|tk| x - tk.h_zero < ground::zone_height(params))
+        };
+        if let Some(dz) = sensor.dead_zone(ev, params).filter(|_| low(before.x[0])) {
+            // The dead zone on the innovation y = z − Hx̂⁻, as a measurement that gives it.
+            let predicted = observation_row(m.kind, params.filter.baro_scale).dot(&before.x);
+            let y = m.z - predicted;
+            let kept = dead_zone(y, dz);
+            if kept != y {
+                m.z = predicted + kept;
+                dead_zoned += 1;
+            }
+        }
         let mut inn = p.fuse_gated(&m, sensor.gate(params))?;
         let decision = match decided {
             Some(d) => {
@@ -235,6 +257,8 @@ pub(super) fn filter_pass(
             let mut est = initial_estimate(h, b, params)?;
             est.p[(3, 3)] = before.p[(3, 3)];
             p.restart(Estimate::new(est.x, est.p)?);
+            // From the measurement as it is: the dead zone was on the innovation before.
+            m.z = ev.z;
             inn.accepted = p.fuse_gated(&m, None)?.accepted;
         }
         if inn.accepted && height.is_some() {
@@ -275,5 +299,6 @@ pub(super) fn filter_pass(
         innovations,
         decisions,
         log_likelihood: ll,
+        dead_zoned,
     })
 }

@@ -50,7 +50,10 @@ pub(super) fn reference_on(
     } else {
         // Shift so that the reference equals H_b over the take-off window, or, when it has no
         // sample there, the fused altitude on average over the overlap.
-        let window = takeoff.map(|tk| (tk.t_start, tk.t_end, tk.plane.altitude));
+        // Not for a log that starts in the air: its window is no take-off.
+        let window = takeoff
+            .filter(|tk| tk.on_ground)
+            .map(|tk| (tk.t_start, tk.t_end, tk.plane.altitude));
         // Robust means: one corrupt reference value does not shift the whole stream.
         let robust = |v: Vec<f64>| robust_mean(&v, REFERENCE_OFFSET_FLOOR_M).map(|r| r.mean);
         let in_window = window.and_then(|(a, b, hb)| {

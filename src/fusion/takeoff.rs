@@ -8,9 +8,16 @@
 //! altitude of 1e6 m, a pressure of 9e8 Pa) is left out with a warning naming it, instead of
 //! setting the plane for the whole flight. A log with a baro
 //! altitude but no pressure gets the offset that puts that altitude into the GPS frame instead.
+//!
+//! A log that does not start on the ground ([`super::ground::detect`]) keeps the plane as the
+//! baro's reference (P_b, T_b at the GPS altitude H_b of the same seconds, which eq. 10 needs,
+//! wherever the vehicle was), but the height above take-off is then measured from the
+//! autopilot's own origin where the log gives one (PX4 `ref_alt`: `h_rel` is the autopilot's
+//! `−z`), else from H_b, and the fusion report says which ([`Zero`]).
 
+use super::ground::{detect, Start};
 use crate::atmosphere::{ReferencePlane, BETA};
-use crate::logs::{BaroSample, FlightLog};
+use crate::logs::{AltFrame, BaroSample, FlightLog};
 use crate::params::Params;
 use crate::stats::robust_mean;
 use serde::Serialize;
@@ -32,6 +39,30 @@ pub struct TakeoffPlane {
     pub baro_samples: usize,
     /// Offset added to a logged baro altitude (m) when there is no pressure.
     pub baro_alt_offset: Option<f64>,
+    /// Whether the window stood on the ground ([`super::ground::detect`]); when not, it is no
+    /// take-off: the plane is only the baro's reference there, and `h_zero` is not the ground.
+    pub on_ground: bool,
+    /// The altitude (m, GPS frame) the height above take-off `h_rel` is measured from: H_b on a
+    /// take-off; in the air, the autopilot's own origin where the log gives it, else H_b (the
+    /// GPS altitude at the log's start).
+    pub h_zero: f64,
+    /// Where `h_zero` came from.
+    pub zero: Zero,
+}
+
+/// Where the zero of the height above take-off came from ([`TakeoffPlane::h_zero`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Zero {
+    /// The take-off plane: the log starts on the ground.
+    Takeoff,
+    /// The autopilot's own origin (PX4 `vehicle_local_position.ref_alt`; an ArduPilot or
+    /// MAVLink height above home or the EKF origin beside its MSL altitude): the log starts in
+    /// the air, and `h_rel` is the autopilot's height above its origin.
+    AutopilotOrigin,
+    /// The log's first position (H_b, from the GPS at its start when it has one): the log starts
+    /// in the air and says nothing of its origin.
+    LogStart,
 }
 
 impl TakeoffPlane {
@@ -59,7 +90,7 @@ const BARO_ALT_FLOOR_M: f64 = 2.0;
 /// a baro sample and a valid GPS fix exist (either alone when the other is missing). `None`
 /// when the log has neither a barometer nor a GPS.
 pub fn takeoff_plane(log: &FlightLog, params: &Params) -> Option<TakeoffPlane> {
-    find(log, params).map(|(plane, _)| plane)
+    find(log, params).map(|f| f.plane)
 }
 
 /// The robust mean of `(t, value)` samples of `what` (in `unit`), and a warning naming what it
@@ -94,8 +125,54 @@ fn robust(
     Some(r.mean)
 }
 
-/// [`takeoff_plane`] with the warnings about the samples it left out.
-pub(super) fn find(log: &FlightLog, params: &Params) -> Option<(TakeoffPlane, Vec<String>)> {
+/// What [`find`] found: the plane, the warnings about the samples it left out, and the decision
+/// on the start with its evidence.
+pub(super) struct Found {
+    pub plane: TakeoffPlane,
+    pub warnings: Vec<String>,
+    pub start: Start,
+}
+
+/// The altitude (m MSL) of the autopilot's own origin over `[t0, t1]`: an estimate's logged
+/// origin ([`crate::logs::Datum::origin_msl`]), else the median of an MSL estimate minus a
+/// relative one (ArduPilot `POS.Alt − CTUN.Alt`: home) at the same times (within 0.2 s); with
+/// the stream it came from.
+fn autopilot_origin(log: &FlightLog, t0: f64, t1: f64) -> Option<(f64, String)> {
+    if let Some(r) = log.reference.iter().find(|r| r.meta.origin_msl.is_some()) {
+        return r.meta.origin_msl.map(|o| (o, format!("{} origin", r.name)));
+    }
+    let msl = log
+        .reference
+        .iter()
+        .find(|r| r.meta.frame == AltFrame::Msl)?;
+    let rel = log
+        .reference
+        .iter()
+        .find(|r| r.meta.frame == AltFrame::Relative)?;
+    let mut j = 0usize;
+    let mut d = Vec::new();
+    for s in msl.samples.iter().filter(|s| s.t >= t0 && s.t <= t1) {
+        while j + 1 < rel.samples.len() && rel.samples[j + 1].t <= s.t {
+            j += 1;
+        }
+        let near = rel.samples[j..]
+            .iter()
+            .take(2)
+            .min_by(|a, b| (a.t - s.t).abs().total_cmp(&(b.t - s.t).abs()));
+        if let Some(r) = near.filter(|r| (r.t - s.t).abs() <= 0.2) {
+            d.push(s.alt - r.alt);
+        }
+    }
+    crate::stats::median(&d).map(|o| {
+        (
+            o,
+            format!("{} − {} ({})", msl.name, rel.name, rel.meta.name),
+        )
+    })
+}
+
+/// [`takeoff_plane`] with the warnings about the samples it left out and the start's evidence.
+pub(super) fn find(log: &FlightLog, params: &Params) -> Option<Found> {
     let fp = &params.fusion;
     let first_gps = log
         .gps
@@ -167,6 +244,31 @@ pub(super) fn find(log: &FlightLog, params: &Params) -> Option<(TakeoffPlane, Ve
     } else {
         None
     };
+    let start = detect(log, params, t_start, t_end);
+    let gps_msl = !gps_alts.is_empty() && log.gps.first().is_some_and(|g| g.meta == AltFrame::Msl);
+    let (h_zero, zero) = if start.on_ground {
+        (h_b, Zero::Takeoff)
+    } else {
+        match autopilot_origin(log, t_start, t_end).filter(|_| gps_msl) {
+            Some((o, from)) => {
+                warnings.push(format!(
+                    "the log starts in the air: the height above take-off is the height above the autopilot's own origin, {o:.2} m MSL ({from})"
+                ));
+                (o, Zero::AutopilotOrigin)
+            }
+            None => {
+                warnings.push(format!(
+                    "the log starts in the air and gives no origin of the autopilot's: the height above take-off is the height above the log's first position ({})",
+                    if gps_alts.is_empty() {
+                        "the baro at its start, no GPS".to_owned()
+                    } else {
+                        format!("H_b = {h_b:.2} m, the GPS at its start")
+                    }
+                ));
+                (h_b, Zero::LogStart)
+            }
+        }
+    };
     let plane = TakeoffPlane {
         t_start,
         t_end,
@@ -178,8 +280,15 @@ pub(super) fn find(log: &FlightLog, params: &Params) -> Option<(TakeoffPlane, Ve
         gps_samples: gps_alts.len(),
         baro_samples: window.len(),
         baro_alt_offset,
+        on_ground: start.on_ground,
+        h_zero,
+        zero,
     };
-    Some((plane, warnings))
+    Some(Found {
+        plane,
+        warnings,
+        start,
+    })
 }
 
 #[cfg(test)]
@@ -210,6 +319,7 @@ mod tests {
             meta: Datum {
                 frame: AltFrame::Unknown,
                 name: String::new(),
+                origin_msl: None,
             },
             samples: (0..100)
                 .map(|k| BaroSample {

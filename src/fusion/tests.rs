@@ -108,9 +108,12 @@ fn synthetic(duration: f64, gps_fault: impl Fn(f64) -> f64, with_baro: bool) -> 
         log.baro.push(BaroStream {
             name: "BARO".into(),
             sources: Vec::new(),
+            // Not `Relative`: a relative baro altitude of +7 m at the start would say the
+            // vehicle is 7 m above its ground calibration, in the air (`fusion::ground`).
             meta: Datum {
-                frame: AltFrame::Relative,
+                frame: AltFrame::Unknown,
                 name: String::new(),
+                origin_msl: None,
             },
             samples: baro,
         });
@@ -273,6 +276,7 @@ fn takeoff_plane_from_a_stationary_segment() {
         meta: Datum {
             frame: AltFrame::Unknown,
             name: String::new(),
+            origin_msl: None,
         },
         samples: (0..200)
             .map(|k| {

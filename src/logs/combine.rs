@@ -559,6 +559,7 @@ fn typed_streams(
         let datum = Datum {
             frame: raw.frame,
             name: raw.datum,
+            origin_msl: raw.origin_msl,
         };
         match raw.fields {
             Fields::Gps { .. } => log.gps.push(GpsStream {

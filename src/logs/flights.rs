@@ -375,6 +375,7 @@ mod tests {
             meta: Datum {
                 frame: crate::logs::AltFrame::Relative,
                 name: String::new(),
+                origin_msl: None,
             },
             samples: times
                 .iter()

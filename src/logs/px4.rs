@@ -14,7 +14,7 @@
 //! | `sensor_combined` | accel | `accelerometer_m_s2[0..2]` m/s² FRD at `timestamp + accelerometer_timestamp_relative` |
 //! | `sensor_accel` | accel | `x`, `y`, `z` m/s² |
 //! | `vehicle_attitude` | attitude | quaternion `q[0..3]` (w, x, y, z), body FRD → NED |
-//! | `vehicle_local_position` | reference | `−z + ref_alt` m MSL when the origin is global (`z_global`, or `ref_alt` ≠ 0), else `−z` m above the EKF origin; rows with `z_valid = 0` dropped |
+//! | `vehicle_local_position` | reference | `−z + ref_alt` m MSL when the origin is global (`z_global`, or `ref_alt` ≠ 0), else `−z` m above the EKF origin; rows with `z_valid = 0` dropped; `ref_alt`, when one value on every row, kept as the origin's altitude ([`super::Datum::origin_msl`]) |
 //! | `vehicle_global_position` | reference | `alt` m MSL |
 //!
 //! Other topics (`airspeed`, `vehicle_land_detected`, `vehicle_imu`, …) are recognised and
@@ -485,10 +485,17 @@ fn read_local_position(ctx: &mut Ctx, src: Source) -> Result<Raw> {
             "EKF origin (−z)",
         )
     };
-    Ok(Raw::new(src.name, c.lines, Fields::Reference { alt })
+    // The origin's altitude, when one value holds on every row (an origin reset changes it).
+    let origin = ref_alt
+        .first()
+        .copied()
+        .filter(|&r| all_global && r.is_finite() && ref_alt.iter().all(|&x| x == r));
+    let mut raw = Raw::new(src.name, c.lines, Fields::Reference { alt })
         .time(t)
         .frame(frame, datum)
-        .mark(&invalid, "z_valid = 0"))
+        .mark(&invalid, "z_valid = 0");
+    raw.origin_msl = origin;
+    Ok(raw)
 }
 
 /// `vehicle_global_position`: the EKF's `alt` (m MSL) as a reference stream.

@@ -235,6 +235,8 @@ pub(crate) struct Raw {
     pub fields: Fields,
     pub frame: AltFrame,
     pub datum: String,
+    /// [`super::Datum::origin_msl`].
+    pub origin_msl: Option<f64>,
     pub join: Option<String>,
     /// Rows a reader already knows to be invalid, with the reason (empty: none).
     pub marks: Vec<Option<&'static str>>,
@@ -251,6 +253,7 @@ impl Raw {
             fields,
             frame: AltFrame::Unknown,
             datum: String::new(),
+            origin_msl: None,
             join: None,
             marks: Vec::new(),
         }

@@ -402,6 +402,10 @@ pub struct Datum {
     pub frame: AltFrame,
     /// The zero in words.
     pub name: String,
+    /// The altitude (m MSL) of the autopilot's local origin where the log gives it beside an
+    /// estimate (PX4 `vehicle_local_position.ref_alt`, when it is the same on every row): the
+    /// estimate's height above that origin is its value minus this. `None` elsewhere.
+    pub origin_msl: Option<f64>,
 }
 
 /// One sensor or estimate of the log: its samples in time order and what they have in common.

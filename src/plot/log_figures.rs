@@ -144,7 +144,7 @@ pub fn build(
                 cols.line(|i| Some(e[i].h_rel)),
             ));
             if let Some(tp) = plane {
-                let hb = tp.plane.altitude;
+                let hb = tp.h_zero;
                 if e.iter().any(|x| x.h_ref.is_some()) {
                     fig.lines.push(Line::new(
                         "autopilot's estimate",

@@ -15,7 +15,9 @@
 //! successive raw samples — white noise fills it, a slowly varying true acceleration does not.
 //! The mean of a_up over the take-off window, where the vehicle does not accelerate vertically,
 //! is removed first (`fusion.accelBiasFromTakeoff`, a robust mean): accelerometer bias and the
-//! level form's offset.
+//! level form's offset. A log that starts in the air has no such window: the whole log's mean
+//! is removed instead (bias plus the change of vertical speed over its duration), when it is
+//! within what a calibrated IMU shows.
 
 use super::{Event, Prepared, Sensor};
 use crate::atmosphere::G_N;
@@ -88,7 +90,38 @@ impl Sensor for Accel {
         // Accelerometer bias (and the level approximation's offset): the vehicle does not
         // accelerate vertically on average while standing at take-off.
         let mut bias = 0.0;
-        if let (true, Some(tk)) = (fp.accel_bias_from_takeoff, out.takeoff.as_ref()) {
+        if let (true, Some(_)) = (
+            fp.accel_bias_from_takeoff,
+            out.takeoff.as_ref().filter(|t| !t.on_ground),
+        ) {
+            // In the air at the start: no stationary window. The next-best source is the whole
+            // log's mean, bias + (v_end − v_start)/T (0.03 m/s² for a 44 s log that starts
+            // climbing at 1.2 m/s and ends landed), kept only within what a calibrated IMU shows.
+            let mut j = 0usize;
+            let all: Vec<f64> = acc
+                .samples
+                .iter()
+                .map(|s| a_up_of(&mut j, s))
+                .filter(|a| a.abs() <= fp.accel_limit)
+                .collect();
+            let m = robust_mean(&all, ACCEL_OFFSET_FLOOR).map(|r| r.mean);
+            match m {
+                Some(m) if att.is_some() && m.abs() <= MAX_STANDING_OFFSET => {
+                    bias = m;
+                    out.warnings.push(format!(
+                        "{}: the log starts in the air: vertical-acceleration offset {m:+.3} m/s² from the whole log's mean removed (no take-off window)",
+                        acc.name
+                    ));
+                }
+                _ => out.warnings.push(format!(
+                    "{}: the log starts in the air: no take-off window for the accelerometer offset{}; none removed",
+                    acc.name,
+                    m.map_or(String::new(), |m| format!(
+                        " and the whole log's mean {m:+.3} m/s² is beyond a calibrated IMU's"
+                    ))
+                )),
+            }
+        } else if let (true, Some(tk)) = (fp.accel_bias_from_takeoff, out.takeoff.as_ref()) {
             let mut j = 0usize;
             let in_window: Vec<f64> = acc
                 .samples

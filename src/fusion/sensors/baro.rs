@@ -4,9 +4,15 @@
 //!
 //! A log with only a baro altitude (ArduPilot `BARO.Alt` without pressure, a generic table) uses
 //! it shifted into the GPS frame over the take-off window ([`TakeoffPlane::baro_altitude`]).
+//!
+//! Near a lift-off or a touch-down ([`crate::fusion::ground::ground_effect_windows`]) its
+//! negative innovations get PX4 EKF2's ground-effect dead zone of `fusion.groundEffectDeadZone`
+//! ([`crate::fusion::ground::dead_zone`]): the downwash raises the static pressure, and the baro
+//! reads low.
 
 use super::{Event, Prepared, Sensor};
 use crate::error::Result;
+use crate::fusion::ground::ground_effect_windows;
 use crate::fusion::TakeoffPlane;
 use crate::logs::FlightLog;
 use crate::model::SensorKind;
@@ -24,7 +30,7 @@ impl Sensor for Baro {
         log.baro.first().map_or(0, |b| b.samples.len())
     }
 
-    fn prepare(&'static self, log: &FlightLog, _params: &Params, out: &mut Prepared) -> Result<()> {
+    fn prepare(&'static self, log: &FlightLog, params: &Params, out: &mut Prepared) -> Result<()> {
         let (Some(b), Some(tk)) = (log.baro.first(), out.takeoff) else {
             return Ok(());
         };
@@ -50,6 +56,7 @@ impl Sensor for Baro {
             return Ok(());
         }
         let mut bad = 0usize;
+        let first = out.events.len();
         for s in &b.samples {
             match TakeoffPlane::baro_altitude(&tk, s) {
                 Some(z) => out.events.push(Event {
@@ -61,6 +68,36 @@ impl Sensor for Baro {
                 }),
                 None => bad += 1,
             }
+        }
+        // Ground effect: within seconds of each lift-off and touch-down of a log that starts on
+        // the ground (a log that starts in the air has no ground to measure from).
+        if tk.on_ground && params.fusion.ground_effect_dead_zone > 0.0 {
+            let heights: Vec<(f64, f64)> = out.events[first..]
+                .iter()
+                .map(|e| (e.t, e.z - tk.plane.altitude))
+                .collect();
+            let gps: Vec<(f64, f64)> = log
+                .gps
+                .first()
+                .map(|g| {
+                    g.samples
+                        .iter()
+                        .filter(|s| s.fix_ok)
+                        .map(|s| (s.t, s.alt))
+                        .collect()
+                })
+                .unwrap_or_default();
+            let windows = ground_effect_windows(&heights, &gps);
+            let mut k = 0usize;
+            for e in &mut out.events[first..] {
+                while k < windows.len() && windows[k].1 < e.t {
+                    k += 1;
+                }
+                if windows.get(k).is_some_and(|w| w.0 <= e.t) {
+                    e.aux = 1.0;
+                }
+            }
+            out.ground_effect = windows;
         }
         if bad > 0 {
             out.warnings.push(format!(
@@ -82,5 +119,10 @@ impl Sensor for Baro {
 
     fn height(&self, z: f64, bias: f64, params: &Params) -> Option<f64> {
         Some((z - bias) / (1.0 + params.filter.baro_scale))
+    }
+
+    fn dead_zone(&self, ev: &Event, params: &Params) -> Option<f64> {
+        let dz = params.fusion.ground_effect_dead_zone;
+        (ev.aux > 0.0 && dz > 0.0).then_some(dz)
     }
 }

@@ -54,11 +54,18 @@ pub(super) trait Sensor: Sync {
     fn height(&self, _z: f64, _bias: f64, _params: &Params) -> Option<f64> {
         None
     }
+
+    /// The dead zone (m) on this measurement's negative innovations
+    /// ([`super::ground::dead_zone`]); `None`: none.
+    fn dead_zone(&self, _ev: &Event, _params: &Params) -> Option<f64> {
+        None
+    }
 }
 
 /// One measurement waiting to be fused. `aux` is what R is built from at run time (so a fit can
 /// change the variances without rebuilding the events): vAcc² (m², NaN when not reported) for
-/// GPS, the number averaged for the accelerometer, unused for the baro.
+/// GPS, the number averaged for the accelerometer, 1 for a baro measurement in ground effect
+/// (else 0).
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Event {
     /// Time (s).
@@ -90,6 +97,10 @@ pub(super) struct Prepared {
     pub sensors: Vec<SensorSummary>,
     pub warnings: Vec<String>,
     pub takeoff: Option<TakeoffPlane>,
+    /// Whether the log starts on the ground, and why ([`super::ground`]).
+    pub start: Option<super::ground::Start>,
+    /// The baro's ground-effect windows (s), where its dead zone applies.
+    pub ground_effect: Vec<(f64, f64)>,
 }
 
 impl Prepared {
@@ -125,9 +136,9 @@ impl Prepared {
 /// Every sensor's measurements of `log`, in time order (at equal times in channel order, stable).
 pub(super) fn prepare(log: &FlightLog, params: &Params) -> Result<Prepared> {
     let expected = SENSORS.iter().map(|s| s.expected(log, params)).sum();
-    let (takeoff, warnings) = match takeoff::find(log, params) {
-        Some((plane, warnings)) => (Some(plane), warnings),
-        None => (None, Vec::new()),
+    let (takeoff, warnings, start) = match takeoff::find(log, params) {
+        Some(f) => (Some(f.plane), f.warnings, Some(f.start)),
+        None => (None, Vec::new(), None),
     };
     let mut out = Prepared {
         events: Vec::with_capacity(expected),
@@ -135,6 +146,8 @@ pub(super) fn prepare(log: &FlightLog, params: &Params) -> Result<Prepared> {
         sensors: Vec::new(),
         warnings,
         takeoff,
+        start,
+        ground_effect: Vec::new(),
     };
     for sensor in SENSORS {
         sensor.prepare(log, params, &mut out)?;

@@ -1,0 +1,219 @@
+//! The start detection and the baro ground-effect dead zone on synthetic logs with known truth.
+
+use super::*;
+use crate::atmosphere::G_N;
+use crate::logs::{
+    AccelAxes, AccelSample, AccelStream, AltFrame, BaroSample, BaroStream, Clock, Datum, GpsSample,
+    GpsStream,
+};
+use crate::params::HeightRef;
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+
+/// Ground altitude (m MSL) of the synthetic take-off.
+const GROUND: f64 = 300.0;
+/// Lift-off time (s): 20 s standing first.
+const LIFT_OFF: f64 = 20.0;
+/// The climb (m) and its duration (s): a quintic smooth step.
+const CLIMB_M: f64 = 20.0;
+const CLIMB_S: f64 = 10.0;
+
+/// True altitude and vertical acceleration at `t`: standing, then the smooth climb to
+/// `GROUND + CLIMB_M`, held.
+fn truth(t: f64) -> (f64, f64) {
+    let x = ((t - LIFT_OFF) / CLIMB_S).clamp(0.0, 1.0);
+    let h = GROUND + CLIMB_M * x * x * x * (10.0 - 15.0 * x + 6.0 * x * x);
+    let a = if (0.0..1.0).contains(&x) {
+        CLIMB_M * (60.0 * x - 180.0 * x * x + 120.0 * x * x * x) / (CLIMB_S * CLIMB_S)
+    } else {
+        0.0
+    };
+    (h, a)
+}
+
+/// A take-off log of `duration` s: GPS 5 Hz (σ 1 m, vAcc 1 m), baro altitude 20 Hz (σ 0.15 m)
+/// read `propwash(t)` m low, a level IMU 100 Hz (σ 0.3 m/s²). Fixed seed.
+fn take_off(duration: f64, propwash: impl Fn(f64) -> f64) -> FlightLog {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(13);
+    let n1 = Normal::new(0.0, 1.0).unwrap();
+    let mut log = FlightLog::empty(Clock::Boot, 0.0);
+    log.gps.push(GpsStream {
+        name: "GPS".into(),
+        sources: Vec::new(),
+        meta: AltFrame::Msl,
+        samples: (0..=(duration * 5.0) as usize)
+            .map(|k| {
+                let t = k as f64 / 5.0;
+                GpsSample {
+                    t,
+                    alt: truth(t).0 + n1.sample(&mut rng),
+                    vacc: Some(1.0),
+                    fix_ok: true,
+                }
+            })
+            .collect(),
+    });
+    log.baro.push(BaroStream {
+        name: "BARO".into(),
+        sources: Vec::new(),
+        meta: Datum {
+            frame: AltFrame::Unknown,
+            name: String::new(),
+            origin_msl: None,
+        },
+        samples: (0..=(duration * 20.0) as usize)
+            .map(|k| {
+                let t = k as f64 / 20.0 + 0.01;
+                BaroSample {
+                    t,
+                    pressure_pa: None,
+                    alt_m: Some(truth(t).0 - GROUND - propwash(t) + 0.15 * n1.sample(&mut rng)),
+                    temp_c: None,
+                }
+            })
+            .collect(),
+    });
+    log.accel.push(AccelStream {
+        name: "IMU".into(),
+        sources: Vec::new(),
+        meta: AccelAxes::Xyz,
+        samples: (0..=(duration * 100.0) as usize)
+            .map(|k| {
+                let t = k as f64 / 100.0 + 0.003;
+                AccelSample {
+                    t,
+                    body: [0.0, 0.0, -(truth(t).1 + 0.3 * n1.sample(&mut rng) + G_N)],
+                }
+            })
+            .collect(),
+    });
+    log
+}
+
+/// The noise as generated (not estimated), the baro the height reference (GPS height not fused:
+/// ArduPilot's default, where the dead zone matters most), the dead zone `dz`.
+fn params(dz: f64) -> Params {
+    let mut p = Params::default();
+    p.fusion.noise_from_log = false;
+    p.fusion.height_ref = HeightRef::Baro;
+    p.filter.baro_var = 0.15 * 0.15;
+    p.filter.accel_var = 0.09;
+    p.filter.jerk_psd = 1.0;
+    p.fusion.ground_effect_dead_zone = dz;
+    p
+}
+
+/// The propwash of the test: the baro reads 2 m low over the first 3 s after lift-off.
+fn propwash(t: f64) -> f64 {
+    if (LIFT_OFF..LIFT_OFF + 3.0).contains(&t) {
+        2.0
+    } else {
+        0.0
+    }
+}
+
+/// The largest |h_rel − true height above take-off| over `[a, b]` s, with the filtered
+/// altitude (the smoother would spread the propwash both ways).
+fn worst_error(track: &FusedTrack, a: f64, b: f64) -> f64 {
+    track
+        .epochs
+        .iter()
+        .filter(|e| e.t >= a && e.t <= b)
+        .map(|e| (e.h - track.summary.takeoff.unwrap().h_zero - (truth(e.t).0 - GROUND)).abs())
+        .fold(0.0, f64::max)
+}
+
+/// Propwash pushes the baro 2 m down for the first 3 s of the climb. Without the dead zone the
+/// baro-referenced height follows it down: the filtered height is more than 1 m below the
+/// truth. With PX4's 4 m dead zone those negative innovations are held at zero, so the height
+/// comes from the accelerometer's climb: within 0.6 m (the σ of the standing height after 20 s
+/// at 20 Hz is a few cm; the accelerometer integrated over 3 s at σ 0.3 m/s², 100 Hz, adds
+/// less than 0.1 m; the rest is the first positive innovations' noise), and the report counts
+/// the innovations it changed.
+#[test]
+fn the_dead_zone_holds_the_height_through_propwash_at_take_off() {
+    let log = take_off(60.0, propwash);
+    let off = fuse(&log, &params(0.0)).unwrap();
+    let on = fuse(&log, &params(4.0)).unwrap();
+    assert!(
+        on.summary.takeoff.unwrap().on_ground,
+        "{:?}",
+        on.summary.start
+    );
+    let (a, b) = (LIFT_OFF, LIFT_OFF + 3.0);
+    let (e_off, e_on) = (worst_error(&off, a, b), worst_error(&on, a, b));
+    println!(
+        "worst error over the propwash: {e_off:.3} m without, {e_on:.3} m with the dead zone; {}",
+        on.summary.ground_effect
+    );
+    assert!(e_off > 1.0, "without the dead zone: worst error {e_off} m");
+    assert!(
+        e_on < 0.6,
+        "with the dead zone: worst error {e_on} m (without: {e_off} m)"
+    );
+    let report = &on.summary.ground_effect;
+    assert!(
+        report.contains("innovations changed") && !report.contains(": 0 innovations"),
+        "{report}"
+    );
+    assert!(
+        off.summary.ground_effect.contains("off"),
+        "{}",
+        off.summary.ground_effect
+    );
+}
+
+/// The same log without propwash, cut to start at 40 s: a flight segment holding 20 m, above
+/// the zone, with no lift-off or touch-down in it. (With no autopilot in the log, a steady hover
+/// cannot be told from standing: it is taken as on the ground, with its plane at 20 m.) The dead
+/// zone changes nothing at all: the output is bit-identical with and without it.
+#[test]
+fn a_flight_segment_above_the_zone_is_bit_identical_with_and_without_the_dead_zone() {
+    let log = take_off(90.0, |_| 0.0);
+    // From 40 s on the vehicle holds 20 m: no lift-off, no touch-down in the log.
+    let mut cut = log.clone();
+    cut.gps[0].samples.retain(|s| s.t >= 40.0);
+    cut.baro[0].samples.retain(|s| s.t >= 40.0);
+    cut.accel[0].samples.retain(|s| s.t >= 40.0);
+    let on = fuse(&cut, &params(4.0)).unwrap();
+    let off = fuse(&cut, &params(0.0)).unwrap();
+    assert_eq!(on.epochs, off.epochs);
+    assert_eq!(on.innovations, off.innovations);
+    assert!(
+        on.summary.ground_effect.contains("never applied")
+            || on.summary.ground_effect.starts_with("none"),
+        "{}",
+        on.summary.ground_effect
+    );
+}
+
+/// The climb cut to start at 24 s (in the middle of it, 8 m up and climbing at 3.5 m/s): in the
+/// air, from the vertical speed; the same log from its start: on the ground.
+#[test]
+fn a_log_cut_mid_climb_starts_in_the_air_and_from_its_start_on_the_ground() {
+    let log = take_off(60.0, |_| 0.0);
+    let whole = fuse(&log, &params(4.0)).unwrap();
+    let tk = whole.summary.takeoff.unwrap();
+    assert!(tk.on_ground && tk.zero == Zero::Takeoff);
+    let start = whole.summary.start.clone().unwrap();
+    assert!(start.starts_with("on the ground"), "{start}");
+    let mut cut = log.clone();
+    cut.gps[0].samples.retain(|s| s.t >= 24.0);
+    cut.baro[0].samples.retain(|s| s.t >= 24.0);
+    cut.accel[0].samples.retain(|s| s.t >= 24.0);
+    let track = fuse(&cut, &params(4.0)).unwrap();
+    let tk = track.summary.takeoff.unwrap();
+    let start = track.summary.start.clone().unwrap();
+    assert!(!tk.on_ground, "{start}");
+    assert!(
+        start.contains("in the air") && start.contains("vertical speed"),
+        "{start}"
+    );
+    // No origin in this log: the zero is its first position, and the report says so.
+    assert_eq!(tk.zero, Zero::LogStart);
+    assert!(
+        track.warnings.iter().any(|w| w.contains("first position")),
+        "{:?}",
+        track.warnings
+    );
+}
