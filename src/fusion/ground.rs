@@ -255,7 +255,12 @@ fn slope(s: &[(f64, f64)]) -> Option<f64> {
 /// The height above the take-off plane (m) below which the dead zone applies: the dead zone's
 /// own size (a propwash offset of that size needs the ground that close).
 pub fn zone_height(params: &Params) -> f64 {
-    params.fusion.ground_effect_dead_zone
+    zone_height_of(&params.fusion)
+}
+
+/// [`zone_height`] from the fusion parameters.
+pub fn zone_height_of(fp: &crate::params::FusionParams) -> f64 {
+    fp.ground_effect_dead_zone
 }
 
 /// The innovation `y` after PX4 EKF2's ground-effect dead zone of `dz` m: a negative one is
@@ -273,10 +278,10 @@ pub fn dead_zone(y: f64, dz: f64) -> f64 {
 /// running median (±[`SMOOTH_S`]) of the baro heights above the take-off plane `(t, h)`, in
 /// time order, crosses [`AIRBORNE_M`] while it changes by at least [`CROSSING_CLIMB_M`] over
 /// ±[`CROSSING_S`] (a climb or a descent, not the baro drifting across it on a standing
-/// vehicle). Where a GPS altitude `gps` `(t, alt)` is logged beside it, the GPS must agree:
-/// its median over the [`GROUND_EFFECT_S`] after the crossing differs from the one before by at
-/// least half of [`CROSSING_CLIMB_M`], the same way (a baro step of 1.5 m on a standing vehicle,
-/// as the static RTK log has, is weather, not a lift-off). Merged, in time order.
+/// vehicle). Where a GPS altitude `gps` `(t, alt)`, in time order, is logged beside it, the
+/// GPS must agree: its median over the [`GROUND_EFFECT_S`] after the crossing differs from the
+/// one before by at least half of [`CROSSING_CLIMB_M`], the same way (a pressure step on a
+/// standing vehicle, a gust or a door, is not a lift-off). Merged, in time order.
 pub fn ground_effect_windows(heights: &[(f64, f64)], gps: &[(f64, f64)]) -> Vec<(f64, f64)> {
     // The running median, at most 20 a second: a 400 Hz baro costs no more than a 20 Hz one.
     let mut smooth: Vec<(f64, f64)> = Vec::new();
@@ -312,12 +317,14 @@ pub fn ground_effect_windows(heights: &[(f64, f64)], gps: &[(f64, f64)]) -> Vec<
         if up == was || change.abs() < CROSSING_CLIMB_M {
             continue;
         }
+        // `gps` is in time order: each window found by bisection, so that a log with a crossing
+        // at every sample costs no scan of the whole GPS per crossing.
         let med = |a: f64, b: f64| {
-            let v: Vec<f64> = gps
-                .iter()
-                .filter(|g| g.0 >= a && g.0 < b)
-                .map(|g| g.1)
-                .collect();
+            let (i, j) = (
+                gps.partition_point(|g| g.0 < a),
+                gps.partition_point(|g| g.0 < b),
+            );
+            let v: Vec<f64> = gps[i..j.max(i)].iter().map(|g| g.1).collect();
             (v.len() >= MIN_SAMPLES).then(|| median(&v)).flatten()
         };
         if let (Some(before), Some(after)) =

@@ -408,10 +408,11 @@ fn ground_effect_report(
         .map(|(a, b)| format!("{a:.1}–{b:.1} s"))
         .collect();
     format!(
-        "{dz} m dead zone on negative baro innovations within {} s of a lift-off or touch-down ({}{}): {dead_zoned} innovations changed",
+        "{dz} m dead zone on negative baro innovations within {} s of a lift-off or touch-down ({}{}) and below {} m: {dead_zoned} innovations changed",
         ground::GROUND_EFFECT_S,
         shown.join(", "),
-        if windows.len() > shown.len() { ", …" } else { "" }
+        if windows.len() > shown.len() { ", …" } else { "" },
+        ground::zone_height_of(fp)
     )
 }
 
