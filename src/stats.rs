@@ -17,6 +17,13 @@ pub const OUTLIER_SIGMAS: f64 = 5.0;
 /// ```
 pub fn median(values: &[f64]) -> Option<f64> {
     let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    median_in_place(&mut v)
+}
+
+/// [`median`] of `v`, which it reorders (and from which it removes the non-finite values)
+/// instead of copying.
+pub fn median_in_place(v: &mut Vec<f64>) -> Option<f64> {
+    v.retain(|x| x.is_finite());
     if v.is_empty() {
         return None;
     }

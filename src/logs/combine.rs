@@ -11,22 +11,21 @@ use super::*;
 /// at least 4, outside the longest run in time order): the autopilot restarted, or the file is
 /// not in time order. An isolated spike is not one. Returns the line and the two times.
 pub(super) fn restart(raw: &Raw, axis: &TimeAxis) -> Option<(u64, f64, f64)> {
-    let rows: Vec<(usize, Row)> = axis
-        .t
-        .iter()
-        .enumerate()
-        .filter(|(_, t)| !t.is_nan())
-        .map(|(i, &t)| (i, (t, [0.0; 3])))
-        .collect();
+    // The rows with a time, by index.
+    let t = &axis.t;
+    let rows: Vec<usize> = (0..t.len()).filter(|&i| !t[i].is_nan()).collect();
     // A few rows out of order are outliers (dropped by `finalize`), not a restart: a restart
     // leaves a whole run of rows behind the longest one in order.
-    let behind = longest_in_order(&rows).iter().filter(|k| !**k).count();
+    let behind = longest_in_order(&rows, |&i| t[i])
+        .iter()
+        .filter(|k| !**k)
+        .count();
     if behind <= (rows.len() / 100).max(3) {
         return None;
     }
     rows.windows(2)
-        .find(|w| w[1].1 .0 < w[0].1 .0 - 1.0)
-        .map(|w| (raw.lines[w[1].0], w[0].1 .0, w[1].1 .0))
+        .find(|w| t[w[1]] < t[w[0]] - 1.0)
+        .map(|w| (raw.lines[w[1]], t[w[0]], t[w[1]]))
 }
 
 /// Picks the clock that the most streams have without a restart (ties: boot before Unix time).
@@ -146,8 +145,11 @@ fn finalize(raw: &Raw, axis: &TimeAxis) -> (Vec<Row>, Vec<Dropped>) {
     let n = raw.lines.len();
     let cols = raw.fields.columns();
     let get = |k: usize, i: usize| cols[k].get(i).copied().unwrap_or(f64::NAN);
-    // 1. The rows that are usable on their own: a valid time and the required values.
-    let mut usable: Vec<(usize, Row)> = Vec::with_capacity(n);
+    // 1. The rows that are usable on their own: a valid time and the required values, with
+    // the index of each in the raw stream beside them (two vectors, the rows compacted in place
+    // below: a stream's rows are held once, not once per step).
+    let mut index = RowIndex::default();
+    let mut usable: Vec<Row> = Vec::with_capacity(n);
     for i in 0..n {
         let line = raw.lines[i];
         let t = axis.t[i];
@@ -162,15 +164,20 @@ fn finalize(raw: &Raw, axis: &TimeAxis) -> (Vec<Row>, Vec<Dropped>) {
         });
         match rejection(raw, i, (t, v), None) {
             Some((reason, detail)) => drops.add(reason, line, detail),
-            None => usable.push((i, (t, v))),
+            None => {
+                index.push(usable.len(), i);
+                usable.push((t, v));
+            }
         }
     }
     // A pressure far from the column's median is another unit in the same column (Pa and hPa
     // mixed), not a pressure: real ones stay within a factor of 2 over any flight.
     if let Fields::Baro { .. } = raw.fields {
-        let pressures: Vec<f64> = usable.iter().map(|(_, (_, v))| v[0]).collect();
+        let pressures: Vec<f64> = usable.iter().map(|(_, v)| v[0]).collect();
         if let Some(m) = crate::stats::median(&pressures) {
-            usable.retain(|&(i, (_, v))| {
+            let mut kept = 0;
+            for k in 0..usable.len() {
+                let (i, v) = (index.get(k), usable[k].1);
                 let off = v[0].is_finite() && !(0.5 * m..=2.0 * m).contains(&v[0]);
                 if off {
                     drops.add(
@@ -178,53 +185,103 @@ fn finalize(raw: &Raw, axis: &TimeAxis) -> (Vec<Row>, Vec<Dropped>) {
                         raw.lines[i],
                         Some(format!("median {m:.1} Pa")),
                     );
+                } else {
+                    index.set(kept, i);
+                    usable[kept] = usable[k];
+                    kept += 1;
                 }
-                !off
-            });
+            }
+            usable.truncate(kept);
         }
     }
     // 2. The most rows that are in time order: an isolated spike (a flipped bit, a 2^63 µs
     // stamp) loses itself, not every row after it.
-    let in_order = longest_in_order(&usable);
+    let in_order = longest_in_order(&usable, |r| r.0);
     if usable.len() >= 4 && 2 * in_order.iter().filter(|&&k| k).count() < usable.len() {
-        for (i, _) in &usable {
+        for k in 0..usable.len() {
             drops.add(
                 "times mostly out of order: the stream is refused",
-                raw.lines[*i],
+                raw.lines[index.get(k)],
                 None,
             );
         }
         return (Vec::new(), drops.report(&raw.name));
     }
-    // 3. Those rows, without duplicates.
-    let mut out: Vec<Row> = Vec::with_capacity(usable.len());
-    for (k, &(i, row)) in usable.iter().enumerate() {
+    // 3. Those rows, without duplicates: compacted in place, `kept` rows kept so far.
+    let mut kept: usize = 0;
+    for k in 0..usable.len() {
+        let (i, row) = (index.get(k), usable[k]);
         let line = raw.lines[i];
+        let last = kept.checked_sub(1).map(|j| usable[j]);
         if !in_order[k] {
-            let (reason, detail) = out_of_order(line, row.0, out.last().map(|r| r.0));
+            let (reason, detail) = out_of_order(line, row.0, last.map(|r| r.0));
             drops.add(reason, line, detail);
             continue;
         }
-        match rejection(raw, i, row, out.last()) {
+        match rejection(raw, i, row, last.as_ref()) {
             Some((reason, detail)) => drops.add(reason, line, detail),
-            None => out.push(row),
+            None => {
+                usable[kept] = row;
+                kept += 1;
+            }
         }
     }
-    (out, drops.report(&raw.name))
+    usable.truncate(kept);
+    usable.shrink_to_fit();
+    (usable, drops.report(&raw.name))
+}
+
+/// The raw row of each usable row in [`finalize`]: stored only from the first row left out on
+/// (before it, usable row k is raw row k), so a clean stream's rows need no index beside them.
+#[derive(Default)]
+struct RowIndex(Vec<usize>);
+
+impl RowIndex {
+    /// Usable row `k` (the next one) is raw row `i`.
+    fn push(&mut self, k: usize, i: usize) {
+        if self.0.is_empty() && k == i {
+            return;
+        }
+        if self.0.is_empty() {
+            self.0 = (0..k).collect();
+        }
+        self.0.push(i);
+    }
+
+    /// The raw row of usable row `k`.
+    fn get(&self, k: usize) -> usize {
+        self.0.get(k).copied().unwrap_or(k)
+    }
+
+    /// Usable row `k` is now raw row `i` (`k` ≤ the rows so far: the rows are compacted).
+    fn set(&mut self, k: usize, i: usize) {
+        if i == k && self.0.is_empty() {
+            return;
+        }
+        if self.0.is_empty() {
+            self.0 = (0..k).collect();
+        }
+        if k < self.0.len() {
+            self.0[k] = i;
+        } else {
+            self.0.push(i);
+        }
+    }
 }
 
 /// Which of the rows belong to a longest run of non-decreasing times (one, when there are
 /// several), found in O(n log n) by patience sorting.
-fn longest_in_order(rows: &[(usize, Row)]) -> Vec<bool> {
+fn longest_in_order<R>(rows: &[R], time: impl Fn(&R) -> f64) -> Vec<bool> {
     // A log's rows are nearly always in order already: then the run is all of them.
-    if rows.windows(2).all(|w| w[0].1 .0 <= w[1].1 .0) {
+    if rows.windows(2).all(|w| time(&w[0]) <= time(&w[1])) {
         return vec![true; rows.len()];
     }
     // tails[l]: the row ending the best run of length l + 1 found so far (smallest end time).
     let mut tails: Vec<usize> = Vec::new();
     let mut prev: Vec<Option<usize>> = vec![None; rows.len()];
-    for (k, &(_, (t, _))) in rows.iter().enumerate() {
-        let at = tails.partition_point(|&j| rows[j].1 .0 <= t);
+    for (k, row) in rows.iter().enumerate() {
+        let t = time(row);
+        let at = tails.partition_point(|&j| time(&rows[j]) <= t);
         prev[k] = at.checked_sub(1).map(|a| tails[a]);
         if at == tails.len() {
             tails.push(k);
@@ -371,7 +428,7 @@ fn on_clock(
     (notes, breaks): (&mut Vec<String>, &mut Vec<f64>),
 ) -> Result<BTreeMap<Key, Merged>> {
     let mut merged: BTreeMap<Key, Merged> = BTreeMap::new();
-    for (fi, raw) in raws {
+    for (fi, mut raw) in raws {
         let file = names[fi];
         let Some(axis) = raw.times.iter().find(|a| a.clock == *clock) else {
             let have: Vec<String> = raw.times.iter().map(|a| a.column.clone()).collect();
@@ -405,6 +462,8 @@ fn on_clock(
         if !report.streams.contains(&raw.name) {
             report.streams.push(raw.name.clone());
         }
+        // The rows are all that is read of the stream from here on.
+        raw.drop_columns();
         add_stream(&mut merged, raw, file, rows, (notes, breaks))?;
     }
     Ok(merged)
@@ -422,8 +481,16 @@ fn implausible_rate(rows: &[Row], axis: &TimeAxis) -> Option<String> {
     if rows.len() < RATE_CHECK_MIN_ROWS {
         return None;
     }
-    let t: Vec<f64> = rows.iter().map(|r| r.0).collect();
-    let step = units::median_step(&t)?;
+    // The steps, in one vector whose median is found in place (the accelerometer's stream has
+    // a row per 5 ms: a copy of its times, of its steps and of those again was the largest
+    // allocation in reading a log).
+    let mut steps: Vec<f64> = Vec::with_capacity(rows.len());
+    steps.extend(
+        rows.windows(2)
+            .map(|w| w[1].0 - w[0].0)
+            .filter(|d| d.is_finite() && *d > 0.0),
+    );
+    let step = crate::stats::median_in_place(&mut steps)?;
     let rate = 1.0 / step;
     if units::plausible_rate(rate) {
         return None;
@@ -556,6 +623,10 @@ fn typed_streams(
     for (_, m) in merged {
         let Merged { raw, sources, rows } = m;
         let t = |r: &Row| r.0 - time_origin;
+        // The accelerometer's rows (the largest stream) are taken by value: its sample is the
+        // size of a row and is written over it, in the same memory (`collect` from `into_iter`
+        // reuses the allocation), instead of beside it. A smaller sample would keep the row's
+        // room, so the other streams are copied.
         let datum = Datum {
             frame: raw.frame,
             name: raw.datum,
@@ -578,7 +649,10 @@ fn typed_streams(
                 name: raw.name,
                 sources,
                 meta: axes,
-                samples: rows.iter().map(|r| accel_sample(t(r), r.1, axes)).collect(),
+                samples: rows
+                    .into_iter()
+                    .map(|r| accel_sample(t(&r), r.1, axes))
+                    .collect(),
             }),
             Fields::Attitude { .. } => attitudes.push(AttitudeStream {
                 name: raw.name,

@@ -388,6 +388,8 @@ fn read_logs_impl<'a>(
             let read = binary::read(name, kind, &mut *reader, len, &|f| {
                 progress(i as f64 + 0.9 * f)
             });
+            // Its records are read; its tables become streams next.
+            progress(i as f64 + 0.95);
             match read {
                 Ok(log) => read_binary(
                     name,

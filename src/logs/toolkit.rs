@@ -261,6 +261,30 @@ impl Raw {
         self.fields.kind()
     }
 
+    /// Frees the columns, times, lines and marks, keeping what names and types the stream:
+    /// combining calls it once the rows are on the clock (they are all it reads after that),
+    /// so a log's columns and its rows are not both held to the end (peak memory).
+    pub fn drop_columns(&mut self) {
+        self.times = Vec::new();
+        self.lines = Vec::new();
+        self.marks = Vec::new();
+        let columns: Vec<&mut Vec<f64>> = match &mut self.fields {
+            Fields::Gps { alt, vacc, fix_ok } => vec![alt, vacc, fix_ok],
+            Fields::GpsVacc { vacc } => vec![vacc],
+            Fields::Baro {
+                pressure,
+                alt,
+                temp_c,
+            } => vec![pressure, alt, temp_c],
+            Fields::Accel { x, y, z, .. } => vec![x, y, z],
+            Fields::Attitude { roll, pitch } => vec![roll, pitch],
+            Fields::Reference { alt } => vec![alt],
+        };
+        for c in columns {
+            *c = Vec::new();
+        }
+    }
+
     /// Marks the rows where `bad` is true as invalid for `reason` (they are dropped and counted).
     pub fn mark(mut self, bad: &[bool], reason: &'static str) -> Raw {
         if self.marks.is_empty() {

@@ -50,6 +50,9 @@ pub(crate) struct MemTable {
     is_text: Vec<bool>,
     /// The byte offset of each row's record in the file.
     pub lines: Vec<u64>,
+    /// The file's length in bytes (0: unknown), from which [`MemTable::push_row`] sizes the
+    /// columns.
+    file_len: u64,
 }
 
 impl MemTable {
@@ -61,13 +64,23 @@ impl MemTable {
         }
     }
 
+    /// The table of a file `file_len` bytes long (0: unknown), so that its columns are sized
+    /// from the file's rate of rows ([`MemTable::push_row`]).
+    fn sized(mut self, file_len: u64) -> MemTable {
+        self.file_len = file_len;
+        self
+    }
+
     /// The index of a column, added (NaN for the rows so far) when it is new.
     fn column(&mut self, header: &str) -> usize {
         if let Some(i) = self.headers.iter().position(|h| h == header) {
             return i;
         }
         self.headers.push(header.to_owned());
-        self.values.push(vec![f64::NAN; self.lines.len()]);
+        // As much room as the other columns, so that they all grow at the same row.
+        let mut column = Vec::with_capacity(self.lines.capacity());
+        column.resize(self.lines.len(), f64::NAN);
+        self.values.push(column);
         self.text.push(Vec::new());
         self.is_text.push(false);
         self.headers.len() - 1
@@ -92,6 +105,9 @@ impl MemTable {
 
     /// Starts a row at byte offset `at` (every column NaN until set).
     fn push_row(&mut self, at: u64) {
+        if self.lines.len() == self.lines.capacity() {
+            self.make_room(at);
+        }
         self.lines.push(at);
         for v in &mut self.values {
             v.push(f64::NAN);
@@ -104,6 +120,52 @@ impl MemTable {
         {
             t.push(String::new());
         }
+    }
+
+    /// Room for the rows the whole file will have at the rate of rows so far (this table's
+    /// rows per byte up to `at`, plus 2 %), at least 1.125 times the rows there are, and at
+    /// most 4 times as many until a 32nd of the file is read (a rate from fewer bytes is a
+    /// guess); twice as many when the file's length is unknown. Doubling a column, as `Vec` does, copies it
+    /// about twenty times over a long log and leaves up to half of it unused; in WebAssembly,
+    /// whose memory never shrinks, the copies left behind are freed in pieces too small for the
+    /// next larger column, and the memory ended at about twice the tables' size. Sized from the
+    /// rate, a steady stream's columns are moved a few times while they are small, then once
+    /// to their size; [`MemTable::shrink_to_fit`] gives back the rest at the end.
+    fn make_room(&mut self, at: u64) {
+        let rows = self.lines.len() + 1;
+        let target = if self.file_len > 0 && at > 0 {
+            let share = self.file_len as f64 / at as f64;
+            let at_rate = (rows as f64 * share * 1.02) as usize;
+            // No more rows than records of 3 bytes or more fit in the file.
+            let most = if share <= 32.0 {
+                usize::try_from(self.file_len / 3).unwrap_or(usize::MAX)
+            } else {
+                4 * rows
+            };
+            at_rate.min(most).max(rows + rows / 8) + 16
+        } else {
+            2 * rows + 16
+        };
+        let more = target - self.lines.len();
+        self.lines.reserve_exact(more);
+        for v in &mut self.values {
+            v.reserve_exact(more);
+        }
+        for (t, _) in self
+            .text
+            .iter_mut()
+            .zip(&self.is_text)
+            .filter(|(_, &is)| is)
+        {
+            t.reserve_exact(more);
+        }
+    }
+
+    /// Gives back the room the columns have beyond their rows (once the file is read).
+    fn shrink_to_fit(&mut self) {
+        self.lines.shrink_to_fit();
+        self.values.iter_mut().for_each(Vec::shrink_to_fit);
+        self.text.iter_mut().for_each(Vec::shrink_to_fit);
     }
 
     /// Sets column `col` of the last row.
@@ -176,6 +238,7 @@ pub(crate) fn read(
     };
     log.kind = Some(kind);
     log.tables.retain(|t| !t.lines.is_empty());
+    log.tables.iter_mut().for_each(MemTable::shrink_to_fit);
     log.tables.sort_by(|a, b| a.name.cmp(&b.name));
     Ok(log)
 }
@@ -219,6 +282,11 @@ impl<'r> Source<'r> {
             chunks: 0,
             error: None,
         }
+    }
+
+    /// The file's length in bytes, 0 when unknown.
+    pub fn file_len(&self) -> u64 {
+        self.len
     }
 
     /// The file offset of the read position.

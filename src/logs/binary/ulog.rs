@@ -42,12 +42,35 @@ fn tabled(topic: &str) -> bool {
 }
 
 /// The columns the PX4 topic readers (`logs::px4`) read from the topics that carry most of a
-/// log's values (`sensor_combined` at up to 400 Hz, the 40 fields of `vehicle_local_position`):
+/// log's values (`sensor_combined` at up to 400 Hz, the 40 fields of `vehicle_local_position`,
+/// the 25 of `vehicle_gps_position`, `vehicle_air_data` and `vehicle_attitude` at 50 Hz):
 /// only these are kept as values, which makes reading a log about twice as fast and its tables
 /// less than half as large. The topics' other fields keep their header (for recognition, and the
 /// report), after the kept ones, and read as empty. Every other topic keeps every field.
 /// `tests::kept_columns_are_those_the_readers_use` reads the real ULogs both ways.
-const KEPT: [(&str, &[&str]); 3] = [
+const KEPT: [(&str, &[&str]); 5] = [
+    (
+        "vehicle_air_data",
+        &[
+            "timestamp",
+            "timestamp_sample",
+            "baro_pressure_pa",
+            "baro_alt_meter",
+            "baro_temp_celcius",
+            "baro_temp_celsius",
+        ],
+    ),
+    (
+        "vehicle_gps_position",
+        &[
+            "timestamp",
+            "timestamp_sample",
+            "alt",
+            "altitude_msl_m",
+            "epv",
+            "fix_type",
+        ],
+    ),
     (
         "sensor_combined",
         &[
@@ -127,6 +150,8 @@ struct Sub {
 struct State {
     /// Byte offset of the record being parsed.
     at: u64,
+    /// The file's length (0: unknown), for sizing the tables.
+    file_len: u64,
     /// The tables, in the order they were met; `by_name` finds one by topic and instance.
     tables: Vec<MemTable>,
     by_name: BTreeMap<(String, u8), usize>,
@@ -176,15 +201,18 @@ impl State {
             .is_none_or(|s| s.topic != topic || s.multi != multi);
         if fresh {
             let table = tabled(topic).then(|| {
-                let (tables, bare) = (&mut self.tables, &mut self.bare);
+                let (tables, bare, file_len) = (&mut self.tables, &mut self.bare, self.file_len);
                 let ti = *self
                     .by_name
                     .entry((topic.to_owned(), multi))
                     .or_insert_with(|| {
-                        tables.push(MemTable::new(
-                            format!("{file}_{topic}_{multi}"),
-                            format!("{topic}_{multi}"),
-                        ));
+                        tables.push(
+                            MemTable::new(
+                                format!("{file}_{topic}_{multi}"),
+                                format!("{topic}_{multi}"),
+                            )
+                            .sized(file_len),
+                        );
                         bare.push(Vec::new());
                         tables.len() - 1
                     });
@@ -276,7 +304,10 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
             "not a ULog file: the 16-byte header is missing or cut (byte offset 0)",
         ));
     }
-    let state = RefCell::new(State::default());
+    let state = RefCell::new(State {
+        file_len: src.file_len(),
+        ..State::default()
+    });
     let mut on_data = |m: &DataMessage| state.borrow_mut().data(&file, m);
     let mut on_param = |p: &ParameterMessage| {
         let (k, v) = match p {
