@@ -342,7 +342,7 @@ pub(super) fn match_innovations(
     let mut used = [0usize; 4];
     for _ in 0..MATCHING_PASSES {
         let prep = super::sensors::prepare(log, p)?;
-        let pass = super::pass::filter_pass(&prep, p, None, true)?;
+        let pass = super::pass::innovations_pass(&prep, p)?;
         // Per channel: Σ R over its events, and Σ (y² − s) and the count over its accepted
         // innovations.
         let nc = prep.channels.len();

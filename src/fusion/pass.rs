@@ -14,33 +14,67 @@ use crate::params::Params;
 /// own order with its first entry left out.
 const UPPER: &[(usize, usize)] = crate::estimator::pass::UPPER.split_at(1).1;
 
+/// How many of [`UPPER`]'s entries an epoch's row holds until the smoother has passed it.
+const IN_ROW: usize = 4;
+
+/// The entries of [`UPPER`] kept beside the rows.
+const BESIDE: usize = 9 - IN_ROW;
+
+/// Epochs per block of [`LogEpochs::rest`].
+const BLOCK: usize = 4096;
+
 /// A log pass's epochs, kept as the output rows themselves ([`FusedEpoch`]: the filtered mean,
-/// P₀₀, and the smoothed altitude the smoother fills in) plus, per epoch, the rest of the upper
-/// triangle of P, the step into it and its segment flag: every number once.
+/// P₀₀, and the smoothed altitude the smoother fills in) plus the rest of the upper triangle of
+/// P: every number once, in as little memory as the pass's output allows (the page's log worker
+/// holds a one-hour log's 360 000 epochs; WebAssembly memory never shrinks).
+///
+/// * Until the smoother has passed an epoch, the four fields of its row that are only filled in
+///   after smoothing (`h_smooth`, `p_hh_smooth`, `h_rel`, `h_ref`) hold P₀₁, P₀₂, P₀₃ and P₁₁;
+///   the other five entries are kept beside the rows, in blocks of [`BLOCK`] epochs (blocks
+///   fit in the gaps the log's reading left, where one long vector would not). The smoother
+///   reads an epoch's posterior before it writes its smoothed values, as [`Epochs::smoothed`]
+///   allows; [`LogEpochs::into_rows`] sets all four fields.
+/// * The step into an epoch is the difference of its time and the previous one's (the
+///   filter's own step, the same subtraction), so it is not stored; the few epochs that start a
+///   segment are listed by index.
 #[derive(Debug, Default)]
 pub(super) struct LogEpochs {
     pub rows: Vec<FusedEpoch>,
-    rest: Vec<Rest>,
-}
-
-#[derive(Debug, Clone, Copy)]
-struct Rest {
-    dt: f64,
-    p: [f64; 9],
-    new_segment: bool,
+    rest: Vec<Vec<[f64; BESIDE]>>,
+    /// The epochs that start a smoothing segment, in order.
+    segments: Vec<usize>,
+    /// Steps that are not the difference of the two times (none from a pass: kept so that
+    /// [`Epochs::step`] returns whatever [`Epochs::keep`] was given).
+    odd_steps: Vec<(usize, f64)>,
+    /// The first epoch the smoother has passed (the number of epochs before it runs).
+    smoothed_from: usize,
 }
 
 impl LogEpochs {
     fn with_capacity(n: usize) -> LogEpochs {
         LogEpochs {
             rows: Vec::with_capacity(n),
-            rest: Vec::with_capacity(n),
+            rest: Vec::with_capacity(n.div_ceil(BLOCK)),
+            ..LogEpochs::default()
+        }
+    }
+
+    /// The step into epoch `k` as its time minus the previous one's (0 at the first).
+    fn time_step(&self, k: usize) -> f64 {
+        match k.checked_sub(1) {
+            Some(j) => self.rows[k].t - self.rows[j].t,
+            None => 0.0,
         }
     }
 }
 
 impl Epochs for LogEpochs {
     fn keep(&mut self, t: f64, dt: f64, new_segment: bool, e: &Estimate<NX>) {
+        let k = self.rows.len();
+        let p: [f64; 9] = std::array::from_fn(|m| {
+            let (i, j) = UPPER[m];
+            e.p[(i, j)]
+        });
         self.rows.push(FusedEpoch {
             t,
             h: e.x[0],
@@ -48,31 +82,43 @@ impl Epochs for LogEpochs {
             a: e.x[2],
             b: e.x[3],
             p_hh: e.p[(0, 0)],
-            h_smooth: None,
-            p_hh_smooth: None,
-            h_rel: 0.0,
-            h_ref: None,
+            h_smooth: Some(p[0]),
+            p_hh_smooth: Some(p[1]),
+            h_rel: p[2],
+            h_ref: Some(p[3]),
         });
-        self.rest.push(Rest {
-            dt,
-            p: std::array::from_fn(|k| {
-                let (i, j) = UPPER[k];
-                e.p[(i, j)]
-            }),
-            new_segment,
-        });
+        if k % BLOCK == 0 {
+            self.rest.push(Vec::with_capacity(BLOCK));
+        }
+        if let Some(block) = self.rest.last_mut() {
+            block.push(std::array::from_fn(|m| p[IN_ROW + m]));
+        }
+        if new_segment {
+            self.segments.push(k);
+        }
+        if dt.to_bits() != self.time_step(k).to_bits() {
+            self.odd_steps.push((k, dt));
+        }
+        self.smoothed_from = k + 1;
     }
     fn len(&self) -> usize {
         self.rows.len()
     }
     fn step(&self, k: usize) -> (f64, f64, bool) {
-        (self.rows[k].t, self.rest[k].dt, self.rest[k].new_segment)
+        let dt = match self.odd_steps.binary_search_by_key(&k, |s| s.0) {
+            Ok(i) => self.odd_steps[i].1,
+            Err(_) => self.time_step(k),
+        };
+        (self.rows[k].t, dt, self.segments.binary_search(&k).is_ok())
     }
     fn posterior(&self, k: usize) -> Estimate<NX> {
-        let (row, rest) = (&self.rows[k], &self.rest[k]);
+        let row = &self.rows[k];
+        let in_row = [row.h_smooth, row.p_hh_smooth, Some(row.h_rel), row.h_ref]
+            .map(|v| v.unwrap_or(f64::NAN));
+        let beside = self.rest[k / BLOCK][k % BLOCK];
         let mut p = Mat4::zeros();
         p[(0, 0)] = row.p_hh;
-        for (v, &(i, j)) in rest.p.iter().zip(UPPER) {
+        for (v, &(i, j)) in in_row.iter().chain(&beside).zip(UPPER) {
             p[(i, j)] = *v;
             p[(j, i)] = *v;
         }
@@ -84,14 +130,23 @@ impl Epochs for LogEpochs {
     fn smoothed(&mut self, k: usize, e: &Estimate<NX>) {
         self.rows[k].h_smooth = Some(e.x[0]);
         self.rows[k].p_hh_smooth = Some(e.p[(0, 0)]);
+        self.smoothed_from = self.smoothed_from.min(k);
     }
 }
 
 impl LogEpochs {
-    /// The output rows, with `h_rel` set against the take-off plane at `h_b`.
+    /// The output rows, with `h_rel` set against the take-off plane at `h_b` (and the fields
+    /// that held P's entries set: no smoothed values where the smoother has not run, no
+    /// reference altitude yet).
     pub fn into_rows(self, h_b: f64) -> Vec<FusedEpoch> {
-        let mut rows = self.rows;
-        for r in &mut rows {
+        let (from, mut rows) = (self.smoothed_from, self.rows);
+        drop(self.rest);
+        for (k, r) in rows.iter_mut().enumerate() {
+            if k < from {
+                r.h_smooth = None;
+                r.p_hh_smooth = None;
+            }
+            r.h_ref = None;
             r.h_rel = r.h_smooth.unwrap_or(r.h) - h_b;
         }
         rows
@@ -174,6 +229,22 @@ pub(super) fn filter_pass(
     replay: Option<&[Decision]>,
     keep: bool,
 ) -> Result<LogPass> {
+    run(prep, params, replay, keep, keep)
+}
+
+/// [`filter_pass`] storing the innovations but not the epochs (which are the most memory: the
+/// noise matching reads only the innovations).
+pub(super) fn innovations_pass(prep: &Prepared, params: &Params) -> Result<LogPass> {
+    run(prep, params, None, true, false)
+}
+
+fn run(
+    prep: &Prepared,
+    params: &Params,
+    replay: Option<&[Decision]>,
+    keep: bool,
+    keep_epochs: bool,
+) -> Result<LogPass> {
     let model: ProcessModel = params.process_model()?;
     let reset_after = params.fusion.reset_after;
     let n = prep.events.len();
@@ -207,7 +278,12 @@ pub(super) fn filter_pass(
                 let filter =
                     AltitudeFilter::new(model, est.x, est.p, params.filter.baro_scale, None)?;
                 last_height_accept = ev.t;
-                pass.insert(Pass::new(filter, keep.then(|| LogEpochs::with_capacity(n))))
+                // Room for an epoch per distinct time (the events are in time order).
+                let epochs = keep_epochs.then(|| {
+                    let times = prep.events.windows(2).filter(|w| w[0].t != w[1].t).count();
+                    LogEpochs::with_capacity(times + 1)
+                });
+                pass.insert(Pass::new(filter, epochs))
             }
         };
         if p.time() != Some(ev.t) {
