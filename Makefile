@@ -96,12 +96,13 @@ bench-ulog: setup site
 	$(BENCH_VENV)/bin/python benches/report.py
 
 bench-ulog-runs:
-	cargo build --release --bin altfuse --example synth_ulog --example fuse_timing
+	cargo build --release --bin altfuse --example synth_ulog --example fuse_timing --example mem_phases
 	mkdir -p target/bench
 	test -x $(BENCH_VENV)/bin/python || python3 -m venv $(BENCH_VENV)
 	$(BENCH_VENV)/bin/pip install -q numpy pandas pyulog
 	target/release/examples/synth_ulog target/bench/synth.ulg 3600
 	$(BENCH_VENV)/bin/python benches/check_synth_ulog.py target/bench/synth.ulg 3600
+	target/release/examples/mem_phases target/bench/synth.ulg > target/bench/ulog_memory.json
 	for i in 1 2 3; do $(BENCH_VENV)/bin/python benches/ingest_native.py "synthetic 1-hour PX4 .ulg" target/bench/synth.ulg; done > target/bench/ulog_native.jsonl
 	for i in 1 2 3; do $(BENCH_VENV)/bin/python benches/baselines_ulog.py target/bench/synth.ulg; done > target/bench/ulog_pyulog.jsonl
 	$(BENCH_VENV)/bin/python benches/batch_cli.py $(BATCH_COPIES) > target/bench/batch.json

@@ -38,6 +38,20 @@ await page.click('#tab-log');
 const before = await page.evaluate(() => window.altfuse.redraws);
 let peakHeap = 0;
 let sampling = true;
+// The worker's wasm memory as each of its replies reports it (the read's, then the fuse's):
+// which phase leaves it where it ends. The page records it with Object.assign, which calls a
+// setter: every value is kept, however quickly the next reply follows.
+await page.evaluate(() => {
+  const seen = [];
+  let last = window.altfuse.logMemoryBytes;
+  window.altfuseMemorySeen = seen;
+  Object.defineProperty(window.altfuse, 'logMemoryBytes', {
+    configurable: true,
+    enumerable: true,
+    get: () => last,
+    set: (v) => { last = v; seen.push(v); },
+  });
+});
 const sampler = (async () => {
   while (sampling) {
     for (const s of [...sessions]) {
@@ -54,13 +68,14 @@ const wallMs = Date.now() - t0;
 sampling = false;
 await sampler;
 const load = await page.evaluate(() => window.altfuse.lastLoad);
+const memorySeen = await page.evaluate(() => window.altfuseMemorySeen);
 const report = await page.evaluate(() => document.getElementById('log-status')?.textContent?.slice(0, 400) ?? '');
 const drawn = await page.evaluate(() => [...document.querySelectorAll('canvas')].filter((c) => c.width > 0).length);
 await browser.close();
 srv.close();
 if (errors.length) throw new Error(`page errors: ${errors.join('; ')}`);
 const bytes = fs.statSync(file).size;
-const out = { label, file, bytes, wallMs, ...load, totalMs: load.handOffMs + load.readParseFuseDrawMs, workerJsHeapPeakBytes: peakHeap, canvases: drawn, report };
+const out = { label, file, bytes, wallMs, ...load, totalMs: load.handOffMs + load.readParseFuseDrawMs, workerJsHeapPeakBytes: peakHeap, wasmMemorySeenBytes: memorySeen, canvases: drawn, report };
 out.memoryRatio = (out.wasmMemoryBytes + peakHeap) / bytes;
 if (outPath) fs.writeFileSync(outPath, JSON.stringify(out, null, 2));
-console.log(`${label}: ${(bytes / 1e6).toFixed(1)} MB, file → drawn plots ${out.totalMs.toFixed(0)} ms (hand-off ${load.handOffMs.toFixed(0)}, fuse ${load.fuseMs?.toFixed(0)}, draw ${load.drawMs?.toFixed(0)}; node wall ${wallMs} ms); worker wasm memory ${(out.wasmMemoryBytes / 1e6).toFixed(0)} MB + JS heap peak ${(peakHeap / 1e6).toFixed(1)} MB = ${out.memoryRatio.toFixed(2)}× the file`);
+console.log(`${label}: ${(bytes / 1e6).toFixed(1)} MB, file → drawn plots ${out.totalMs.toFixed(0)} ms (hand-off ${load.handOffMs.toFixed(0)}, fuse ${load.fuseMs?.toFixed(0)}, draw ${load.drawMs?.toFixed(0)}; node wall ${wallMs} ms); worker wasm memory ${(out.wasmMemoryBytes / 1e6).toFixed(0)} MB (as the replies came: ${memorySeen.map((m) => (m / 1e6).toFixed(0)).join(' → ')} MB) + JS heap peak ${(peakHeap / 1e6).toFixed(1)} MB = ${out.memoryRatio.toFixed(2)}× the file`);

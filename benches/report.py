@@ -221,6 +221,19 @@ def ulog_section(w):
           f"{page['wasmMemoryBytes'] / 1e6:.0f} MB (wasm memory never shrinks: this is its peak) + its JS heap's peak over the load "
           f"{page['workerJsHeapPeakBytes'] / 1e6:.1f} MB (CDP `Runtime.getHeapUsage` on the worker, every 50 ms; its `usedSize` leaves out ArrayBuffer backing stores such as the worker's 8 MiB read block) = {mem / 1e6:.0f} MB, "
           f"**{mem / page['bytes']:.2f}×** the file (target ≤ 2×).\n")
+    memory = json.loads((OUT / "ulog_memory.json").read_text()) if (OUT / "ulog_memory.json").exists() else None
+    if memory:
+        b = memory["bytes"]
+        w("**Where the memory goes** (`benches/tools/mem_phases.rs`: the same file read as the log worker reads it, natively, under a counting "
+          "allocator, `benches/memprobe`; a moving `realloc` counted as holding both blocks): the heap in use after each phase and its peak during it.\n")
+        w("| phase | kept after (MB) | peak during (MB) | peak ÷ file |")
+        w("|---|---|---|---|")
+        for ph in memory["phases"]:
+            w(f"| {ph['phase']} | {ph['keptBytes'] / 1e6:.1f} | {ph['peakBytes'] / 1e6:.1f} | {ph['peakBytes'] / b:.2f}× |")
+        w("")
+        if page and page.get("wasmMemorySeenBytes"):
+            seen = " → ".join(f"{m / 1e6:.0f}" for m in page["wasmMemorySeenBytes"])
+            w(f"The worker's wasm memory as its replies reported it (read, then fuse; the spare worker's 1 MB between): {seen} MB.\n")
     if batch:
         b = batch[0]
         w(f"**`altfuse batch`** on {b['copies']} copies of the shared logs in `tests/data` ({b['flights']} flights, symbolic links, so the page cache "
