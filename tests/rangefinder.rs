@@ -516,8 +516,8 @@ fn the_aero_logs_height_above_ground_follows_px4s_dist_bottom() {
 }
 
 /// `--height-ref range` on the aero log: the rangefinder is the height, so the height above
-/// take-off follows the vertical range d·cos φ·cos θ (relative: both are above the take-off
-/// plane H_b, whatever H_b is); RMS bounded at 0.1 m (measured 4.7 cm), and h_agl is h_rel.
+/// take-off follows the vertical range d·cos φ·cos θ (both are above the zero H_0, whatever
+/// it is: this log starts in the air, so H_0 is the autopilot's origin); RMS bounded at 0.1 m (measured 4.7 cm), and h_agl is h_rel.
 /// GPS height is not fused.
 #[test]
 fn under_height_ref_range_the_height_above_take_off_follows_the_range() {

@@ -38,8 +38,10 @@
 //!
 //! ## As the height reference (`--height-ref range`)
 //!
-//! The measurement is `z = H_b + d_v` with the row `[1, 0, 0, 0]` ([`SensorKind::Range`]):
-//! the height over flat ground at the take-off plane H_b, like PX4's `EKF2_HGT_REF = 2`. It is
+//! The measurement is `z = H_0 + d_v` with the row `[1, 0, 0, 0]` ([`SensorKind::Range`]):
+//! the height over flat ground at the zero of the height above take-off H_0
+//! ([`crate::fusion::TakeoffPlane::h_zero`]: the take-off plane H_b, or for a log that starts in
+//! the air the autopilot's origin), like PX4's `EKF2_HGT_REF = 2`. It is
 //! gated like the other heights and starts and re-initialises the filter. Under the other
 //! references the same measurements feed the terrain filter ([`crate::fusion::terrain`]) instead.
 
@@ -324,11 +326,11 @@ impl Sensor for Range {
             return Ok(());
         };
         let id = out.channel(self, &set.name, 0)?;
-        let h_b = out.takeoff.map_or(0.0, |t| t.plane.altitude);
+        let h_0 = out.takeoff.map_or(0.0, |t| t.h_zero);
         for v in &set.samples {
             out.events.push(Event {
                 t: v.t,
-                z: h_b + v.z,
+                z: h_0 + v.z,
                 aux: 0.0,
                 var: v.var,
                 channel: id,
