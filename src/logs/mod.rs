@@ -317,27 +317,51 @@ enum Loaded<'a> {
     Stream(LogStream<'a>),
 }
 
-/// The first bytes of a stream, as many as [`table::head_is_enough`] asks for (the whole file
-/// when it is shorter), and whether the stream ended there.
-fn read_head(name: &str, reader: &mut dyn std::io::Read) -> Result<(Vec<u8>, bool)> {
-    let mut head = Vec::with_capacity(table::SNIFF_BYTES + 4096);
+/// The first bytes of a stream, as many as [`table::HeadScan`] asks for (the whole file
+/// when it is shorter).
+#[derive(Debug)]
+struct Head {
+    bytes: Vec<u8>,
+    /// Whether the stream ended there.
+    ended: bool,
+    /// How many bytes of the head were looked at to decide that it was enough
+    /// ([`table::HeadScan::examined`]): at most its length, however small the reads. Kept for
+    /// the tests, which count it instead of timing the read.
+    #[cfg_attr(not(test), allow(dead_code))]
+    examined: usize,
+}
+
+/// Reads a stream's [`Head`]: linear in its length whatever the size of each read (each read is
+/// copied once from one reused buffer and each byte scanned once).
+fn read_head(name: &str, reader: &mut dyn std::io::Read) -> Result<Head> {
+    let mut bytes = Vec::with_capacity(table::SNIFF_BYTES + 4096);
+    let mut buf = vec![0u8; table::SNIFF_BYTES];
+    let mut scan = table::HeadScan::default();
     loop {
-        if table::head_is_enough(&head) {
-            return Ok((head, false));
+        if scan.enough(&bytes) {
+            let examined = scan.examined;
+            return Ok(Head {
+                bytes,
+                ended: false,
+                examined,
+            });
         }
-        let old = head.len();
-        head.resize(old + table::SNIFF_BYTES, 0);
         let n = loop {
-            match reader.read(&mut head[old..]) {
+            match reader.read(&mut buf) {
                 Ok(n) => break n,
                 Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
                 Err(e) => return Err(Error::input(name, None, None, format!("cannot read: {e}"))),
             }
         };
-        head.truncate(old + n);
         if n == 0 {
-            return Ok((head, true));
+            let examined = scan.examined;
+            return Ok(Head {
+                bytes,
+                ended: true,
+                examined,
+            });
         }
+        bytes.extend_from_slice(&buf[..n.min(buf.len())]);
     }
 }
 
@@ -369,10 +393,14 @@ fn read_logs_impl<'a>(
         // A whole file, or the first bytes of a streamed one (all of it when it is short).
         let (bytes, rest) = match load(i)? {
             Loaded::Whole(bytes) => (bytes, None),
-            Loaded::Stream(LogStream { mut reader, len }) => match read_head(name, &mut *reader)? {
-                (head, true) => (Cow::Owned(head), None),
-                (head, false) => (Cow::Owned(head), Some((reader, len))),
-            },
+            Loaded::Stream(LogStream { mut reader, len }) => {
+                let head = read_head(name, &mut *reader)?;
+                if head.ended {
+                    (Cow::Owned(head.bytes), None)
+                } else {
+                    (Cow::Owned(head.bytes), Some((reader, len)))
+                }
+            }
         };
         let file = &InputFile {
             name,

@@ -282,7 +282,7 @@ fn is_point_number(cell: &[u8]) -> bool {
 }
 
 /// How much of a table's start its format is recognised from (the decimal comma, the row
-/// estimate): a streamed file is read this far before it is opened ([`head_is_enough`]).
+/// estimate): a streamed file is read this far before it is opened ([`HeadScan`]).
 pub(crate) const SNIFF_BYTES: usize = 64 * 1024;
 
 /// Whether the first rows of a `;`-separated body (after its header line) write numbers with a
@@ -313,7 +313,7 @@ impl<'a> Table<'a> {
     }
 
     /// Reads the header of a CSV file whose first bytes are `head` (at least what
-    /// [`head_is_enough`] asks for, or the whole file) and the rest of which `rest` gives, `len`
+    /// [`HeadScan`] asks for, or the whole file) and the rest of which `rest` gives, `len`
     /// bytes in all (0 when unknown). Only the header is read here: the rows are read from
     /// `rest` by [`Table::read`], so the file is never in memory as a whole (except UTF-16 text,
     /// which is decoded whole).
@@ -351,7 +351,7 @@ impl<'a> Table<'a> {
         let skip = if had_bom { BOM.len() } else { 0 };
         let body: &[u8] = &decoded[skip..];
         // Only a prefix is looked at here (at most two lines of `MAX_LINE`), so that
-        // recognising a file takes the same time whatever its length ([`head_is_enough`]).
+        // recognising a file takes the same time whatever its length ([`HeadScan`]).
         let Some(start) = body[..body.len().min(MAX_LINE + 1)]
             .iter()
             .position(|b| !b.is_ascii_whitespace())
@@ -920,12 +920,8 @@ impl Read for Window<'_> {
     }
 }
 
-/// Whether the first bytes of a file are enough for [`Table::open_stream`] to sniff its format
-/// as it would from the whole file: the header line complete and [`SNIFF_BYTES`] after its start
-/// (the decimal-comma detection reads that much), past any byte-order mark and blank lines; or
-/// enough to refuse it: more than [`MAX_LINE`] blank bytes, or a header line longer than that.
-/// So a file's recognition never reads more than about `2 × MAX_LINE + SNIFF_BYTES` bytes,
-/// whatever its length. Never for UTF-16 text, which is decoded whole.
+/// [`HeadScan`] in one call on a whole head: its specification, which the tests hold it to.
+#[cfg(test)]
 pub(crate) fn head_is_enough(head: &[u8]) -> bool {
     if utf16_bom(head).is_some() {
         return false;
@@ -941,6 +937,82 @@ pub(crate) fn head_is_enough(head: &[u8]) -> bool {
     match line.iter().position(|&b| b == b'\n') {
         Some(_) => line.len() >= SNIFF_BYTES,
         None => line.len() > MAX_LINE,
+    }
+}
+
+/// Whether the first bytes of a file are enough for [`Table::open_stream`] to sniff its format
+/// as it would from the whole file: the header line complete and [`SNIFF_BYTES`] after its start
+/// (the decimal-comma detection reads that much), past any byte-order mark and blank lines; or
+/// enough to refuse it: more than [`MAX_LINE`] blank bytes, or a header line longer than that.
+/// So a file's recognition never reads more than about `2 × MAX_LINE + SNIFF_BYTES` bytes,
+/// whatever its length. Never for UTF-16 text, which is decoded whole.
+///
+/// The head only grows (a stream read call by call), and the scan carries on from the bytes it
+/// has already looked at: asking after every read examines each byte of the head once, however
+/// small the reads are. (Asking about the whole head again after each read was quadratic: a
+/// 12 KB file fed one byte per call took 2 s, and a 2 MiB head would take hours.)
+#[derive(Debug, Default)]
+pub(crate) struct HeadScan {
+    /// Bytes of the head looked at so far (each one once).
+    pub(crate) examined: usize,
+    /// Head index up to which the blanks (then the header line) have been scanned.
+    scanned: usize,
+    /// Head index of the first byte that is not blank, once met.
+    start: Option<usize>,
+    /// Whether the header line's new line has been met.
+    line_ended: bool,
+}
+
+impl HeadScan {
+    /// Whether `head` (the head of the last call with bytes added at its end) is enough, as
+    /// the whole head would be answered in one call.
+    pub(crate) fn enough(&mut self, head: &[u8]) -> bool {
+        // The marks decide where the body starts; until three bytes are in, no answer is yes.
+        if head.len() < BOM.len() || utf16_bom(head).is_some() {
+            return false;
+        }
+        let skip = if head.starts_with(BOM) { BOM.len() } else { 0 };
+        self.scanned = self.scanned.max(skip);
+        let start = match self.start {
+            Some(s) => s,
+            None => {
+                let from = self.scanned;
+                let found = head[from..].iter().position(|b| !b.is_ascii_whitespace());
+                self.examined += found.map_or(head.len() - from, |i| i + 1);
+                match found {
+                    None => {
+                        self.scanned = head.len();
+                        return head.len() - skip > MAX_LINE;
+                    }
+                    Some(i) => {
+                        // The start is not blank, so not the header line's new line.
+                        self.start = Some(from + i);
+                        self.scanned = from + i + 1;
+                        from + i
+                    }
+                }
+            }
+        };
+        if start - skip > MAX_LINE {
+            return true;
+        }
+        let line_len = head.len() - start;
+        if !self.line_ended {
+            let from = self.scanned;
+            let found = head[from..].iter().position(|&b| b == b'\n');
+            self.examined += found.map_or(head.len() - from, |i| i + 1);
+            match found {
+                None => {
+                    self.scanned = head.len();
+                    return line_len > MAX_LINE;
+                }
+                Some(i) => {
+                    self.scanned = from + i + 1;
+                    self.line_ended = true;
+                }
+            }
+        }
+        line_len >= SNIFF_BYTES
     }
 }
 

@@ -241,3 +241,109 @@ fn stats_use_the_median_interval() {
     assert!((st.duration() - 10.3).abs() < 1e-12);
     assert_eq!(StreamStats::from_times(std::iter::empty()).rate_hz, None);
 }
+
+/// A reader that hands out `step` bytes per call and counts its calls.
+struct Trickle<'a> {
+    bytes: &'a [u8],
+    step: usize,
+    calls: usize,
+}
+
+impl std::io::Read for Trickle<'_> {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        self.calls += 1;
+        let n = self.bytes.len().min(out.len()).min(self.step);
+        out[..n].copy_from_slice(&self.bytes[..n]);
+        self.bytes = &self.bytes[n..];
+        Ok(n)
+    }
+}
+
+/// The fuzzer's slow input (`fuzz/regressions/logs/slow-ulog-head-2s-in-release`) was a 12 KB
+/// file fed one byte per read call: the head was scanned again from its start after each call
+/// (and 64 KiB zeroed per call), n²/2 byte looks in all. Each byte is looked at once now,
+/// counted rather than timed: heads of up to 1 MiB + 1 byte, one byte per call.
+#[test]
+fn a_head_read_one_byte_per_call_looks_at_each_byte_once() {
+    let mib = table::MAX_LINE;
+    let mut table_text = b"\xEF\xBB\xBF\n \ntime,gps_alt\n".to_vec();
+    while table_text.len() < table::SNIFF_BYTES + 100 {
+        table_text.extend_from_slice(b"1.5,100.25\n");
+    }
+    let cases: [(&str, Vec<u8>, usize); 4] = [
+        // Shorter than needed (the 12 KB of the fuzz input): all of it, then the end.
+        ("short", vec![0u8; 12_323], 12_323),
+        // A table: its header line and 64 KiB from the header's start.
+        ("table", table_text, 3 + 3 + table::SNIFF_BYTES),
+        // No new line: refused once the line passes 1 MiB.
+        ("one long line", vec![b'7'; mib + 1000], mib + 1),
+        // Blank: refused once the blanks pass 1 MiB.
+        ("blank", vec![b' '; mib + 1000], mib + 1),
+    ];
+    for (what, bytes, want) in cases {
+        let mut r = Trickle {
+            bytes: &bytes,
+            step: 1,
+            calls: 0,
+        };
+        let head = read_head(what, &mut r).unwrap();
+        assert_eq!(head.bytes.len(), want, "{what}: head length");
+        assert_eq!(&head.bytes[..], &bytes[..want], "{what}");
+        assert_eq!(head.ended, want == bytes.len(), "{what}");
+        assert!(
+            head.examined <= head.bytes.len(),
+            "{what}: {} byte looks for a head of {}",
+            head.examined,
+            head.bytes.len()
+        );
+        assert!(r.calls <= want + 1, "{what}: {} read calls", r.calls);
+    }
+}
+
+/// The scan that carries on from where it stopped answers, after every read, what the one-call
+/// form ([`table::head_is_enough`]) answers for the whole head so far: for a byte-order mark
+/// (whole, cut, UTF-16), blanks before the header, long lines, and reads of 1 byte to 9 KiB
+/// (1 byte across the length where the answer turns).
+#[test]
+fn the_head_scan_answers_as_a_look_at_the_whole_head() {
+    let mib = table::MAX_LINE;
+    let mut rows = Vec::new();
+    while rows.len() < table::SNIFF_BYTES + 5000 {
+        rows.extend_from_slice(b"1.5,100.25\n");
+    }
+    let join = |parts: &[&[u8]]| parts.concat();
+    let heads: Vec<Vec<u8>> = vec![
+        join(&[b"\xEF\xBB\xBF", b"\n \n\t", b"time,gps_alt\n", &rows]),
+        join(&[b"time,gps_alt\n", &rows]),
+        join(&[b"\xEF\xBB", b"time,gps_alt\n", &rows]),
+        join(&[b"\xEF\xBB\xBF", &vec![b' '; mib + 10]]),
+        join(&[&vec![b'\n'; mib - 3], b"time\n", &rows]),
+        join(&[&vec![b'\n'; mib + 5], b"time\n"]),
+        join(&[b"time", &vec![b','; mib + 10]]),
+        join(&[b"\xFF\xFEt\0i\0m\0e\0\n\0", &rows]),
+        b"\n".to_vec(),
+        b"ab".to_vec(),
+    ];
+    let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+    for (k, head) in heads.iter().enumerate() {
+        let mut scan = table::HeadScan::default();
+        let mut at = 0;
+        loop {
+            assert_eq!(
+                scan.enough(&head[..at]),
+                table::head_is_enough(&head[..at]),
+                "head {k} at {at} bytes"
+            );
+            if at == head.len() {
+                break;
+            }
+            // Steps of 1 byte near the start and across the byte where the answer turns, else
+            // pseudo-random ones up to 9 KiB.
+            seed = seed.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            let next = (at + 1 + (seed >> 33) as usize % 9216).min(head.len());
+            let turns = table::head_is_enough(&head[..next]) != table::head_is_enough(&head[..at]);
+            at = if at < 8 || turns { at + 1 } else { next };
+        }
+        assert!(scan.examined <= head.len(), "head {k}: {}", scan.examined);
+    }
+}
