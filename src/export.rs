@@ -120,29 +120,9 @@ pub fn write_rows<W: Write, const N: usize>(
 ) -> Result<()> {
     let mut line = Vec::with_capacity(CHUNK + 32 * N);
     let mut buf = ryu::Buffer::new();
-    for (j, c) in columns.iter().enumerate() {
-        if j > 0 {
-            line.push(b',');
-        }
-        push_text(&mut line, c);
-    }
-    line.push(b'\n');
+    push_header(&mut line, columns);
     for (r, values) in rows.into_iter().enumerate() {
-        for (j, v) in values.iter().enumerate() {
-            if j > 0 {
-                line.push(b',');
-            }
-            let Some(v) = *v else { continue };
-            if !v.is_finite() {
-                return Err(Error::NonFinite(format!(
-                    "column `{}` of data row {} of the CSV",
-                    columns[j],
-                    r + 1
-                )));
-            }
-            push_number(&mut line, &mut buf, v);
-        }
-        line.push(b'\n');
+        push_row(&mut line, &mut buf, columns, r, &values)?;
         if line.len() >= CHUNK {
             out.write_all(&line).map_err(io_err)?;
             line.clear();
@@ -153,26 +133,135 @@ pub fn write_rows<W: Write, const N: usize>(
     Ok(())
 }
 
+/// Appends the header line.
+fn push_header<const N: usize>(line: &mut Vec<u8>, columns: &[&str; N]) {
+    for (j, c) in columns.iter().enumerate() {
+        if j > 0 {
+            line.push(b',');
+        }
+        push_text(line, c);
+    }
+    line.push(b'\n');
+}
+
+/// Appends data row `r` (0-based), or the error naming the column of its first non-finite value.
+#[inline]
+fn push_row<const N: usize>(
+    line: &mut Vec<u8>,
+    buf: &mut ryu::Buffer,
+    columns: &[&str; N],
+    r: usize,
+    values: &[Option<f64>; N],
+) -> Result<()> {
+    for (j, v) in values.iter().enumerate() {
+        if j > 0 {
+            line.push(b',');
+        }
+        let Some(v) = *v else { continue };
+        if !v.is_finite() {
+            return Err(Error::NonFinite(format!(
+                "column `{}` of data row {} of the CSV",
+                columns[j],
+                r + 1
+            )));
+        }
+        push_number(line, buf, v);
+    }
+    line.push(b'\n');
+    Ok(())
+}
+
+/// Rows [`write_rows_indexed`] formats as one block (on one thread).
+const BLOCK_ROWS: usize = 1024;
+
+/// [`write_rows`] for `n` rows that can be made in any order (`row(i)` is data row `i`): the
+/// same bytes, and the same error (the first non-finite value in row order). Natively the rows
+/// are formatted in blocks of [`BLOCK_ROWS`] on rayon's threads, in waves of a few blocks per
+/// thread, each wave written in order while the next is formatted; number formatting is most of
+/// `altfuse simulate`'s time. The wasm build (no threads) formats them in order on its one thread, as `write_rows`.
+pub fn write_rows_indexed<W: Write, const N: usize>(
+    mut out: W,
+    columns: &[&str; N],
+    n: usize,
+    row: impl Fn(usize) -> [Option<f64>; N] + Sync,
+) -> Result<()> {
+    #[cfg(all(feature = "cli", not(target_arch = "wasm32")))]
+    {
+        use rayon::prelude::*;
+        let mut header = Vec::new();
+        push_header(&mut header, columns);
+        out.write_all(&header).map_err(io_err)?;
+        let blocks = n.div_ceil(BLOCK_ROWS);
+        // A wave of blocks in flight: bounded memory, and enough blocks to share out.
+        let wave = 4 * rayon::current_num_threads().max(1);
+        let format = |b: usize| -> Result<Vec<u8>> {
+            let rows = b * BLOCK_ROWS..((b + 1) * BLOCK_ROWS).min(n);
+            let mut line = Vec::with_capacity(rows.len() * (24 * N + 1));
+            let mut buf = ryu::Buffer::new();
+            for r in rows {
+                push_row(&mut line, &mut buf, columns, r, &row(r))?;
+            }
+            Ok(line)
+        };
+        // Each wave is written while the next one is formatted (a write may wait on the disk).
+        let write = |out: &mut W, done: Vec<Result<Vec<u8>>>| -> Result<()> {
+            for block in done {
+                out.write_all(&block?).map_err(io_err)?;
+            }
+            Ok(())
+        };
+        let mut done: Vec<Result<Vec<u8>>> = Vec::new();
+        for first in (0..blocks).step_by(wave) {
+            let mut next = Vec::new();
+            // The writer stays on this thread (it need not be `Send`); the pool formats.
+            let written = rayon::in_place_scope(|s| {
+                s.spawn(|_| {
+                    (first..(first + wave).min(blocks))
+                        .into_par_iter()
+                        .map(format)
+                        .collect_into_vec(&mut next);
+                });
+                write(&mut out, std::mem::take(&mut done))
+            });
+            written?;
+            done = next;
+        }
+        write(&mut out, done)?;
+        out.flush().map_err(io_err)?;
+        Ok(())
+    }
+    #[cfg(not(all(feature = "cli", not(target_arch = "wasm32"))))]
+    {
+        write_rows(out, columns, (0..n).map(row))
+    }
+}
+
 /// Writes `run` as CSV (an empty cell where a sensor gave no reading) with
 /// [`SIMULATION_COLUMNS`], one row per sample.
 pub fn write_simulation_csv<W: Write>(run: &Run, out: W) -> Result<()> {
-    let rows = run.samples.iter().enumerate().map(|(i, s)| {
-        let f = &run.output.filtered[i];
-        let sm = &run.output.smoothed[i];
-        let inn = &run.output.innovations[i];
-        let nis = |j: usize| inn[j].map(|i| i.nis);
-        #[rustfmt::skip]
-        let values: [Option<f64>; SIMULATION_COLUMNS.len()] = [
-            Some(s.t), Some(s.truth[0]), Some(s.truth[1]), Some(s.truth[2]), Some(s.truth[3]),
-            s.gps[0], s.gps[1], s.baro, s.accel,
-            Some(f.x[0]), Some(f.x[1]), Some(f.x[2]), Some(f.x[3]),
-            Some(f.var[0]), Some(f.var[1]), Some(f.var[2]), Some(f.var[3]), s.baro_pressure,
-            Some(sm.x[0]), Some(sm.x[1]), Some(sm.x[2]), Some(sm.x[3]), Some(sm.var[0]),
-            nis(0), nis(1), nis(2), nis(3),
-        ];
-        values
-    });
-    write_rows(out, &SIMULATION_COLUMNS, rows)
+    write_rows_indexed(out, &SIMULATION_COLUMNS, run.samples.len(), |i| {
+        simulation_row(run, i)
+    })
+}
+
+/// Row `i` of [`write_simulation_csv`].
+#[inline]
+fn simulation_row(run: &Run, i: usize) -> [Option<f64>; SIMULATION_COLUMNS.len()] {
+    let s = &run.samples[i];
+    let f = &run.output.filtered[i];
+    let sm = &run.output.smoothed[i];
+    let inn = &run.output.innovations[i];
+    let nis = |j: usize| inn[j].map(|i| i.nis);
+    #[rustfmt::skip]
+    let values = [
+        Some(s.t), Some(s.truth[0]), Some(s.truth[1]), Some(s.truth[2]), Some(s.truth[3]),
+        s.gps[0], s.gps[1], s.baro, s.accel,
+        Some(f.x[0]), Some(f.x[1]), Some(f.x[2]), Some(f.x[3]),
+        Some(f.var[0]), Some(f.var[1]), Some(f.var[2]), Some(f.var[3]), s.baro_pressure,
+        Some(sm.x[0]), Some(sm.x[1]), Some(sm.x[2]), Some(sm.x[3]), Some(sm.var[0]),
+        nis(0), nis(1), nis(2), nis(3),
+    ];
+    values
 }
 
 /// The CSV of `run` as a string.
@@ -531,6 +620,57 @@ mod finite {
 mod tests {
     use super::*;
     use crate::params::Params;
+
+    /// The blocked (natively: threaded) writer gives the one-row-after-another writer's bytes,
+    /// for runs that end mid-block, on a block's edge and mid-wave, with empty cells (a GPS
+    /// dropout); and the same error for a non-finite value in a late
+    /// block.
+    #[test]
+    fn the_simulation_csv_is_the_sequential_writers_bytes() {
+        for (duration, dt, seed) in [(200.0, 0.01, 7), (20.47, 0.01, 11), (3.0, 0.1, 3)] {
+            let mut p = Params::default();
+            p.scenario.duration = duration;
+            p.scenario.dt = dt;
+            p.scenario.seed = seed;
+            // A GPS dropout over the second half: empty cells.
+            p.sensors.fault.sensor = crate::params::FaultSensor::Gps2;
+            p.sensors.fault.kind = crate::params::FaultKind::Dropout;
+            p.sensors.fault.start = duration / 2.0;
+            p.sensors.fault.end = duration;
+            let run = crate::simulation::simulate(&p).unwrap();
+            let n = run.samples.len();
+            let mut seq = Vec::new();
+            write_rows(
+                &mut seq,
+                &SIMULATION_COLUMNS,
+                (0..n).map(|i| simulation_row(&run, i)),
+            )
+            .unwrap();
+            let mut blocked = Vec::new();
+            write_simulation_csv(&run, &mut blocked).unwrap();
+            assert!(seq.len() > 100 * n, "{} bytes for {n} rows", seq.len());
+            assert!(seq == blocked, "{duration} s at {dt} s: the bytes differ");
+            assert!(seq.windows(2).any(|w| w == b",,"), "no empty cell");
+            let mut broken = run.clone();
+            broken.output.smoothed[n - 2].x[1] = f64::INFINITY;
+            broken.output.filtered[n - 1].x[0] = f64::NAN;
+            let want = write_rows(
+                std::io::sink(),
+                &SIMULATION_COLUMNS,
+                (0..n).map(|i| simulation_row(&broken, i)),
+            )
+            .unwrap_err()
+            .to_string();
+            let got = write_simulation_csv(&broken, std::io::sink())
+                .unwrap_err()
+                .to_string();
+            assert_eq!(got, want);
+            assert!(
+                got.contains(&format!("`v_smooth` of data row {}", n - 1)),
+                "{got}"
+            );
+        }
+    }
 
     #[test]
     fn csv_has_the_contract_columns_and_one_row_per_sample() {
