@@ -172,15 +172,16 @@ fn push_row<const N: usize>(
 }
 
 /// Rows [`write_rows_indexed`] formats as one block (on one thread).
+#[cfg(all(feature = "cli", not(target_arch = "wasm32")))]
 const BLOCK_ROWS: usize = 1024;
 
 /// [`write_rows`] for `n` rows that can be made in any order (`row(i)` is data row `i`): the
 /// same bytes, and the same error (the first non-finite value in row order). Natively the rows
-/// are formatted in blocks of [`BLOCK_ROWS`] on rayon's threads, in waves of a few blocks per
+/// are formatted in blocks of 1 024 rows on rayon's threads, in waves of a few blocks per
 /// thread, each wave written in order while the next is formatted; number formatting is most of
 /// `altfuse simulate`'s time. The wasm build (no threads) formats them in order on its one thread, as `write_rows`.
 pub fn write_rows_indexed<W: Write, const N: usize>(
-    mut out: W,
+    out: W,
     columns: &[&str; N],
     n: usize,
     row: impl Fn(usize) -> [Option<f64>; N] + Sync,
@@ -188,6 +189,7 @@ pub fn write_rows_indexed<W: Write, const N: usize>(
     #[cfg(all(feature = "cli", not(target_arch = "wasm32")))]
     {
         use rayon::prelude::*;
+        let mut out = out;
         let mut header = Vec::new();
         push_header(&mut header, columns);
         out.write_all(&header).map_err(io_err)?;
