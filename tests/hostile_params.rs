@@ -416,3 +416,33 @@ proptest! {
         }
     }
 }
+
+/// A case the property above found: a baro variance of 1e-9 beside state variances of about 4e3
+/// keeps `h + b` known to about 1e-9 while each update's innovation variance stays near r, so
+/// the update never checked its posterior; after 38 updates at 1 kHz the filter's P had
+/// `h + b` at a variance of −2.2e-8 and the NEES refused the run. Each update now checks when
+/// the entries it touches are far larger than r.
+#[test]
+fn a_precise_baro_beside_large_correlated_variances_keeps_p_definite() {
+    let mut p = Params::default();
+    p.scenario.dt = 1e-3;
+    p.scenario.duration = 1e-3 * 37.0;
+    p.scenario.seed = 0;
+    p.sensors.gps_var = [1.0, 1.0];
+    p.sensors.baro_var = 1e-9;
+    p.sensors.accel_var = 1.0;
+    p.sensors.bias_var = 1.0;
+    p.filter.gps_var = [1e9, 1e9];
+    p.filter.baro_var = 1e-9;
+    p.filter.accel_var = 1e9;
+    p.filter.bias_var = 6.2539086636458e-9;
+    p.filter.bias_tau = Some(1.1241768853855418);
+    p.filter.jerk_psd = 1e6;
+    p.filter.p0 = [1e6, 3343.335748142497, 141.7366904356669, 1e6];
+    p.filter.x0 = [500.0, 0.0, 0.0, 0.0];
+    p.filter.gate_sigma = None;
+    p.validate().unwrap();
+    let run = simulate(&p).unwrap_or_else(|e| panic!("valid parameters refused: {e}"));
+    assert_csv_variances(&run).unwrap();
+    assert_pass_spd(&p, &run).unwrap();
+}

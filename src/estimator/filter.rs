@@ -137,6 +137,13 @@ fn joseph(
         *v = hdot(two, (a, c), (b, d), |j| p[(i, j)]);
     }
     let s = hdot(two, (a, c), (b, d), |j| ph[j]) + r;
+    // The largest prior variance the row touches, in the measurement's units²: the size of the
+    // entries whose differences the update takes (see the check at the end).
+    let touched = if two {
+        (c * c * p[(a, a)]).max(d * d * p[(b, b)])
+    } else {
+        c * c * p[(a, a)]
+    };
     let y = z - hdot(two, (a, c), (b, d), |j| est.x[j]);
     let inn = screen(y, s, gate)?;
     if !inn.accepted {
@@ -181,16 +188,21 @@ fn joseph(
             est.p[(i, i)]
         )));
     }
-    if s > PRECISE_MEASUREMENT * r {
+    if s.max(touched) > PRECISE_MEASUREMENT * r {
         condition(&mut est.p)?;
     }
     Ok(inn)
 }
 
-/// How much more precise than the prediction (`s / r`) a measurement must be before the update
-/// checks the posterior's definiteness ([`condition`]): the update's rounding, relative to the
-/// posterior, grows with this ratio; below it the check would never fire and costs a
-/// factorisation per update.
+/// How much more precise than the prediction a measurement must be before the update checks the
+/// posterior's definiteness ([`condition`]): the update's rounding, relative to the posterior,
+/// grows with this ratio; below it the check would never fire and costs a factorisation per
+/// update. The ratio is taken both to the innovation variance `s` and to the largest prior
+/// variance the row touches: a measured combination of two strongly correlated states (the
+/// baro's `h + b` after earlier baro updates) can have `s ≈ r` while its entries are 10¹² times
+/// larger, and then the update's rounding in those entries exceeds the combination's variance
+/// (`tests/hostile_params.rs`, a proptest case: a baro variance of 1e-9 beside state variances of
+/// 4e3 left `h + b` with a variance of −2.2e-8 after 38 updates).
 pub const PRECISE_MEASUREMENT: f64 = 1e4;
 
 /// Restores the definiteness a precise measurement's update, or a prediction that makes states
