@@ -791,6 +791,53 @@ pub mod bounds {
     /// The most objective evaluations of the noise fit.
     pub const MAX_FIT_EVALUATIONS: usize = 1_000_000;
 
+    // The ranges the noise fit ([`crate::fusion::fit_noise`]) searches. They are narrower than
+    // the ranges a value may be given in (above, which only keep the arithmetic sound): each
+    // says what a real sensor on a real airframe can be, so a fitted value is never degenerate.
+    // A fit that ends within a few % of one of these ends says so.
+
+    /// Fit range of `fusion.gpsAccuracyScale` k in `R = k·vAcc²`: vAcc is the receiver's
+    /// reported 1σ, and the real error is taken to be 0.5 to 5 times it, so k = 0.5² … 5².
+    /// PX4 EKF2 uses 1.5σ (k = 2.25, `gps_control.cpp`); a receiver that overstates its
+    /// accuracy fivefold, or understates it twofold, is beyond what the receivers' own
+    /// statistics allow.
+    pub const FIT_GPS_ACCURACY_SCALE: Bound = b(
+        0.25,
+        25.0,
+        "",
+        "the real error from 0.5 to 5 times the reported 1σ",
+    );
+    /// Fit range of `filter.gpsVar` (m², a receiver that reports no accuracy): σ from 0.01 m to
+    /// 15 m, PX4 `EKF2_GPS_P_NOISE`'s range 0.01–10 m with EKF2's vertical factor 1.5
+    /// (ArduPilot `EK3_POSNE_M_NSE` is 0.1–10 m).
+    pub const FIT_GPS_VAR: Bound = b(1e-4, 225.0, "m²", "σ from 0.01 m (RTK) to 15 m");
+    /// Fit range of `filter.baroVar` (m²): σ from 0.01 m to 15 m, PX4 `EKF2_BARO_NOISE`'s
+    /// range (default 3.5 m; ArduPilot `EK3_ALT_M_NSE` is 0.1–10 m, default 2 m on copters).
+    pub const FIT_BARO_VAR: Bound = b(1e-4, 225.0, "m²", "σ from 0.01 m to 15 m");
+    /// Fit range of `filter.accelVar` ((m/s²)², per raw sample, vibration included when the
+    /// log's noise is used): σ from 0.01 m/s², PX4 `EKF2_ACC_NOISE`'s minimum and the white
+    /// noise of a MEMS IMU at its sample rate (ICM-20602: 100 µg/√Hz over ~1 kHz ≈ 0.03 m/s²),
+    /// to 30 m/s², ArduPilot's limit of acceptable vibration (its "Measuring Vibration" page:
+    /// `VIBE` levels below 30 m/s² are normally acceptable, above it may have problems).
+    pub const FIT_ACCEL_VAR: Bound = b(1e-4, 900.0, "(m/s²)²", "σ from 0.01 to 30 m/s²");
+    /// Fit range of `filter.jerkPsd` q (m²/s⁵): the vertical acceleration's random walk grows
+    /// by √q in one second, from 0.01 m/s² (a vehicle at rest; below an IMU's own noise) to
+    /// 100 m/s² (10 g in one second, an aerobatic plane's pull-up).
+    pub const FIT_JERK_PSD: Bound = b(1e-4, 1e4, "m²/s⁵", "√q from 0.01 to 100 m/s² in 1 s");
+    /// Fit range of `filter.biasWalkPsd` (m²/s, `biasTau` null): the baro bias's random walk
+    /// density from 0.001 to 1 m/s/√Hz squared; PX4 EKF2's `baro_bias_nsd` is 0.13 m/s/√Hz
+    /// (`EKF/common.h`, a constant). 1 m/s/√Hz drifts 60 m (1σ) in an hour, 0.001 m/s/√Hz 6 cm.
+    pub const FIT_BIAS_WALK_PSD: Bound = b(
+        1e-6,
+        1.0,
+        "m²/s",
+        "a drift from 6 cm to 60 m (1σ) in an hour",
+    );
+    /// Fit range of `filter.biasVar` (m², the Gauss–Markov bias with `biasTau`): σ_b from
+    /// 0.1 m to 100 m, the baro-versus-GPS offset a day's weather and a sensor's temperature
+    /// drift can make once the take-off plane has removed the weather at take-off.
+    pub const FIT_BIAS_VAR: Bound = b(1e-2, 1e4, "m²", "σ from 0.1 m to 100 m");
+
     /// Checks the bias fields `{prefix}.biasVar`, `biasTau` (`None`: a random walk) and
     /// `biasWalkPsd`: the ones the chosen process uses.
     pub fn bias(prefix: &str, variance: f64, tau: Option<f64>, walk_psd: f64) -> Result<()> {

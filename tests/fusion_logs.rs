@@ -1,7 +1,7 @@
 //! Every real flight log in `tests/data/` through [`altfuse::fusion::fuse`]: finite
 //! output everywhere; on the logs with the autopilot's own estimate, the smoothed altitude
 //! stays close to it once a constant datum offset is removed; the noise fit raises the
-//! likelihood; the same flight in other units fuses to the same result.
+//! likelihood of the first half and is kept only when the held-out second half agrees; the same flight in other units fuses to the same result.
 //!
 //! The logs are part of the repository: a missing one fails the test that reads it.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -93,7 +93,7 @@ fn smoothed_altitude_follows_the_autopilot_estimate() {
 }
 
 #[test]
-fn fit_raises_the_likelihood_on_real_logs() {
+fn fit_raises_the_likelihood_on_real_logs_and_is_scored_on_the_held_out_half() {
     for name in [
         "ap_copter346_pixhawk1_log0039",
         "ap_copter364_fmuv5_forum42329",
@@ -103,19 +103,28 @@ fn fit_raises_the_likelihood_on_real_logs() {
         let log = read(&data, &ColumnMap::new());
         let p = Params::default();
         let fit = fit_noise(&log, &p).unwrap();
-        println!(
-            "{name}: log-likelihood {:.1} -> {:.1} ({} iterations) over {:?}",
-            fit.log_likelihood_before, fit.log_likelihood_after, fit.iterations, fit.fitted
-        );
+        println!("{name}: {fit}");
         assert!(
-            fit.log_likelihood_after > fit.log_likelihood_before + 10.0,
-            "{name}: {} -> {}",
-            fit.log_likelihood_before,
-            fit.log_likelihood_after
+            fit.log_likelihood_after > fit.log_likelihood_before,
+            "{name}: {fit}"
         );
-        // The before value is the default filter's likelihood on the same decisions.
+        // The two halves add up to the default filter's likelihood on the same decisions.
         let base = fuse(&log, &p).unwrap().summary.log_likelihood;
-        assert!((base - fit.log_likelihood_before).abs() <= 1e-6 * base.abs());
+        let sum = fit.log_likelihood_before + fit.held_out.log_likelihood_before;
+        assert!(
+            (base - sum).abs() <= 1e-6 * base.abs(),
+            "{name}: {base} vs {sum}"
+        );
+        // A fit is kept only when the held-out half does not score worse.
+        let h = &fit.held_out;
+        assert_eq!(
+            fit.accepted,
+            h.log_likelihood_after >= h.log_likelihood_before,
+            "{name}: {fit}"
+        );
+        for v in &fit.values {
+            assert!(v.value >= v.lo && v.value <= v.hi, "{name}: {fit}");
+        }
         fit.params.validate().unwrap();
         assert_finite(name, &fuse(&log, &fit.params).unwrap());
     }

@@ -304,7 +304,8 @@ export function createLogPanel(spec, { wasmModule, controls, hooks }) {
       controls.set(p);
       controls.unlink();
       $('log-noise-from-log').checked = false; // the sliders hold the fit: use them as given
-      $('log-fit-status').textContent = `fitted ${f.fitted.join(', ')}: log-likelihood ${fmt(f.logLikelihoodBefore)} → ${fmt(f.logLikelihoodAfter)} (${f.iterations} iterations); the sliders now hold the fit`;
+      const h = f.heldOut;
+      $('log-fit-status').textContent = `fitted ${f.fitted.join(', ')} on the first half: log-likelihood ${fmt(f.logLikelihoodBefore)} → ${fmt(f.logLikelihoodAfter)}; held-out second half ${fmt(h.perMeasurementBefore)} → ${fmt(h.perMeasurementAfter)} per measurement; ${f.notes.join('; ')}; ${f.accepted ? 'the sliders now hold the fit' : 'fit rejected: the sliders hold the starting noise'}`;
       hooks.record({ lastFit: f });
       run(performance.now());
     } catch (e) {

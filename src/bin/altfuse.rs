@@ -827,14 +827,8 @@ fn fuse_command(
     )?;
     if fit {
         let r = fusion::fit_noise(&log, &p)?;
-        con.lines(&format!(
-            "fit: log-likelihood {:.3} -> {:.3} ({} iterations, {} evaluations) over {}",
-            r.log_likelihood_before,
-            r.log_likelihood_after,
-            r.iterations,
-            r.evaluations,
-            r.fitted.join(", ")
-        ));
+        // Both halves' log-likelihoods, the cap, values on a bound, a rejection.
+        con.lines(&r.to_string());
         let text = export::to_json_checked(&r.params)?;
         match out {
             // stdout is free: the fitted parameters go there.

@@ -53,11 +53,13 @@
 //! ## Likelihood
 //!
 //! The innovation log-likelihood of a run is `ℓ = −½ Σ (ln 2πs + y²/s)` over the accepted
-//! measurements (all sensors). [`fit_noise`] maximises it over the logarithms of the GPS
-//! variance (or the accuracy scale k), `baroVar`, `accelVar`, `jerkPsd` and `biasVar` with
-//! Nelder–Mead, on the **gated** filter whose accept/reject/reset decisions are those of a first
-//! run at the starting parameters and are then held fixed: the likelihood is that of one fixed
-//! set of measurements, so values at different parameters are comparable.
+//! measurements (all sensors). [`fit_noise`] maximises it over the GPS variance (or the
+//! accuracy scale k), `baroVar`, `accelVar`, `jerkPsd` and the bias noise with Nelder–Mead,
+//! each inside a physical range, on the **gated** filter whose accept/reject/reset decisions are
+//! those of a first run at the starting parameters and are then held fixed: the likelihood is
+//! that of one fixed set of measurements, so values at different parameters are comparable. It
+//! fits the first half of the flight and scores the second, and rejects a fit that scores worse
+//! there than the start ([`fit`]).
 //!
 //! ## Memory
 //!
@@ -74,9 +76,9 @@ mod reference;
 mod sensors;
 mod takeoff;
 
-pub use fit::{fit_noise, FitResult};
+pub use fit::{fit_noise, BoundSide, FitResult, FittedValue, HeldOut};
 pub use noise::NoiseValue;
-pub use optimise::nelder_mead;
+pub use optimise::{nelder_mead, Minimum};
 pub use sensors::accel::{vertical_acceleration, vertical_acceleration_level};
 pub use takeoff::{takeoff_plane, TakeoffPlane};
 

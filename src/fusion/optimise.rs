@@ -1,15 +1,32 @@
 //! The Nelder–Mead simplex minimiser the noise fit uses.
 
+/// What [`nelder_mead`] found, and whether it got there.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Minimum {
+    /// The best point.
+    pub x: Vec<f64>,
+    /// `f` there.
+    pub value: f64,
+    /// Simplex iterations (reflections, with their expansion, contraction or shrink).
+    pub iterations: usize,
+    /// Evaluations of `f`.
+    pub evaluations: usize,
+    /// True when the spread of the simplex values fell below the tolerance; false when the
+    /// evaluation cap stopped it first.
+    pub converged: bool,
+}
+
 /// Minimises `f` from `x0` with the Nelder–Mead simplex (reflection 1, expansion 2, contraction
 /// ½, shrink ½; initial simplex `x0 + step·e_i`), for at most `max_evals` evaluations or until
-/// the spread of the simplex values falls below 1e-9 (relative) + 1e-9. Returns the best point,
-/// its value, the iterations and the evaluations.
+/// the spread of the simplex values falls below `tol`·(1 + |f_best|) (then
+/// [`Minimum::converged`]).
 pub fn nelder_mead(
     f: &impl Fn(&[f64]) -> f64,
     x0: &[f64],
     step: f64,
     max_evals: usize,
-) -> (Vec<f64>, f64, usize, usize) {
+    tol: f64,
+) -> Minimum {
     let n = x0.len();
     let evals = std::cell::Cell::new(0usize);
     let eval = |x: &[f64]| {
@@ -26,13 +43,18 @@ pub fn nelder_mead(
         simplex.push((x, v));
     }
     let mut iterations = 0;
+    let mut converged = n == 0;
     let lerp = |a: &[f64], b: &[f64], t: f64| -> Vec<f64> {
         a.iter().zip(b).map(|(a, b)| a + t * (b - a)).collect()
     };
-    while evals.get() < max_evals && n > 0 {
+    while !converged {
         simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
         let (lo, hi) = (simplex[0].1, simplex[n].1);
-        if (hi - lo).abs() <= 1e-9 * lo.abs() + 1e-9 {
+        if (hi - lo).abs() <= tol * (1.0 + lo.abs()) {
+            converged = true;
+            break;
+        }
+        if evals.get() >= max_evals {
             break;
         }
         iterations += 1;
@@ -73,6 +95,38 @@ pub fn nelder_mead(
         }
     }
     simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-    let (x, v) = simplex.swap_remove(0);
-    (x, v, iterations, evals.get())
+    let (x, value) = simplex.swap_remove(0);
+    Minimum {
+        x,
+        value,
+        iterations,
+        evaluations: evals.get(),
+        converged,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_a_quadratic_minimum_and_says_it_converged() {
+        let f = |x: &[f64]| (x[0] - 1.0).powi(2) + 10.0 * (x[1] + 2.0).powi(2);
+        let m = nelder_mead(&f, &[0.0, 0.0], 1.0, 500, 1e-12);
+        assert!(m.converged, "{m:?}");
+        assert!(m.value < 1e-8 && (m.x[0] - 1.0).abs() < 1e-3 && (m.x[1] + 2.0).abs() < 1e-3);
+        assert!(m.evaluations <= 500);
+    }
+
+    #[test]
+    fn the_cap_stops_it_and_it_says_so() {
+        // Rosenbrock from (−1.2, 1) needs well over 20 evaluations.
+        let f = |x: &[f64]| 100.0 * (x[1] - x[0] * x[0]).powi(2) + (1.0 - x[0]).powi(2);
+        let m = nelder_mead(&f, &[-1.2, 1.0], 0.5, 20, 1e-12);
+        assert!(!m.converged, "{m:?}");
+        // The cap is checked before each iteration, which spends at most n + 2 = 4 more.
+        assert!(m.evaluations >= 20 && m.evaluations <= 24, "{m:?}");
+        let m = nelder_mead(&f, &[-1.2, 1.0], 0.5, 5_000, 1e-12);
+        assert!(m.converged && (m.x[0] - 1.0).abs() < 1e-3, "{m:?}");
+    }
 }

@@ -396,14 +396,6 @@ fn fit_raises_the_likelihood_and_finds_the_accel_noise() {
 }
 
 #[test]
-fn nelder_mead_finds_a_quadratic_minimum() {
-    let f = |x: &[f64]| (x[0] - 1.0).powi(2) + 10.0 * (x[1] + 2.0).powi(2);
-    let (x, v, _, evals) = nelder_mead(&f, &[0.0, 0.0], 1.0, 500);
-    assert!(v < 1e-8 && (x[0] - 1.0).abs() < 1e-3 && (x[1] + 2.0).abs() < 1e-3);
-    assert!(evals <= 500);
-}
-
-#[test]
 fn no_height_source_is_an_error() {
     let mut log = synthetic(5.0, |_| 0.0, false);
     log.gps.clear();

@@ -568,8 +568,9 @@ pub fn is_height_parameter(name: &str) -> bool {
 }
 
 impl FlightLog {
-    /// A log with no files and no streams yet, on `clock` with times from `time_origin`.
-    pub(crate) fn empty(clock: Clock, time_origin: f64) -> FlightLog {
+    /// A log with no files and no streams yet, on `clock` with times from `time_origin` (the
+    /// readers start from it; so do the tests that build a synthetic flight).
+    pub fn empty(clock: Clock, time_origin: f64) -> FlightLog {
         FlightLog {
             files: Vec::new(),
             gps: Vec::new(),

@@ -280,8 +280,12 @@ impl LogSession {
         String::from_utf8(buf).map_err(js_err)
     }
 
-    /// Fits the noise to the read log by maximising the innovation likelihood, starting from
-    /// `params`; returns `{params, fitted, logLikelihoodBefore, logLikelihoodAfter, iterations}`.
+    /// Fits the noise to the first half of the read log by maximising the innovation
+    /// likelihood, starting from `params`, and scores it on the second half
+    /// ([`crate::fusion::FitResult`]): `{params, fitted, values, logLikelihoodBefore,
+    /// logLikelihoodAfter, heldOut: {perMeasurementBefore, perMeasurementAfter, …}, accepted,
+    /// converged, iterations, evaluations, notes}`; `params` are the starting ones when the fit
+    /// is rejected.
     pub fn fit(&self, params: JsValue) -> Result<JsValue, JsValue> {
         let p = params_from(params)?;
         let log = self
