@@ -19,6 +19,10 @@
 //! * **Messages.** The iterations and evaluations, whether the simplex converged or stopped at
 //!   the evaluation cap (`fusion.fitMaxEvaluations`), each value on a bound, and a start that
 //!   lay outside its range.
+//!
+//! What it cannot see: the measurements the start's gate rejected. A start far too confident in
+//! a sensor (a GPS of σ 8 m started at 0.7 m) keeps only that sensor's small errors, and the fit
+//! finds a variance too small for it (tests/fit.rs measured k ≈ 4 for a true 64).
 
 use super::optimise::nelder_mead;
 use super::pass::{filter_pass, Decision};
