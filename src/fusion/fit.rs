@@ -22,7 +22,7 @@
 //!
 //! What it cannot see: the measurements the start's gate rejected. A start far too confident in
 //! a sensor (a GPS of σ 8 m started at 0.7 m) keeps only that sensor's small errors, and the fit
-//! finds a variance too small for it (tests/fit.rs measured k ≈ 4 for a true 64).
+//! finds a variance too small for it (on tests/fit.rs's synthetic flight, k ≈ 4 for a true 64).
 
 use super::optimise::nelder_mead;
 use super::pass::{filter_pass, Decision};
@@ -518,4 +518,38 @@ pub fn fit_noise(log: &FlightLog, params: &Params) -> Result<FitResult> {
         converged: min.converged,
         notes,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_map_never_leaves_the_range_and_is_the_log_search_near_the_middle() {
+        for b in [
+            bounds::FIT_BARO_VAR,
+            bounds::FIT_GPS_ACCURACY_SCALE,
+            bounds::FIT_JERK_PSD,
+        ] {
+            let s = Squash::new(b);
+            for th in [-1e300, -1e6, -50.0, 0.0, 50.0, 1e6, 1e300] {
+                let v = s.value(th);
+                assert!(v >= b.lo && v <= b.hi, "{th} -> {v}");
+            }
+            assert_eq!(s.side(s.value(-1e6)), Some(BoundSide::Lower));
+            assert_eq!(s.side(s.value(1e6)), Some(BoundSide::Upper));
+            // At the middle (the geometric mean of the ends) dln(value)/dθ = 1.
+            let mid = (b.lo * b.hi).sqrt();
+            let (a, c) = (s.value(-1e-4).ln(), s.value(1e-4).ln());
+            assert!(((c - a) / 2e-4 - 1.0).abs() < 1e-6);
+            assert!((s.value(0.0) / mid - 1.0).abs() < 1e-12);
+            assert_eq!(s.side(mid), None);
+            // A start inside round-trips; one on or beyond an end starts inside.
+            let v = mid * 3.0;
+            assert!((s.value(s.theta(v)) / v - 1.0).abs() < 1e-9);
+            for v in [b.lo, b.lo / 1e3, b.hi, b.hi * 1e3] {
+                assert_eq!(s.side(s.value(s.theta(v))), None, "{v}");
+            }
+        }
+    }
 }
