@@ -117,6 +117,7 @@ fn flight(truth: Truth, seed: u64) -> FlightLog {
         meta: Datum {
             frame: AltFrame::Relative,
             name: String::new(),
+            origin_msl: None,
         },
         samples: baro,
     });

@@ -38,6 +38,7 @@ fn still(vacc: Option<f64>, baro: Option<&dyn Fn(f64) -> f64>) -> FlightLog {
             meta: Datum {
                 frame: AltFrame::Relative,
                 name: String::new(),
+                origin_msl: None,
             },
             samples: (0..600)
                 .map(|k| {
