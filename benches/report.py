@@ -30,7 +30,9 @@ def sh(cmd):
 
 
 def main():
-    base = json.loads((OUT / "baselines.json").read_text()) if (OUT / "baselines.json").exists() else []
+    base = json.loads((OUT / "baselines.json").read_text()) if (OUT / "baselines.json").exists() else {}
+    if not isinstance(base, dict):
+        base = {}  # written by an older `make bench`: its sections are left out until `make bench` runs
     page = json.loads((OUT / "page.json").read_text()) if (OUT / "page.json").exists() else None
     rates = {0.1: "10Hz", 0.01: "100Hz", 0.001: "1kHz"}
     samples = {"10Hz": 2001, "100Hz": 20001, "1kHz": 200001}
@@ -53,7 +55,7 @@ def main():
       "as a filterpy user would; the earlier baselines (filterpy with four scalar updates, a numpy loop) are "
       "timed up to 100 Hz only. numba is `@njit` over the step of section 2's floor (F's pattern, sparse H, "
       "symmetric Joseph update), compiled before the clock starts, best of 5.\n")
-    streams = base["streams"]
+    streams = base.get("streams", [])
     prod = crit("filter_step_100Hz", "production")
     prod_step = prod / 20001 if prod else None
     ns = lambda b, k: f"{b[k]:.0f}" if k in b else "—"
