@@ -126,3 +126,30 @@ impl Sensor for Baro {
         (ev.aux > 0.0 && dz > 0.0).then_some(dz)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::Sensor;
+    use super::Baro;
+    use crate::model::{observation_row, SensorKind, State};
+    use crate::params::Params;
+
+    /// The height a baro reading re-initialises the filter with inverts the baro's own
+    /// observation row, z = (1 + λ̂)·h + b: for a state [h, 0, 0, b], the reading that row
+    /// predicts gives back h, with a bias of either sign and a non-zero scale. (`z + b` in
+    /// place of `z − b` puts h off by 2b; the fused logs only show it after a baro reset.)
+    #[test]
+    fn the_reset_height_inverts_the_observation_row() {
+        for (scale, bias) in [(0.0, 7.5), (0.0, -12.0), (0.02, 3.0), (-0.01, -4.0)] {
+            let mut p = Params::default();
+            p.filter.baro_scale = scale;
+            let h = 123.25;
+            let z = observation_row(SensorKind::Baro, scale).dot(&State::new(h, 0.0, 0.0, bias));
+            let back = Baro.height(z, bias, &p).unwrap();
+            assert!(
+                (back - h).abs() < 1e-9,
+                "scale {scale}, bias {bias}: {back} for {h}"
+            );
+        }
+    }
+}
