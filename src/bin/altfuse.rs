@@ -115,32 +115,14 @@ enum Command {
     },
     /// Fuse a real flight log: PX4 ULog, ArduPilot DataFlash, MAVLink tlog, their CSV exports, generic tables.
     Fuse {
-        /// The log files of one flight: a `.ulg`, `.bin` or `.tlog`, or its CSV exports (read by content).
-        #[arg(required = true)]
-        files: Vec<PathBuf>,
-        /// Parameter JSON (missing fields take defaults; see the `fusion` section).
-        #[arg(long)]
-        params: Option<PathBuf>,
-        /// Column override `column=role[:unit]`, e.g. `press=baro_pressure:hPa` (repeatable).
-        #[arg(long = "map")]
-        map: Vec<String>,
-        /// Skip the RTS smoother (h_smooth, p_hh_smooth empty).
-        #[arg(long)]
-        no_smooth: bool,
+        #[command(flatten)]
+        flight: FlightArgs,
         /// Where to write the fused CSV (default stdout).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Fit the noise parameters by maximum likelihood first and print them as JSON.
         #[arg(long)]
         fit: bool,
-        /// Which flight to fuse (1, 2, …) when the log holds several (gaps over 10 min, or
-        /// logs one after another); default: the longest.
-        #[arg(long)]
-        flight: Option<usize>,
-        /// The height reference: auto (the log's parameters say; baro without them), baro
-        /// (GPS height not fused), gnss (GPS height fused, baro bias estimated), range (not yet).
-        #[arg(long, value_parser = HEIGHT_REFS)]
-        height_ref: Option<String>,
     },
     /// Fuse every flight under some folders or log files, in parallel: one summary row each.
     Batch(BatchArgs),
@@ -148,21 +130,40 @@ enum Command {
     Photos(PhotosArgs),
 }
 
+/// The arguments of `fuse` and `photos` that choose one flight and how it is fused.
+#[derive(clap::Args)]
+struct FlightArgs {
+    /// The log files of one flight: a `.ulg`, `.bin` or `.tlog`, or its CSV exports (read by
+    /// content).
+    #[arg(required = true)]
+    files: Vec<PathBuf>,
+    /// Parameter JSON (missing fields take defaults; see the `fusion` section).
+    #[arg(long)]
+    params: Option<PathBuf>,
+    /// Column override `column=role[:unit]`, e.g. `press=baro_pressure:hPa` (repeatable).
+    #[arg(long = "map")]
+    map: Vec<String>,
+    /// Skip the RTS smoother (the heights and σ are then the filtered ones; h_smooth and
+    /// p_hh_smooth empty).
+    #[arg(long)]
+    no_smooth: bool,
+    /// Which flight (1, 2, …) when the log holds several (gaps over 10 min, or logs one after
+    /// another); default: the longest.
+    #[arg(long)]
+    flight: Option<usize>,
+    /// The height reference: auto (the log's parameters say; baro without them), baro (GPS
+    /// height not fused), gnss (GPS height fused, baro bias estimated), range (the downward
+    /// rangefinder over flat ground; GPS height not fused).
+    #[arg(long, value_parser = HEIGHT_REFS)]
+    height_ref: Option<String>,
+}
+
 /// The arguments of `altfuse photos`.
 #[derive(clap::Args)]
 struct PhotosArgs {
-    /// The log files of one flight (as for `fuse`), with its camera triggers.
-    #[arg(required = true)]
-    files: Vec<PathBuf>,
-    /// Parameter JSON (missing fields take defaults).
-    #[arg(long)]
-    params: Option<PathBuf>,
-    /// Column override `column=role[:unit]` (repeatable).
-    #[arg(long = "map")]
-    map: Vec<String>,
-    /// Skip the RTS smoother (the heights and σ are then the filtered ones).
-    #[arg(long)]
-    no_smooth: bool,
+    /// The flight, with its camera triggers.
+    #[command(flatten)]
+    flight: FlightArgs,
     /// Where to write the photo CSV (default stdout).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -178,12 +179,6 @@ struct PhotosArgs {
     /// Horizontal 1σ accuracy (m) for geo.txt (the log gives none; 10 m is ODM's own default).
     #[arg(long, default_value_t = 10.0)]
     horz_accuracy: f64,
-    /// Which flight (1, 2, …) when the log holds several; default: the longest.
-    #[arg(long)]
-    flight: Option<usize>,
-    /// The height reference, as for `fuse`.
-    #[arg(long, value_parser = HEIGHT_REFS)]
-    height_ref: Option<String>,
 }
 
 /// The arguments of `altfuse batch`.
@@ -721,14 +716,18 @@ struct Loaded {
 /// the log, and reports what was recognised on stderr.
 fn load_flight(
     con: &mut Console,
-    files: &[PathBuf],
-    params: Option<&Path>,
-    map: &[String],
-    no_smooth: bool,
+    args: &FlightArgs,
     outputs: &[(&str, &Output)],
-    (flight, height_ref): (Option<usize>, Option<&str>),
 ) -> Result<Loaded> {
-    let params = params.map(Input::check).transpose()?;
+    let FlightArgs {
+        files,
+        params,
+        map,
+        no_smooth,
+        flight,
+        height_ref,
+    } = args;
+    let params = params.as_deref().map(Input::check).transpose()?;
     let mut inputs = check_inputs(files)?;
     let all: Vec<Input> = inputs.iter().cloned().chain(params.clone()).collect();
     if params.is_some() && all.iter().filter(|i| matches!(i, Input::Stdin)).count() > 1 {
@@ -743,10 +742,10 @@ fn load_flight(
         out.check_not_input(flag, &all)?;
     }
     let mut p = load_params(params.as_ref())?;
-    if no_smooth {
+    if *no_smooth {
         p.fusion.smooth = false;
     }
-    set_height_ref(&mut p, height_ref)?;
+    set_height_ref(&mut p, height_ref.as_deref())?;
     p.validate()?;
     let map = ColumnMap::parse(&map.join(","))?;
     let names: Vec<String> = inputs
@@ -771,7 +770,7 @@ fn load_flight(
     let log = logs::read_logs_streaming(&name_refs, &mut |i| open_log(&inputs[i]), &map, &|_| {})?;
     inputs.clear();
     let flights = log.flights().len();
-    let log = logs::select_flight(log, flight)?;
+    let log = logs::select_flight(log, *flight)?;
     con.lines(&log.report());
     if flights > 1 {
         con.lines(&format!(
@@ -800,31 +799,13 @@ fn report_track(con: &mut Console, log: &logs::FlightLog, track: &fusion::FusedT
     con.summarise();
 }
 
-#[allow(clippy::too_many_arguments)]
-fn fuse_command(
-    con: &mut Console,
-    files: &[PathBuf],
-    params: Option<&Path>,
-    map: &[String],
-    no_smooth: bool,
-    out: Option<&Path>,
-    (fit, flight): (bool, Option<usize>),
-    height_ref: Option<&str>,
-) -> Result<()> {
+fn fuse_command(con: &mut Console, args: &FlightArgs, out: Option<&Path>, fit: bool) -> Result<()> {
     let out = Output::from(out);
     let Loaded {
         log,
         params: mut p,
         full,
-    } = load_flight(
-        con,
-        files,
-        params,
-        map,
-        no_smooth,
-        &[("--out", &out)],
-        (flight, height_ref),
-    )?;
+    } = load_flight(con, args, &[("--out", &out)])?;
     if fit {
         let r = fusion::fit_noise(&log, &p)?;
         // Both halves' log-likelihoods, the cap, values on a bound, a rejection.
@@ -870,15 +851,7 @@ fn photos_command(con: &mut Console, args: PhotosArgs) -> Result<()> {
         check_distinct(("--out", &out), ("--geo", g))?;
         outputs.push(("--geo", g));
     }
-    let Loaded { log, params, full } = load_flight(
-        con,
-        &args.files,
-        args.params.as_deref(),
-        &args.map,
-        args.no_smooth,
-        &outputs,
-        (args.flight, args.height_ref.as_deref()),
-    )?;
+    let Loaded { log, params, full } = load_flight(con, &args.flight, &outputs)?;
     if log.photos.iter().all(|s| s.samples.is_empty()) {
         return Err(Error::input(
             full.join(", "),
@@ -1101,25 +1074,7 @@ fn run(cli: Cli, con: &mut Console) -> Result<()> {
             ref_temperature,
             ref_altitude,
         ),
-        Command::Fuse {
-            files,
-            params,
-            map,
-            no_smooth,
-            out,
-            fit,
-            flight,
-            height_ref,
-        } => fuse_command(
-            con,
-            &files,
-            params.as_deref(),
-            &map,
-            no_smooth,
-            out.as_deref(),
-            (fit, flight),
-            height_ref.as_deref(),
-        ),
+        Command::Fuse { flight, out, fit } => fuse_command(con, &flight, out.as_deref(), fit),
         Command::Batch(args) => batch_command(con, args),
         Command::Photos(args) => photos_command(con, args),
     }
