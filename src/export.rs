@@ -289,20 +289,17 @@ pub const FUSED_COLUMNS: [&str; 10] = [
 
 /// The columns of a fused-track CSV when a rangefinder was fused: [`FUSED_COLUMNS`] then the
 /// height above ground and its 1σ.
-pub const FUSED_AGL_COLUMNS: [&str; 12] = [
-    "t",
-    "h",
-    "v",
-    "a",
-    "b",
-    "p_hh",
-    "h_smooth",
-    "p_hh_smooth",
-    "h_rel",
-    "h_ref",
-    "h_agl",
-    "h_agl_sigma",
-];
+pub const FUSED_AGL_COLUMNS: [&str; 12] = {
+    let mut c = [""; 12];
+    let mut i = 0;
+    while i < FUSED_COLUMNS.len() {
+        c[i] = FUSED_COLUMNS[i];
+        i += 1;
+    }
+    c[10] = "h_agl";
+    c[11] = "h_agl_sigma";
+    c
+};
 
 /// Writes `track` as CSV with [`FUSED_COLUMNS`] (with [`FUSED_AGL_COLUMNS`] when a rangefinder
 /// was fused: `track.summary.rangefinder`), one row per epoch, an empty cell where a value is
