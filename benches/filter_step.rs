@@ -14,7 +14,7 @@
 mod textbook;
 
 use altfuse::estimator::AltitudeFilter;
-use altfuse::model::{observation_row, SensorKind};
+use altfuse::model::{observation_row, Measurement, SensorKind};
 use altfuse::params::Params;
 use altfuse::simulation::generate;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -142,12 +142,16 @@ fn bench_step(c: &mut Criterion) {
         }
         e
     };
-    let production = |zs: &[[f64; 4]]| {
+    // The production filter's input, built once as the numba loop's `z` and `r` arrays are:
+    // each epoch's time and its scalar measurements.
+    let epochs: Vec<(f64, [Option<Measurement>; 4])> =
+        samples.iter().map(|s| (s.t, s.measurements(&p))).collect();
+    let production = |epochs: &[(f64, [Option<Measurement>; 4])]| {
         let mut fl = AltitudeFilter::new(model, x0, p0, 0.0, None).unwrap();
-        for (s, _) in samples.iter().zip(zs) {
-            fl.advance(s.t).unwrap();
-            for m in s.measurements(&p).into_iter().flatten() {
-                fl.fuse(&m).unwrap();
+        for (t, ms) in epochs {
+            fl.advance(*t).unwrap();
+            for m in ms.iter().flatten() {
+                fl.fuse(m).unwrap();
             }
         }
         *fl.estimate()
@@ -172,7 +176,7 @@ fn bench_step(c: &mut Criterion) {
         fl
     };
     // Same numbers, then time.
-    let (g, pr, fl) = (general(&zs), production(&zs), floor(&zs));
+    let (g, pr, fl) = (general(&zs), production(&epochs), floor(&zs));
     for i in 0..4 {
         assert!((g.x[i] - pr.x[i]).abs() <= 1e-9 * g.x[i].abs().max(1.0));
         assert!(
@@ -186,7 +190,7 @@ fn bench_step(c: &mut Criterion) {
     let mut grp = c.benchmark_group("filter_step_100Hz");
     grp.throughput(Throughput::Elements(zs.len() as u64));
     grp.bench_function("general", |b| b.iter(|| general(black_box(&zs))));
-    grp.bench_function("production", |b| b.iter(|| production(black_box(&zs))));
+    grp.bench_function("production", |b| b.iter(|| production(black_box(&epochs))));
     grp.bench_function("floor", |b| b.iter(|| floor(black_box(&zs))));
     grp.finish();
 }

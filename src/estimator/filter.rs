@@ -245,10 +245,56 @@ pub const MAX_VARIANCE: f64 = 1e16;
 pub const MIN_PIVOT_FRACTION: f64 = 1e-12;
 
 /// Whether `p` is positive definite with room to spare for rounding: every pivot of its
-/// square-root-free Cholesky factorisation is positive, finite and at least
+/// square-root-free Cholesky factorisation `P = L D Lᵀ` is positive, finite and at least
 /// [`MIN_PIVOT_FRACTION`] of its diagonal entry.
-#[allow(clippy::neg_cmp_op_on_partial_ord)]
+///
+/// The filter asks this after every prediction, so it is written for speed: `scaled_pivots_pass`
+/// answers without a division, and only a matrix it does not pass (rare: one that needs
+/// [`condition`], or whose products overflow or underflow) is factorised again by
+/// `ldl_pivots_pass`, which decides.
 pub fn numerically_positive_definite(p: &Mat4) -> bool {
+    scaled_pivots_pass(p) || ldl_pivots_pass(p)
+}
+
+/// The pivot test of [`numerically_positive_definite`] with the pivots scaled instead of divided
+/// out (fraction-free elimination): eliminating states 0 and 1 leaves a 2×2 Schur complement
+/// `S`, computed times `P₀₀²·d₁` so that no step divides, and each test `d_j > f·P_jj` becomes a
+/// comparison of products. The differences it takes are those the factorisation takes, so it
+/// loses the same digits. Its products reach the eighth power of P's entries, so a matrix whose
+/// entries are beyond about 1e±38 fails it and is left to `ldl_pivots_pass`.
+#[inline]
+pub(super) fn scaled_pivots_pass(p: &Mat4) -> bool {
+    const F: f64 = MIN_PIVOT_FRACTION;
+    let (p00, p11, p22, p33) = (p[(0, 0)], p[(1, 1)], p[(2, 2)], p[(3, 3)]);
+    let (p10, p20, p30) = (p[(1, 0)], p[(2, 0)], p[(3, 0)]);
+    // Eliminating state 0, each entry scaled by P₀₀ (no division): e = P₀₀·d₁ and the Schur
+    // complement's entries times P₀₀.
+    let e = p11 * p00 - p10 * p10;
+    let w21 = p[(2, 1)] * p00 - p20 * p10;
+    let w31 = p[(3, 1)] * p00 - p30 * p10;
+    let a22 = p22 * p00 - p20 * p20;
+    let a32 = p[(3, 2)] * p00 - p30 * p20;
+    let a33 = p33 * p00 - p30 * p30;
+    // Eliminating state 1 the same way: T = P₀₀²·d₁·S.
+    let t22 = a22 * e - w21 * w21;
+    let t32 = a32 * e - w31 * w21;
+    let t33 = a33 * e - w31 * w31;
+    let det = t22 * t33 - t32 * t32;
+    // d₁ = e/P₀₀, d₂ = t₂₂/(P₀₀·e), d₃ = det/(P₀₀·e·t₂₂): each test `d_j > f·P_jj` times
+    // its denominator, which the tests before it made positive. Each also says its pivot is
+    // positive: a non-positive P_jj makes the left side at most P_jj times the (positive)
+    // factor, which is at most f times it. A NaN fails every comparison it reaches. An
+    // overflow of e or t₂₂ makes the next right side infinite (or the left side NaN) and fails;
+    // `det` overflowing alone decides rightly, as its right side is at least f·det (d₃ ≤ P₃₃)
+    // and so finite only when d₃ > f·P₃₃. An underflow fails the test it reaches.
+    let f0 = F * p00;
+    let f1 = f0 * e;
+    (p00 > 0.0) & (e > f0 * p11) & (t22 > f1 * p22) & (det > f1 * t22 * p33)
+}
+
+/// The pivot test of [`numerically_positive_definite`] by the factorisation itself.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
+pub(super) fn ldl_pivots_pass(p: &Mat4) -> bool {
     // P = L D Lᵀ column by column, keeping both w_ij = l_ij·d_j and l_ij (one product each
     // term of the sums instead of two: l_ik·l_jk·d_k = l_ik·w_jk), on P's lower triangle.
     let mut w = [[0.0; NX]; NX];
@@ -428,6 +474,12 @@ impl AltitudeFilter {
             let (phi, q) = self.cache.get(&self.model, dt);
             predict_structured(&mut self.est, dt, phi, q)?;
             let p = &self.est.p;
+            // The common case in one test: the scaled pivots passing says every variance is
+            // positive (each leading minor is) and that no conditioning is needed.
+            if scaled_pivots_pass(p) && (0..NX).all(|i| p[(i, i)] <= MAX_VARIANCE) {
+                self.t = Some(t);
+                return Ok(dt);
+            }
             if let Some(i) = non_positive_variance(p) {
                 return Err(Error::NotPositiveDefinite(format!(
                     "the predicted variance P[{i}][{i}] = {} over the step of {dt} s to t = {t} s is not positive",

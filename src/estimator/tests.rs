@@ -68,6 +68,39 @@ fn structured_predict_equals_the_textbook_one() {
     }
 }
 
+/// The filter's own dispatch from a measurement's kind to its compiled update equals the
+/// textbook update with the kind's observation row, the baro's scale error included.
+#[test]
+fn filter_fuse_equals_the_textbook_update_for_every_kind() {
+    let (p, x) = (covariance(), State::new(100.0, -2.0, 0.3, 4.0));
+    for kind in [
+        SensorKind::Gps,
+        SensorKind::Baro,
+        SensorKind::Accel,
+        SensorKind::Climb,
+        SensorKind::Range,
+    ] {
+        let mut general = Gaussian { x, p };
+        let gi = general.update(97.5, &observation_row(kind, 0.02), 2.0, Some(3.0));
+        let mut f = AltitudeFilter::new(model(), x, p, 0.02, Some(3.0)).unwrap();
+        let m = Measurement {
+            kind,
+            z: 97.5,
+            r: 2.0,
+        };
+        let fi = f.fuse(&m).unwrap();
+        assert_eq!(fi.accepted, gi.accepted, "{kind:?}");
+        assert_relative_eq!(fi.nis, gi.nis, max_relative = 1e-14);
+        assert_relative_eq!(f.estimate().x, general.x, max_relative = 1e-14);
+        assert_relative_eq!(
+            f.estimate().p,
+            general.p,
+            max_relative = 1e-13,
+            epsilon = 1e-13
+        );
+    }
+}
+
 #[test]
 fn sparse_update_equals_the_textbook_one_for_every_sensor() {
     let p = covariance();
@@ -347,4 +380,99 @@ fn an_epoch_packs_and_unpacks_its_posterior_exactly() {
     assert_eq!(ep.estimate(), e);
     assert_eq!(ep.p_hh(), 9.0);
     assert_eq!(ep.x(), [1.0, 2.0, 3.0, 4.0]);
+}
+
+/// The definiteness test's fast path (`scaled_pivots_pass`, no division) against the
+/// factorisation (`ldl_pivots_pass`) and against the pivots the matrices were built with:
+/// P = L D Lᵀ with a unit lower-triangular L (entries in ±2) and pivots d_j of 1e-30…1e12, so
+/// each pivot fraction d_j / P_jj is known from the construction, up to the rounding of P's
+/// entries (each pivot moves by at most about 16ε·max|P|, with multipliers of at most 2). A
+/// matrix is used only when that leaves the answer certain with a factor 10 to spare.
+#[test]
+fn scaled_pivot_test_agrees_with_the_factorisation_and_the_construction() {
+    use super::filter::{ldl_pivots_pass, scaled_pivots_pass, MIN_PIVOT_FRACTION as F};
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    let (mut passed, mut failed) = (0, 0);
+    for _ in 0..20_000 {
+        let mut l = Mat4::identity();
+        for i in 1..NX {
+            for j in 0..i {
+                l[(i, j)] = rng.random_range(-2.0..2.0);
+            }
+        }
+        // A common scale over 1e±10, pivots spread 1e±2 about it, and some far below it.
+        let scale = 10f64.powf(rng.random_range(-10.0..10.0));
+        let d: [f64; NX] = std::array::from_fn(|_| {
+            let e = if rng.random_bool(0.2) {
+                rng.random_range(-20.0..-14.0)
+            } else {
+                rng.random_range(-2.0..2.0)
+            };
+            scale * 10f64.powf(e)
+        });
+        let dm = Mat4::from_diagonal(&State::from(d));
+        let p = l * dm * l.transpose();
+        let p = (p + p.transpose()) * 0.5;
+        let rounding = 16.0 * f64::EPSILON * p.amax();
+        let certain_pass = (0..NX).all(|j| (d[j] - rounding) / p[(j, j)] > 10.0 * F);
+        let certain_fail = (0..NX).any(|j| (d[j] + rounding) / p[(j, j)] < F / 10.0);
+        if certain_pass == certain_fail {
+            continue;
+        }
+        assert_eq!(
+            scaled_pivots_pass(&p),
+            certain_pass,
+            "fast path on {p} {d:?}"
+        );
+        assert_eq!(
+            ldl_pivots_pass(&p),
+            certain_pass,
+            "factorisation on {p} {d:?}"
+        );
+        if certain_pass {
+            passed += 1;
+        } else {
+            failed += 1;
+        }
+    }
+    // Both outcomes were exercised many times.
+    assert!(
+        passed > 1000 && failed > 1000,
+        "{passed} passed, {failed} failed"
+    );
+}
+
+/// Beyond the fast path's range (its products reach P's entries to the eighth power), a
+/// positive definite matrix fails it by overflow or underflow and the factorisation decides;
+/// NaN, an infinity and a negative definite matrix fail both.
+#[test]
+fn huge_and_tiny_covariances_fall_back_to_the_factorisation() {
+    use super::filter::{ldl_pivots_pass, numerically_positive_definite, scaled_pivots_pass};
+    #[rustfmt::skip]
+    let c = Mat4::new(
+        1.0, 0.5, 0.2, 0.3,
+        0.5, 1.0, 0.4, 0.1,
+        0.2, 0.4, 1.0, 0.2,
+        0.3, 0.1, 0.2, 1.0,
+    );
+    assert!(scaled_pivots_pass(&c) && ldl_pivots_pass(&c));
+    for s in [1e60, 1e-60] {
+        let p = c * s;
+        assert!(
+            !scaled_pivots_pass(&p),
+            "{s}: the fast path should be out of range"
+        );
+        assert!(numerically_positive_definite(&p), "{s}");
+    }
+    for bad in [f64::NAN, f64::INFINITY] {
+        let mut p = c;
+        p[(3, 2)] = bad;
+        p[(2, 3)] = bad;
+        assert!(
+            !scaled_pivots_pass(&p) && !numerically_positive_definite(&p),
+            "{bad}"
+        );
+    }
+    assert!(!scaled_pivots_pass(&(c * -1.0)));
 }
