@@ -362,6 +362,13 @@ pub struct FusionParams {
     /// raises the static pressure) is moved towards zero by up to this much, as PX4 EKF2
     /// (`EKF2_GND_EFF_DZ`) and ArduPilot EKF3 (`EK3_GND_EFF_DZ`) do; 0 = off. Default 4.
     pub ground_effect_dead_zone: f64,
+    /// Factor k on the rangefinder's measured variance under `heightRef = "range"`:
+    /// R = k·σ̂², σ̂ the sensor's own white noise (`crate::fusion::vertical_ranges`). The
+    /// ground's relief under the vehicle is in the range-as-height but not in σ̂, so the
+    /// log's noise estimate sets k by covariance matching on the range innovations, never
+    /// below 1 (`crate::fusion::noise`). Not used under the other references (the terrain
+    /// filter models the relief as its state). Default 1.
+    pub range_var_scale: f64,
 }
 
 /// Which sensor is the height reference ([`FusionParams::height_ref`]).
@@ -414,6 +421,7 @@ impl Default for FusionParams {
             noise_from_log: true,
             height_ref: HeightRef::Auto,
             ground_effect_dead_zone: 4.0,
+            range_var_scale: 1.0,
         }
     }
 }
@@ -439,6 +447,7 @@ impl FusionParams {
         }
         bounds::WINDOW.check("fusion.referenceMaxGap", self.reference_max_gap)?;
         bounds::DEAD_ZONE.check("fusion.groundEffectDeadZone", self.ground_effect_dead_zone)?;
+        bounds::VARIANCE_SCALE.check("fusion.rangeVarScale", self.range_var_scale)?;
         if !(1..=bounds::MAX_FIT_EVALUATIONS).contains(&self.fit_max_evaluations) {
             return Err(Error::param(
                 "fusion.fitMaxEvaluations",
@@ -777,6 +786,8 @@ pub mod bounds {
         "",
         "a factor on the square of a reported accuracy, within the noise fit's range",
     );
+    /// The factor on a measured variance (the rangefinder's σ̂² under the range reference).
+    pub const VARIANCE_SCALE: Bound = b(1e-9, 1e9, "", "a factor on a measured variance");
     /// The fusion's re-initialisation time (s); a huge value turns resets off.
     pub const RESET_AFTER: Bound = b(
         1e-3,

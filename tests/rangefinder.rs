@@ -244,12 +244,18 @@ struct Survey {
 /// the height oscillates by ±3 m (period 40 s). GPS 5 Hz with vAcc 0.5 m, a level 100 Hz
 /// accelerometer (σ 0.3 m/s²), a 20 Hz rangefinder with white noise of σ `sigma(d)` at range d.
 fn survey(sigma: fn(f64) -> f64) -> Survey {
+    survey_over(sigma, |t| {
+        100.0 + if (60.0..90.0).contains(&t) { 5.0 } else { 0.0 }
+    })
+}
+
+/// [`survey`] over the ground `ground(t)` (m MSL under the vehicle at time t).
+fn survey_over(sigma: fn(f64) -> f64, ground: fn(f64) -> f64) -> Survey {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(77);
     let n1 = Normal::new(0.0, 1.0).unwrap();
     let w = std::f64::consts::TAU / 40.0;
     let h = move |t: f64| 112.0 + 3.0 * (w * t).sin();
     let a = move |t: f64| -3.0 * w * w * (w * t).sin();
-    let ground = |t: f64| 100.0 + if (60.0..90.0).contains(&t) { 5.0 } else { 0.0 };
     let mut log = FlightLog::empty(Clock::Boot, 0.0);
     log.gps.push(GpsStream {
         name: "GPS".into(),
@@ -518,7 +524,10 @@ fn the_aero_logs_height_above_ground_follows_px4s_dist_bottom() {
 /// `--height-ref range` on the aero log: the rangefinder is the height, so the height above
 /// take-off follows the vertical range d·cos φ·cos θ (both are above the zero H_0, whatever
 /// it is: this log starts in the air, so H_0 is the autopilot's origin); RMS bounded at 0.1 m (measured 4.7 cm), and h_agl is h_rel.
-/// GPS height is not fused.
+/// GPS height is not fused. The range's mean NIS is in [0.5, 2], as every fused sensor's: with
+/// R = σ̂² (3.1 cm, the sensor's white noise) it was 2.43, because the ground's relief is in
+/// the range-as-height and not in σ̂; covariance matching sets `fusion.rangeVarScale` k > 1
+/// (measured k = 5.7, NIS 0.70, h_rel − d_v RMS 5.4 cm), and the report says so.
 #[test]
 fn under_height_ref_range_the_height_above_take_off_follows_the_range() {
     let log = aero();
@@ -557,6 +566,69 @@ fn under_height_ref_range_the_height_above_take_off_follows_the_range() {
     for x in e {
         assert_eq!(x.h_agl, Some(x.h_rel));
     }
+    assert!(
+        (0.5..=2.0).contains(&r.mean_nis),
+        "rangefinder NIS {} under the range reference",
+        r.mean_nis
+    );
+    let k = track
+        .summary
+        .noise
+        .iter()
+        .find(|n| n.parameter == "fusion.rangeVarScale")
+        .expect("the range's factor in the noise report");
+    assert!(k.value > 1.0, "{k:?}");
+    assert!(k.source.contains("covariance matching"), "{k:?}");
+    assert!(
+        r.noise_source.contains("fusion.rangeVarScale"),
+        "{}",
+        r.noise_source
+    );
+}
+
+/// The range reference over flat ground with white range noise of known σ (5 cm): nothing but
+/// σ̂ is in the range, so covariance matching leaves k near 1 (≤ 1.3) and the NIS is about 1.
+/// Over rolling ground (±0.3 m, an 8 s period: too slow for the second differences, which
+/// still measure σ̂ = 5 cm, and unseen by the accelerometer) R = σ̂² is too small; k grows
+/// (the relief's variance is 0.045 m², 18 σ̂²) and the NIS is back in [0.5, 2]. Against the
+/// known σ, not the code's own output.
+#[test]
+fn under_the_range_reference_the_factor_on_r_measures_the_relief() {
+    let flat: fn(f64) -> f64 = |_| 100.0;
+    let rolling: fn(f64) -> f64 = |t| 100.0 + 0.3 * (std::f64::consts::TAU * t / 8.0).sin();
+    let k_and_nis = |ground: fn(f64) -> f64, what: &str| {
+        let s = survey_over(laser, ground);
+        let mut p = Params::default();
+        p.fusion.height_ref = HeightRef::Range;
+        let track = fuse(&s.log, &p).unwrap();
+        let k = track
+            .summary
+            .noise
+            .iter()
+            .find(|n| n.parameter == "fusion.rangeVarScale")
+            .expect("fusion.rangeVarScale reported")
+            .value;
+        let r = track.summary.rangefinder.clone().unwrap();
+        let sigma = r.noise_sigma.unwrap();
+        println!(
+            "range reference, {what} ground: σ̂ {sigma:.4} m, k {k:.3}, NIS {:.3}",
+            r.mean_nis
+        );
+        assert!((sigma / 0.05 - 1.0).abs() < 0.1, "σ̂ {sigma}");
+        (k, r.mean_nis)
+    };
+    let (k_flat, nis_flat) = k_and_nis(flat, "flat");
+    assert!((1.0..=1.3).contains(&k_flat), "k {k_flat} over flat ground");
+    assert!(
+        (0.8..=1.25).contains(&nis_flat),
+        "NIS {nis_flat} over flat ground"
+    );
+    let (k_rolling, nis_rolling) = k_and_nis(rolling, "rolling");
+    assert!(k_rolling > 3.0, "k {k_rolling} over rolling ground");
+    assert!(
+        (0.5..=2.0).contains(&nis_rolling),
+        "NIS {nis_rolling} over rolling ground"
+    );
 }
 
 /// The photo table takes its `h_agl` and `h_agl_sigma` from the terrain filter: triggers every

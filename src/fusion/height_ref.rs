@@ -53,11 +53,11 @@ pub(super) fn resolve(log: &FlightLog, wanted: HeightRef) -> Result<(HeightRef, 
     Ok(match r {
         HeightRef::Baro if !has_baro && has_gps => (
             HeightRef::Gnss,
-            format!("gnss: {} baro, but the log has no barometer", r.name()),
+            format!("gnss: {} ({why}), but the log has no barometer", r.name()),
         ),
         HeightRef::Gnss if !has_gps && has_baro => (
             HeightRef::Baro,
-            format!("baro: {} gnss, but the log has no GPS", r.name()),
+            format!("baro: {} ({why}), but the log has no GPS", r.name()),
         ),
         _ => (r, format!("{}: {why}", r.name())),
     })
@@ -129,6 +129,44 @@ mod tests {
         });
         log.parameters = params.iter().map(|(k, v)| ((*k).to_owned(), *v)).collect();
         log
+    }
+
+    /// `auto` on a log with a barometer and no GPS: whatever the parameters name, the baro is
+    /// the only height there is, so `gnss` (PX4 `EKF2_HGT_REF = 1`, ArduPilot
+    /// `EK3_SRC1_POSZ = 3`) falls back to `baro` and the reason names the missing GPS; the
+    /// mirror case (GPS, no baro, `baro` named) picks `gnss`. Asked for explicitly, `gnss`
+    /// falls back the same way.
+    #[test]
+    fn auto_without_a_gps_takes_the_baro_and_says_why() {
+        for params in [
+            &[("EKF2_HGT_REF", 1.0)][..],
+            &[("EK3_SRC1_POSZ", 3.0)],
+            &[("AHRS_EKF_TYPE", 2.0), ("EK2_ALT_SOURCE", 2.0)],
+        ] {
+            let mut log = log_with(params);
+            log.gps.clear();
+            let (got, why) = resolve(&log, HeightRef::Auto).unwrap();
+            assert_eq!(got, HeightRef::Baro, "{params:?}: {why}");
+            assert!(why.starts_with("baro: "), "{why}");
+            assert!(why.contains("no GPS"), "{why}");
+            // The parameter that named gnss is still quoted.
+            assert!(why.contains(params[params.len() - 1].0), "{why}");
+            let (got, why) = resolve(&log, HeightRef::Gnss).unwrap();
+            assert_eq!(got, HeightRef::Baro, "{why}");
+            assert_eq!(why, "baro: gnss (asked for), but the log has no GPS");
+        }
+        // Without parameters, a baro-only log: baro, assumed (no fallback line).
+        let mut log = log_with(&[]);
+        log.gps.clear();
+        let (got, why) = resolve(&log, HeightRef::Auto).unwrap();
+        assert_eq!(got, HeightRef::Baro);
+        assert!(why.contains("assumed") && !why.contains("no GPS"), "{why}");
+        // GPS and no baro, the parameters naming the baro: gnss.
+        let mut log = log_with(&[("EK3_SRC1_POSZ", 1.0)]);
+        log.baro.clear();
+        let (got, why) = resolve(&log, HeightRef::Auto).unwrap();
+        assert_eq!(got, HeightRef::Gnss, "{why}");
+        assert!(why.contains("no barometer"), "{why}");
     }
 
     #[test]

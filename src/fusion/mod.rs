@@ -432,7 +432,10 @@ fn above_ground(
             mean_nis: s.mean_nis,
             left_out: set.rejected,
             noise_sigma: set.sigma,
-            noise_source: set.noise_source,
+            noise_source: format!(
+                "{}; R = {:.3}·σ̂² as the height (fusion.rangeVarScale: the relief under the vehicle)",
+                set.noise_source, params.fusion.range_var_scale
+            ),
             restarts: Vec::new(),
             terrain_psd: None,
             terrain_psd_source: None,
@@ -467,8 +470,9 @@ pub(crate) struct Configured {
 pub(crate) fn configure(log: &FlightLog, params: &Params) -> Result<Configured> {
     let (r, why) = height_ref::resolve(log, params.fusion.height_ref)?;
     let takeoff = takeoff::find(log, params).map(|f| f.plane);
-    let (mut p, mut noise) = noise::from_log(log, params, takeoff.as_ref());
-    p.fusion.height_ref = r;
+    let mut resolved = params.clone();
+    resolved.fusion.height_ref = r;
+    let (mut p, mut noise) = noise::from_log(log, &resolved, takeoff.as_ref());
     p.validate()?;
     noise::match_innovations(log, &mut p, &mut noise).map_err(|e| name_the_files(e, log))?;
     p.validate()?;

@@ -9,6 +9,7 @@
 //! | `filter.accelVar` ((m/s²)²) | the robust variance of the vertical acceleration over the take-off window (the vibration measured in flight is added per measurement, `fusion.accelNoiseFromData`) |
 //! | `filter.jerkPsd` (m²/s⁵) | the accelerometer's own vertical signal: for a random-walk acceleration of density q the means of two adjacent windows of T s differ by var = 2qT/3; the white noise's 2σ²/N is removed first |
 //! | bias | a random walk (`filter.biasTau = null`) of density 0.13 m/s/√Hz (PX4 EKF2 `baro_bias_nsd`), `filter.biasWalkPsd` = 0.0169 m²/s |
+//! | `fusion.rangeVarScale` (under `heightRef = "range"` only) | starts at 1 (R = σ̂², the rangefinder's own white noise, [`super::sensors::range`]) and is set by the covariance matching below, never below 1: the ground's relief is in the range-as-height and only the innovations see it |
 //!
 //! A log that starts in the air ([`super::ground`]) has no stationary window: its baro and
 //! accelerometer variances come from their white part over the flight alone, and the source
@@ -17,9 +18,10 @@
 //! A value the log cannot give (too few samples) keeps the value passed in, and says so.
 
 use super::sensors::accel::vertical_series;
+use super::sensors::range::vertical_ranges;
 use super::TakeoffPlane;
 use crate::logs::FlightLog;
-use crate::params::Params;
+use crate::params::{HeightRef, Params};
 use crate::stats::median;
 use serde::Serialize;
 
@@ -240,6 +242,22 @@ pub(super) fn from_log(
             ));
         }
     }
+    // Rangefinder, as the height reference: its σ̂ is measured where its samples are screened
+    // (`vertical_ranges`); the factor on it is matched on the innovations.
+    if p.fusion.height_ref == HeightRef::Range {
+        if let Some(set) = vertical_ranges(log) {
+            p.fusion.range_var_scale = 1.0;
+            out.push(NoiseValue::new(
+                "fusion.rangeVarScale",
+                1.0,
+                "",
+                format!(
+                    "{}: R = k·σ̂², {}; k starts at 1 (the relief under the vehicle is not in σ̂)",
+                    set.name, set.noise_source
+                ),
+            ));
+        }
+    }
     (p, out)
 }
 
@@ -305,6 +323,7 @@ enum Matched {
     Baro,
     Accel,
     Gps(usize),
+    Range,
 }
 
 impl Matched {
@@ -313,6 +332,7 @@ impl Matched {
             Matched::Baro => "filter.baroVar".into(),
             Matched::Accel => "filter.accelVar".into(),
             Matched::Gps(i) => format!("filter.gpsVar[{i}]"),
+            Matched::Range => "fusion.rangeVarScale".into(),
         }
     }
 
@@ -321,6 +341,7 @@ impl Matched {
             Matched::Baro => p.filter.baro_var,
             Matched::Accel => p.filter.accel_var,
             Matched::Gps(i) => p.filter.gps_var[i],
+            Matched::Range => p.fusion.range_var_scale,
         }
     }
 
@@ -329,6 +350,7 @@ impl Matched {
             Matched::Baro => p.filter.baro_var = v,
             Matched::Accel => p.filter.accel_var = v,
             Matched::Gps(i) => p.filter.gps_var[i] = v,
+            Matched::Range => p.fusion.range_var_scale = v,
         }
     }
 }
@@ -355,9 +377,10 @@ pub(super) fn match_innovations(
         Matched::Accel,
         Matched::Gps(0),
         Matched::Gps(1),
+        Matched::Range,
     ];
     let initial: Vec<f64> = all.iter().map(|m| m.get(p)).collect();
-    let mut used = [0usize; 4];
+    let mut used = [0usize; 5];
     for _ in 0..MATCHING_PASSES {
         let prep = super::sensors::prepare(log, p)?;
         let pass = super::pass::innovations_pass(&prep, p)?;
@@ -397,6 +420,7 @@ pub(super) fn match_innovations(
                     }
                     Matched::Gps(c.index)
                 }
+                SensorKind::Range => Matched::Range,
                 _ => continue,
             };
             if d_n[ch] < MIN_INNOVATIONS || r_n[ch] == 0 {
@@ -410,6 +434,8 @@ pub(super) fn match_innovations(
                 Matched::Baro => BARO_SIGMA_FLOOR_M * BARO_SIGMA_FLOOR_M,
                 Matched::Accel => 1e-6,
                 Matched::Gps(_) => p.fusion.gps_var_floor,
+                // The sensor's own white noise: relief only adds to it.
+                Matched::Range => 1.0,
             };
             let v = (what.get(p) * k).max(floor);
             if (v / what.get(p) - 1.0).abs() > 1e-3 {

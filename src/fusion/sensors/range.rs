@@ -44,6 +44,22 @@
 //! the air the autopilot's origin), like PX4's `EKF2_HGT_REF = 2`. It is
 //! gated like the other heights and starts and re-initialises the filter. Under the other
 //! references the same measurements feed the terrain filter ([`crate::fusion::terrain`]) instead.
+//!
+//! As the height, z also carries the ground's relief under the vehicle (and whatever else is
+//! not flat ground: a hand, grass, a slope), which σ̂ does not see: Δ²d removes anything that
+//! changes slowly over three samples, and relief at walking-to-survey speeds does. Its R is
+//! therefore `k·σ̂²` with k = `fusion.rangeVarScale`, which the log's noise estimate sets by
+//! covariance matching on the range innovations, never below 1 ([`crate::fusion::noise`]): on
+//! the aero log k = 5.7 (R = (7.4 cm)²), and the range's NIS goes from 2.43 to 0.70.
+//!
+//! PX4 EKF2 covers the same with fixed parameters, `R = EKF2_RNG_NOISE² + (EKF2_RNG_SFE·d)²`
+//! (0.1 m, 5 %), a default for any sensor and any ground, which on this log is ten times the
+//! sensor's noise; with `EKF2_HGT_REF = 2` it assumes flat ground and leaves the relief to
+//! that R. altfuse measures both parts instead: σ̂ from the sensor's own second differences,
+//! the relief's share (k) from the innovations, as it does for the baro, the accelerometer and
+//! a GPS without a reported accuracy. A relief model of R (σ² + (slope·speed·Δt)²) would need
+//! the ground speed, which the logs do not give the fusion (the same reason the terrain
+//! filter's q is fitted, [`crate::fusion::terrain`]).
 
 use super::{Event, Prepared, Sensor};
 use crate::error::Result;
@@ -341,8 +357,8 @@ impl Sensor for Range {
         Ok(())
     }
 
-    fn variance(&self, ev: &Event, _index: usize, _params: &Params) -> f64 {
-        ev.var
+    fn variance(&self, ev: &Event, _index: usize, params: &Params) -> f64 {
+        params.fusion.range_var_scale * ev.var
     }
 
     fn gate(&self, params: &Params) -> Option<f64> {
