@@ -83,6 +83,18 @@ fn the_aero_log_starts_in_the_air_and_its_height_is_the_autopilots_minus_z() {
             start.starts_with("in the air") && start.contains("height above its origin"),
             "{start}"
         );
+        // The .ulg has PX4's land detector, not landed from its first sample (the exports in
+        // tests/data leave `vehicle_land_detected` out): it is named first, and agrees.
+        if log.states.is_empty() {
+            assert!(!start.contains("land detector"), "{start}");
+        } else {
+            assert!(
+                start.contains(
+                    "not a take-off: the autopilot's land detector says in the air (vehicle_land_detected at"
+                ) && !start.contains("outranks"),
+                "{start}"
+            );
+        }
         let tk = track.summary.takeoff.unwrap();
         assert!(!tk.on_ground);
         assert_eq!(tk.zero, Zero::AutopilotOrigin);
@@ -141,12 +153,28 @@ fn the_aero_log_starts_in_the_air_and_its_height_is_the_autopilots_minus_z() {
 fn every_log_that_starts_on_the_ground_is_detected_on_the_ground() {
     let names = common::log_dirs();
     assert!(names.len() >= 10, "{names:?}");
+    let mut with_states = 0;
     for name in names.iter().filter(|n| *n != AERO) {
         let log = folder_log(name);
         let track = fuse(&log, &Params::default()).unwrap();
         let start = track.summary.start.clone().unwrap();
         println!("{name}: {start}\n  {}", track.summary.ground_effect);
         assert!(start.starts_with("on the ground"), "{name}: {start}");
+        // Where the log has the autopilot's own state (the PX4 CubeOrange's land detector,
+        // the ArduPilot logs' EV, the tlog's HEARTBEAT) it is the first evidence named, and
+        // the rest agrees with it.
+        if !log.states.is_empty() {
+            let said = if name.ends_with("_tlog") {
+                ": the autopilot is disarmed (HEARTBEAT at"
+            } else if name.starts_with("px4_") {
+                ": the autopilot's land detector says landed (vehicle_land_detected at"
+            } else {
+                ": the autopilot's land detector says landed (until in the air at"
+            };
+            assert!(start.contains(said), "{name}: {start}");
+            assert!(!start.contains("outranks"), "{name}: {start}");
+            with_states += 1;
+        }
         let tk = track.summary.takeoff.unwrap();
         assert!(tk.on_ground && tk.zero == Zero::Takeoff, "{name}");
         assert_eq!(tk.h_zero, tk.plane.altitude, "{name}");
@@ -158,6 +186,80 @@ fn every_log_that_starts_on_the_ground_is_detected_on_the_ground() {
             );
         }
     }
+    assert_eq!(with_states, 5, "logs with the autopilot's state");
+}
+
+/// The autopilot's own state against the other evidence, on the synthetic survey (which logs
+/// none of its own): cut on a leg at 80 m (the baro 80 m above its ground calibration says
+/// the air), a land detector that says landed wins, and so does a disarmed heartbeat; the
+/// whole log (standing still for 20 s, every other sign says the ground) with a land detector
+/// that says in the air is in the air. The land detector wins because it decides from what
+/// the log does not give (PX4 `LNDMC_*` and ArduCopter's `land_complete` use the thrust or
+/// throttle and the motors, over a trigger time; neither autopilot disarms in flight unless
+/// forced): `altfuse::fusion::ground`. The report names the evidence that disagreed.
+#[test]
+fn the_autopilots_land_detector_outranks_the_other_evidence() {
+    use altfuse::logs::{StateChange, VehicleState};
+    let log = folder_log("synthetic_survey");
+    assert!(log.states.is_empty());
+    let t_start = log.baro[0].samples[0].t;
+    let cut = |from: f64| {
+        let mut c = log.clone();
+        let keep = |t: f64| t >= t_start + from;
+        for g in &mut c.gps {
+            g.samples.retain(|s| keep(s.t));
+        }
+        for b in &mut c.baro {
+            b.samples.retain(|s| keep(s.t));
+        }
+        for a in &mut c.accel {
+            a.samples.retain(|s| keep(s.t));
+        }
+        if let Some(att) = &mut c.attitude {
+            att.samples.retain(|s| keep(s.t));
+        }
+        c
+    };
+    let with = |mut l: FlightLog, state: VehicleState, source: &str| {
+        let t = l.baro[0].samples[0].t;
+        l.states.push(StateChange {
+            t,
+            state,
+            source: source.into(),
+        });
+        fuse(&l, &Params::default()).unwrap().summary.start.unwrap()
+    };
+    let leg = fuse(&cut(150.0), &Params::default()).unwrap();
+    assert!(leg.summary.start.unwrap().starts_with("in the air"));
+    let start = with(cut(150.0), VehicleState::Landed, "vehicle_land_detected");
+    println!("leg, land detector landed: {start}");
+    assert!(
+        start.starts_with("on the ground")
+            && start.contains("land detector says landed")
+            && start.contains("outranks the other evidence, which says the air")
+            && start.contains("height above its origin"),
+        "{start}"
+    );
+    let start = with(cut(150.0), VehicleState::Disarmed, "HEARTBEAT");
+    println!("leg, disarmed: {start}");
+    assert!(
+        start.starts_with("on the ground") && start.contains("disarmed"),
+        "{start}"
+    );
+    // Armed alone decides nothing: the other evidence does.
+    let start = with(cut(150.0), VehicleState::Armed, "HEARTBEAT");
+    assert!(
+        start.starts_with("in the air") && !start.contains("armed"),
+        "{start}"
+    );
+    let start = with(cut(0.0), VehicleState::InAir, "vehicle_land_detected");
+    println!("whole log, land detector in the air: {start}");
+    assert!(
+        start.starts_with("in the air")
+            && start.contains("land detector says in the air")
+            && start.contains("outranks the other evidence, which says the ground"),
+        "{start}"
+    );
 }
 
 /// The synthetic survey (20 s on the ground, a 40 s climb to 80 m, legs at 80 m) cut to start

@@ -310,3 +310,131 @@ fn hostile_event_tables() {
     );
     assert!(log.modes.is_empty());
 }
+
+/// The autopilot's land-detector and arming states of the binary logs, change by change,
+/// against what pyulog 1.3.0 (`vehicle_land_detected` `landed` / `maybe_landed` /
+/// `ground_contact`, `vehicle_status.arming_state`) and pymavlink 2.4.50 (`EV.Id` 10, 11, 17,
+/// 18, 28; the autopilot's `HEARTBEAT.base_mode & 128`) give: the same states in the same order
+/// at the same times (boot-clock µs; the tlog's receive times put on the log's clock by one
+/// offset, so its intervals are compared). The F3A, hexa, RTK and survey exports carry none.
+#[test]
+fn the_autopilots_land_and_arming_states_equal_pyulog_and_pymavlink() {
+    use altfuse::logs::VehicleState::{self, *};
+    type Want = &'static [(f64, VehicleState)];
+    let cases: [(&str, Want, bool); 6] = [
+        (
+            "px4_aero_rangefinder_esc_status",
+            &[
+                (5080.501645, InAir),
+                (5081.572164, Armed),
+                (5118.748058, GroundContact),
+                (5119.368186, Landed),
+                (5120.372183, Disarmed),
+            ],
+            true,
+        ),
+        (
+            "px4_cubeorange_vtol_ground_pyulog",
+            &[
+                (19.501444, Landed),
+                (20.220673, Armed),
+                (22.673775, GroundContact),
+                (22.732534, InAir),
+                (23.265308, GroundContact),
+                (23.51938, MaybeLanded),
+                (23.822439, Landed),
+                (25.829736, Disarmed),
+            ],
+            true,
+        ),
+        (
+            "ap_copter344rc1_pixhawk1_log0036",
+            &[
+                (224.602238, Armed),
+                (228.075573, InAir),
+                (374.467539, MaybeLanded),
+                (375.270177, Landed),
+                (375.310169, Disarmed),
+            ],
+            true,
+        ),
+        (
+            "ap_copter346_pixhawk1_log0039",
+            &[
+                (80.472319, Armed),
+                (84.634760, InAir),
+                (173.605198, MaybeLanded),
+                (174.407906, Landed),
+                (175.995102, Disarmed),
+            ],
+            true,
+        ),
+        (
+            "ap_copter364_fmuv5_forum42329",
+            &[
+                (208.573026, Armed),
+                (214.281666, InAir),
+                (250.624381, MaybeLanded),
+                (251.426693, Landed),
+                (251.429357, Disarmed),
+                (879.332458, Armed),
+                (886.919313, InAir),
+                (908.524376, MaybeLanded),
+                (909.326727, Landed),
+                (909.336590, Disarmed),
+            ],
+            true,
+        ),
+        (
+            "ap_phoenix_ubc_20180917_tlog",
+            &[
+                (1537227848.949, Disarmed),
+                (1537228090.419, Armed),
+                (1537228118.551, Disarmed),
+                (1537228138.121, Armed),
+                (1537228210.584, Disarmed),
+                (1537228274.46, Armed),
+                (1537228346.414, Disarmed),
+                (1537228384.462, Armed),
+                (1537228456.632, Disarmed),
+                (1537228490.035, Armed),
+                (1537228568.9, Disarmed),
+                (1537228613.901, Armed),
+                (1537228685.208, Disarmed),
+            ],
+            false,
+        ),
+    ];
+    for (folder, want, same_clock) in cases {
+        let bin = common::log_binaries(folder);
+        assert_eq!(bin.len(), 1, "{folder}");
+        let log = read(&bin);
+        let got: Vec<(f64, VehicleState)> = log
+            .states
+            .iter()
+            .map(|c| (c.t + log.time_origin, c.state))
+            .collect();
+        let states = |v: &[(f64, VehicleState)]| v.iter().map(|x| x.1).collect::<Vec<_>>();
+        assert_eq!(states(&got), states(want), "{folder}");
+        let off = if same_clock {
+            0.0
+        } else {
+            got[0].0 - want[0].0
+        };
+        for (g, w) in got.iter().zip(want) {
+            assert!((g.0 - off - w.0).abs() < 2e-3, "{folder}: {g:?} vs {w:?}");
+        }
+        assert!(log.report().contains("autopilot states:"), "{folder}");
+    }
+    for folder in [
+        "ap_plane_f3a_kd0aij_merged_csv",
+        "px4_hexa_log376_flight_toothsmile",
+        "px4_rtk_static_baro_toothsmile",
+        "synthetic_survey",
+    ] {
+        assert!(
+            read(&common::log_folder(folder)).states.is_empty(),
+            "{folder}"
+        );
+    }
+}

@@ -8,6 +8,10 @@
 //! stationary noise level, nor an accelerometer offset can come from them. [`detect`] decides
 //! from independent evidence over that window, the autopilot's first:
 //!
+//! 0. **The autopilot's own land detector or arming state**, where the log has it (PX4
+//!    `vehicle_land_detected`, `vehicle_status.arming_state`; ArduPilot `EV`, `ARM`; MAVLink
+//!    `HEARTBEAT.base_mode`): it decides, and the report names any other evidence that
+//!    disagrees ([`super::landed`] says why it outranks the rest).
 //! 1. **The autopilot's own height above its origin** (PX4 `vehicle_local_position`: `−z`, with
 //!    `ref_alt` logged; ArduPilot `CTUN.Alt` above home, `NKF1.PD` below the EKF origin,
 //!    `BARO.Alt` above its ground calibration; MAVLink `LOCAL_POSITION_NED`): the autopilots set
@@ -20,7 +24,7 @@
 //!    [`ACCEL_IN_AIR`] the vehicle is accelerating (ArduCopter's land detector
 //!    `LAND_DETECTOR_ACCEL_MAX`, 1 m/s²).
 //!
-//! Any one of them says "in the air". None of them can tell a steady hover at the origin's
+//! Without 0, any one of them says "in the air". None of them can tell a steady hover at the origin's
 //! height from standing on the ground, which is why the autopilot's evidence comes first.
 //!
 //! ## Ground effect
@@ -202,6 +206,36 @@ pub(super) fn detect(log: &FlightLog, params: &Params, t0: f64, t1: f64) -> Star
         }
     }
     let window = format!("{t0:.1}–{t1:.1} s");
+    if let Some((on_ground, said)) = super::landed::autopilot_says(log, t0, t1) {
+        let (agree, other) = if on_ground {
+            (&ground, &air)
+        } else {
+            (&air, &ground)
+        };
+        let mut evidence = vec![said];
+        evidence.extend(agree.iter().cloned());
+        // What the rest alone would decide: any sign of flight says the air. A reading within
+        // its limit (no acceleration in a steady hover) does not contradict "in the air".
+        let by_the_rest = air.is_empty();
+        if by_the_rest != on_ground && !other.is_empty() {
+            evidence.push(format!(
+                "it outranks the other evidence, which says {}: {}",
+                if on_ground { "the air" } else { "the ground" },
+                other.join("; ")
+            ));
+        }
+        return Start {
+            on_ground,
+            evidence: if on_ground {
+                format!("on the ground over {window}: {}", evidence.join("; "))
+            } else {
+                format!(
+                    "in the air over {window}, not a take-off: {}",
+                    evidence.join("; ")
+                )
+            },
+        };
+    }
     if air.is_empty() {
         Start {
             on_ground: true,

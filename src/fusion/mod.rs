@@ -72,6 +72,7 @@
 mod fit;
 pub mod ground;
 mod height_ref;
+mod landed;
 pub mod noise;
 pub mod optimise;
 mod pass;

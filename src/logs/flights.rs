@@ -8,7 +8,7 @@
 //! or the one asked for, with a warning naming the others), and `altfuse batch` writes one row
 //! per flight.
 
-use super::{FlightLog, LogMessage, ModeChange, Sample, Stream};
+use super::{FlightLog, LogMessage, ModeChange, Sample, StateChange, Stream};
 use crate::error::{Error, Result};
 
 /// The longest time without any GPS, barometer or accelerometer sample inside one flight (s):
@@ -88,6 +88,35 @@ fn modes_in(modes: &[ModeChange], span: FlightSpan, shift: f64) -> Vec<ModeChang
             ..m.clone()
         }))
         .collect()
+}
+
+/// The autopilot's state changes of one flight, its times from the flight's start: of each
+/// kind (land detector, arming) the state in force when the flight starts at 0, then the
+/// changes inside it.
+fn states_in(states: &[StateChange], span: FlightSpan, shift: f64) -> Vec<StateChange> {
+    let lo = states.partition_point(|s| s.t < span.start);
+    let hi = states.partition_point(|s| s.t <= span.end);
+    let mut out: Vec<StateChange> = Vec::new();
+    for arming in [false, true] {
+        let before = states[..lo]
+            .iter()
+            .rev()
+            .find(|s| s.state.is_arming() == arming);
+        let first_inside = states[lo..hi]
+            .iter()
+            .find(|s| s.state.is_arming() == arming);
+        if let Some(b) = before.filter(|_| first_inside.is_none_or(|f| f.t > span.start)) {
+            out.push(StateChange {
+                t: 0.0,
+                ..b.clone()
+            });
+        }
+    }
+    out.extend(states[lo..hi].iter().map(|s| StateChange {
+        t: s.t - shift,
+        ..s.clone()
+    }));
+    out
 }
 
 impl FlightLog {
@@ -178,6 +207,7 @@ impl FlightLog {
                 .filter_map(|s| cut(s, span, shift))
                 .collect(),
             modes: modes_in(&self.modes, span, shift),
+            states: states_in(&self.states, span, shift),
             messages: self
                 .messages
                 .iter()

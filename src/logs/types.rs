@@ -331,6 +331,59 @@ pub struct ModeChange {
     pub name: String,
 }
 
+/// What the autopilot itself said about the vehicle: its land detector's state, or its arming.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "camelCase")]
+pub enum VehicleState {
+    /// Landed: PX4 `vehicle_land_detected.landed`, ArduPilot `EV` 18 (LAND_COMPLETE).
+    Landed,
+    /// Maybe landed: PX4 `maybe_landed`, ArduPilot `EV` 17 (LAND_COMPLETE_MAYBE).
+    MaybeLanded,
+    /// Touching the ground, not landed yet: PX4 `ground_contact`.
+    GroundContact,
+    /// Not landed: PX4 with `landed`, `maybe_landed` and `ground_contact` all false, ArduPilot
+    /// `EV` 28 (NOT_LANDED).
+    InAir,
+    /// Armed: ArduPilot `EV` 10 or `ARM.ArmState` 1, PX4 `vehicle_status.arming_state` 2,
+    /// MAVLink `HEARTBEAT.base_mode` bit 128 (MAV_MODE_FLAG_SAFETY_ARMED).
+    Armed,
+    /// Disarmed: ArduPilot `EV` 11 or `ARM.ArmState` 0, PX4 `arming_state` 1 (standby) or 3
+    /// (standby error), the MAVLink armed bit clear.
+    Disarmed,
+}
+
+impl VehicleState {
+    /// Whether this is an arming state (else a land detector's).
+    pub fn is_arming(self) -> bool {
+        matches!(self, VehicleState::Armed | VehicleState::Disarmed)
+    }
+}
+
+impl fmt::Display for VehicleState {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            VehicleState::Landed => "landed",
+            VehicleState::MaybeLanded => "maybe landed",
+            VehicleState::GroundContact => "ground contact",
+            VehicleState::InAir => "in the air",
+            VehicleState::Armed => "armed",
+            VehicleState::Disarmed => "disarmed",
+        })
+    }
+}
+
+/// A change of [`VehicleState`]: only changes are kept, separately for the land detector and
+/// for the arming, each holding until the next of its kind.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StateChange {
+    /// Time (s) from [`FlightLog::time_origin`].
+    pub t: f64,
+    /// The new state.
+    pub state: VehicleState,
+    /// The stream it came from (`vehicle_land_detected`, `EV`, `HEARTBEAT`).
+    pub source: String,
+}
+
 /// The severity of a logged message, as MAVLink (`MAV_SEVERITY`) and PX4 number them.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -513,6 +566,8 @@ pub struct FlightLog {
     pub modes: Vec<ModeChange>,
     /// The text messages the autopilot logged, in time order.
     pub messages: Vec<LogMessage>,
+    /// The autopilot's land-detector and arming states, in time order (see [`StateChange`]).
+    pub states: Vec<StateChange>,
     /// Camera triggers, one stream per message type.
     pub photos: Vec<PhotoStream>,
     /// Rangefinders, one stream per sensor.
@@ -587,6 +642,7 @@ impl FlightLog {
             reference: Vec::new(),
             modes: Vec::new(),
             messages: Vec::new(),
+            states: Vec::new(),
             photos: Vec::new(),
             ranges: Vec::new(),
             warnings: Vec::new(),

@@ -19,10 +19,10 @@ use std::collections::BTreeMap;
 use std::sync::Arc;
 
 /// The message types the ArduPilot reader makes streams of, kept as tables.
-const TABLES: [&str; 21] = [
+const TABLES: [&str; 23] = [
     "BARO", "BAR2", "BAR3", "GPS", "GPS2", "GPA", "GPA2", "IMU", "IMU2", "IMU3", "ATT", "NKF1",
     "XKF1", "AHR2", "POS", "CTUN", // the sensor streams
-    "MODE", "MSG", "CAM", "TRIG", "RFND", // the events (`logs::events`)
+    "MODE", "MSG", "CAM", "TRIG", "RFND", "EV", "ARM", // the events (`logs::events`)
 ];
 
 const FMT_TYPE: u8 = 0x80;

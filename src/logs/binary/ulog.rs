@@ -33,7 +33,12 @@ use std::collections::HashMap;
 pub(super) const MAGIC: &[u8] = b"ULog\x01\x12\x35";
 
 /// The topics `logs::events` reads from a ULog.
-const EVENT_TOPICS: [&str; 3] = ["vehicle_status", "distance_sensor", "camera_capture"];
+const EVENT_TOPICS: [&str; 4] = [
+    "vehicle_status",
+    "vehicle_land_detected",
+    "distance_sensor",
+    "camera_capture",
+];
 
 /// Whether `topic`'s records are kept as a table: the sensor streams' topics (the PX4 reader's
 /// own list) and the events'.

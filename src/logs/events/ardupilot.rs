@@ -1,4 +1,5 @@
-//! ArduPilot `MODE`, `MSG`, `CAM`, `TRIG` and `RFND` (DataFlash, or `mavlogdump --format csv`).
+//! ArduPilot `MODE`, `MSG`, `CAM`, `TRIG`, `RFND`, `EV` and `ARM` (DataFlash, or
+//! `mavlogdump --format csv`).
 //!
 //! Numbers as pymavlink gives them: `Lat`/`Lng` in degrees (÷ 1e7 of the logged integer),
 //! `RFND.Dist` in m (the `C` format, cm ÷ 100 — FMTU `m`), altitudes in m.
@@ -6,7 +7,7 @@
 use super::*;
 
 /// The message types read here.
-pub(crate) const TYPES: [&str; 5] = ["MODE", "MSG", "CAM", "TRIG", "RFND"];
+pub(crate) const TYPES: [&str; 7] = ["MODE", "MSG", "CAM", "TRIG", "RFND", "EV", "ARM"];
 
 /// The time axes of an ArduPilot table: `TimeUS` since boot, and mavlogdump's Unix
 /// `timestamp` when it has one.
@@ -34,6 +35,7 @@ pub(crate) fn read(ctx: &mut Ctx, ty: &str) -> Result<Vec<EventRaw>> {
         "MODE" => read_mode(ctx),
         "MSG" => read_msg(ctx),
         "CAM" | "TRIG" => read_cam(ctx, ty),
+        "EV" | "ARM" => read_states(ctx, ty),
         _ => read_rfnd(ctx),
     }
 }
@@ -68,6 +70,60 @@ fn read_mode(ctx: &mut Ctx) -> Result<Vec<EventRaw>> {
         },
     };
     Ok(vec![drop_rows(ctx, raw, &bad)])
+}
+
+/// The `EV` (`LogEvent`) ids that are a state of the vehicle: 10 ARMED, 11 DISARMED, 17
+/// LAND_COMPLETE_MAYBE, 18 LAND_COMPLETE, 28 NOT_LANDED (`AP_Logger/LogStructure.h`). The
+/// other events (modes, fences, EKF resets) are not states and are not kept.
+fn event_state(id: u32) -> Option<VehicleState> {
+    Some(match id {
+        10 => VehicleState::Armed,
+        11 => VehicleState::Disarmed,
+        17 => VehicleState::MaybeLanded,
+        18 => VehicleState::Landed,
+        28 => VehicleState::InAir,
+        _ => return None,
+    })
+}
+
+/// `EV` (`Id`) and `ARM` (`ArmState` 1 armed, 0 disarmed, ArduPilot 4.0 and later): the
+/// vehicle's arming and land-detector states.
+fn read_states(ctx: &mut Ctx, ty: &str) -> Result<Vec<EventRaw>> {
+    let col = if ty == "EV" { "Id" } else { "ArmState" };
+    let c = Cols::read(ctx, &["TimeUS", "timestamp", col], None, "vehicle state")?;
+    if !c.has(col) {
+        return Err(Error::input(
+            ctx.table.name,
+            Some(1),
+            Some(col),
+            format!("ArduPilot message `{ty}` needs this column, which the header does not have"),
+        ));
+    }
+    let times = times(ctx, &c);
+    let states: Vec<Option<VehicleState>> = c
+        .get(col)
+        .iter()
+        .map(|&v| match (ty, code(v, 255)) {
+            ("EV", Some(id)) => event_state(id),
+            (_, Some(1)) => Some(VehicleState::Armed),
+            (_, Some(0)) => Some(VehicleState::Disarmed),
+            _ => None,
+        })
+        .collect();
+    let keep: Vec<bool> = states.iter().map(Option::is_some).collect();
+    // The rows left out (other events) hold a placeholder until `retain` drops them.
+    let raw = EventRaw {
+        name: ty.to_owned(),
+        times,
+        lines: c.lines.clone(),
+        items: Items::States(
+            states
+                .iter()
+                .map(|s| s.unwrap_or(VehicleState::Disarmed))
+                .collect(),
+        ),
+    };
+    Ok(vec![raw.retain(&keep)])
 }
 
 /// `MSG`: the text (ArduPilot logs no severity with it).

@@ -1,4 +1,4 @@
-//! MAVLink `HEARTBEAT`, `STATUSTEXT`, `CAMERA_FEEDBACK`, `DISTANCE_SENSOR` and `RANGEFINDER`
+//! MAVLink `HEARTBEAT` (the mode, and the armed bit of `base_mode`), `STATUSTEXT`, `CAMERA_FEEDBACK`, `DISTANCE_SENSOR` and `RANGEFINDER`
 //! (a `.tlog`, or `mavlogdump --format csv`), on the `timestamp` the ground station received
 //! them at (and `DISTANCE_SENSOR.time_boot_ms`).
 //!
@@ -51,7 +51,13 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Option<Vec<EventRaw>>> {
     for (ty, fields) in [
         (
             "HEARTBEAT",
-            &["type", "autopilot", "custom_mode", "srcComponent"][..],
+            &[
+                "type",
+                "autopilot",
+                "custom_mode",
+                "base_mode",
+                "srcComponent",
+            ][..],
         ),
         ("STATUSTEXT", &["severity"][..]),
         (
@@ -137,6 +143,34 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Option<Vec<EventRaw>>> {
             "HEARTBEAT",
             &keep,
             Items::Modes { numbers, names },
+            vec![epoch.clone()],
+        ));
+        // The same heartbeats' armed bit (MAV_MODE_FLAG_SAFETY_ARMED, 128).
+        let base_mode = c.get("HEARTBEAT.base_mode");
+        let armed: Vec<bool> = base_mode
+            .iter()
+            .map(|&b| code(b, 255).is_some_and(|b| b & 128 != 0))
+            .collect();
+        let keep_armed: Vec<bool> = keep
+            .iter()
+            .zip(&base_mode)
+            .map(|(k, &b)| *k && code(b, 255).is_some())
+            .collect();
+        out.push(base(
+            "HEARTBEAT",
+            &keep_armed,
+            Items::States(
+                armed
+                    .iter()
+                    .map(|&a| {
+                        if a {
+                            VehicleState::Armed
+                        } else {
+                            VehicleState::Disarmed
+                        }
+                    })
+                    .collect(),
+            ),
             vec![epoch.clone()],
         ));
     }

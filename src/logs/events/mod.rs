@@ -8,6 +8,7 @@
 //! | messages ([`LogMessage`]) | `MSG.Message` | logged strings (`L`, `C`; binary only) | `STATUSTEXT.text`, `.severity` |
 //! | photos ([`PhotoSample`]) | `CAM`, `TRIG`: `Img`, `Lat`, `Lng` °, `Alt` m MSL, `RelAlt` m, `GPSAlt` m | `camera_capture`: `seq`, `lat`, `lon` °, `alt` m MSL, `ground_distance` m | `CAMERA_FEEDBACK`: `img_idx`, `lat`, `lng` degE7, `alt_msl`, `alt_rel` m |
 //! | ranges ([`RangeSample`]) | `RFND`: `Dist` m (`Dist1`, `Dist2` before 4.0), `Stat`, `Orient`, per instance | `distance_sensor`: `current_distance`, `min_distance`, `max_distance` m, `signal_quality` %, `orientation` | `DISTANCE_SENSOR` cm, `RANGEFINDER.distance` m |
+//! | autopilot states ([`StateChange`]) | `EV.Id` 10/11 armed/disarmed, 17/18 maybe landed/landed, 28 not landed; `ARM.ArmState` | `vehicle_land_detected`: `landed`, `maybe_landed`, `ground_contact`; `vehicle_status.arming_state` | `HEARTBEAT.base_mode` bit 128 (armed) of the autopilot |
 //!
 //! Each reader gives an [`EventRaw`]: the rows with their time axes (the same axes as the
 //! sensor streams: `TimeUS`/`timestamp` µs since boot, mavlogdump's Unix `timestamp`), which
@@ -45,6 +46,8 @@ pub(crate) enum Items {
     Photos(Vec<PhotoSample>),
     /// Rangefinder samples (`t` is set by [`place`]).
     Ranges(Vec<RangeSample>),
+    /// The autopilot's land-detector or arming state at each row.
+    States(Vec<VehicleState>),
 }
 
 impl Items {
@@ -54,6 +57,7 @@ impl Items {
             Items::Messages { text, .. } => text.len(),
             Items::Photos(p) => p.len(),
             Items::Ranges(r) => r.len(),
+            Items::States(s) => s.len(),
         }
     }
 }
@@ -96,6 +100,7 @@ impl EventRaw {
             }
             Items::Photos(p) => r(p, keep),
             Items::Ranges(x) => r(x, keep),
+            Items::States(x) => r(x, keep),
         }
         self
     }
@@ -308,6 +313,7 @@ pub(crate) fn place(
 ) {
     let mut modes: Vec<(f64, u32, Option<String>)> = Vec::new();
     let mut messages: Vec<LogMessage> = Vec::new();
+    let mut states: Vec<StateChange> = Vec::new();
     let mut photos: BTreeMap<String, (Vec<String>, Vec<PhotoSample>)> = BTreeMap::new();
     let mut ranges: BTreeMap<String, (Vec<String>, Vec<RangeSample>)> = BTreeMap::new();
     for (fi, raw) in events {
@@ -375,6 +381,17 @@ pub(crate) fn place(
                         .filter_map(|(i, s)| ok(i).map(|t| PhotoSample { t, ..s })),
                 );
             }
+            Items::States(v) => {
+                for (i, state) in v.into_iter().enumerate() {
+                    if let Some(t) = ok(i) {
+                        states.push(StateChange {
+                            t,
+                            state,
+                            source: raw.name.clone(),
+                        });
+                    }
+                }
+            }
             Items::Ranges(r) => {
                 let e = ranges.entry(raw.name.clone()).or_default();
                 e.0.push(file.to_owned());
@@ -424,6 +441,17 @@ pub(crate) fn place(
     messages.sort_by(|a, b| a.t.total_cmp(&b.t));
     messages.dedup_by(|b, a| a.t == b.t && a.text == b.text);
     log.messages = messages;
+    // States: in time order, only changes of each kind (a PX4 land detector publishes its state
+    // every second, a heartbeat its arming bit every second).
+    states.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let mut last: [Option<VehicleState>; 2] = [None, None];
+    for s in states {
+        let k = usize::from(s.state.is_arming());
+        if last[k] != Some(s.state) {
+            last[k] = Some(s.state);
+            log.states.push(s);
+        }
+    }
     log.photos = streams(photos, &mut log.notes);
     log.ranges = streams(ranges, &mut log.notes);
 }
@@ -512,6 +540,22 @@ impl FlightLog {
             if self.messages.len() > LISTED {
                 let _ = writeln!(s, "  … and {} more", self.messages.len() - LISTED);
             }
+        }
+        if !self.states.is_empty() {
+            let list: Vec<String> = self
+                .states
+                .iter()
+                .take(LISTED)
+                .map(|c| format!("{} at {:.1} s ({})", c.state, secs(c.t), c.source))
+                .collect();
+            let _ = writeln!(
+                s,
+                "autopilot states: {} change{}: {}{}",
+                self.states.len(),
+                if self.states.len() == 1 { "" } else { "s" },
+                list.join(", "),
+                more(self.states.len())
+            );
         }
         let photos: usize = self.photos.iter().map(|p| p.samples.len()).sum();
         let ranges: usize = self.ranges.iter().map(|p| p.samples.len()).sum();

@@ -1,4 +1,5 @@
-//! PX4 `vehicle_status`, `distance_sensor`, `camera_capture` and the logged strings of a ULog
+//! PX4 `vehicle_status` (`nav_state`, `arming_state`), `vehicle_land_detected`,
+//! `distance_sensor`, `camera_capture` and the logged strings of a ULog
 //! (the table `logged_messages_0`: `timestamp`, `log_level`, `message`), `timestamp` in µs since
 //! boot.
 
@@ -6,8 +7,9 @@ use super::ardupilot::{photo, range_checks};
 use super::*;
 
 /// The topics read here.
-pub(crate) const TOPICS: [&str; 4] = [
+pub(crate) const TOPICS: [&str; 5] = [
     "vehicle_status",
+    "vehicle_land_detected",
     "distance_sensor",
     "camera_capture",
     "logged_messages",
@@ -24,7 +26,11 @@ fn instance(name: &str) -> u32 {
 pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<EventRaw>> {
     let name = format!("{topic}_{}", instance(ctx.table.name));
     let (fields, text): (&[&str], _) = match topic {
-        "vehicle_status" => (&["timestamp", "nav_state"], None),
+        "vehicle_status" => (&["timestamp", "nav_state", "arming_state"], None),
+        "vehicle_land_detected" => (
+            &["timestamp", "landed", "maybe_landed", "ground_contact"],
+            None,
+        ),
         "distance_sensor" => (
             &[
                 "timestamp",
@@ -67,7 +73,34 @@ pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<EventRaw>> {
         lines: lines.clone(),
         items,
     };
-    Ok(vec![match topic {
+    if topic == "vehicle_land_detected" {
+        return Ok(vec![land_detected(ctx, &c, raw(Items::States(Vec::new())))]);
+    }
+    let mut out = Vec::new();
+    if topic == "vehicle_status" && c.has("arming_state") {
+        // ARMING_STATE_STANDBY 1, _ARMED 2, _STANDBY_ERROR 3 (1.14: DISARMED 1, ARMED 2); init,
+        // shutdown and in-air-restore say neither, and are left out.
+        let states: Vec<Option<VehicleState>> = c
+            .get("arming_state")
+            .iter()
+            .map(|&v| match code(v, 255) {
+                Some(2) => Some(VehicleState::Armed),
+                Some(1 | 3) => Some(VehicleState::Disarmed),
+                _ => None,
+            })
+            .collect();
+        let keep: Vec<bool> = states.iter().map(Option::is_some).collect();
+        // The rows left out hold a placeholder until `retain` drops them.
+        let mut r = raw(Items::States(
+            states
+                .iter()
+                .map(|s| s.unwrap_or(VehicleState::Disarmed))
+                .collect(),
+        ));
+        r.name = "vehicle_status".into();
+        out.push(r.retain(&keep));
+    }
+    out.push(match topic {
         "vehicle_status" => {
             let nav: Vec<Option<u32>> = c.get("nav_state").iter().map(|&v| code(v, 255)).collect();
             let bad: Vec<Option<&'static str>> = nav
@@ -137,5 +170,41 @@ pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<EventRaw>> {
             r.name = "logged_messages".into();
             r
         }
-    }])
+    });
+    Ok(out)
+}
+
+/// `vehicle_land_detected`: per row the land detector's state, the strongest flag set
+/// (`landed`, then `maybe_landed`, then `ground_contact`; none: in the air). A row whose flags
+/// are not 0 or 1 is dropped and counted.
+fn land_detected(ctx: &mut Ctx, c: &Cols, mut r: EventRaw) -> EventRaw {
+    let flag = |name: &str| -> Vec<Option<bool>> {
+        c.get(name)
+            .iter()
+            .map(|&v| code(v, 1).map(|v| v == 1))
+            .collect()
+    };
+    let (landed, maybe, contact) = (flag("landed"), flag("maybe_landed"), flag("ground_contact"));
+    let mut bad = Vec::with_capacity(landed.len());
+    let mut states = Vec::with_capacity(landed.len());
+    for i in 0..landed.len() {
+        // `maybe_landed` and `ground_contact` are absent before PX4 1.7: false then.
+        let opt = |v: &[Option<bool>], name: &str| if c.has(name) { v[i] } else { Some(false) };
+        let state = match (
+            landed[i],
+            opt(&maybe, "maybe_landed"),
+            opt(&contact, "ground_contact"),
+        ) {
+            (Some(true), Some(_), Some(_)) => Some(VehicleState::Landed),
+            (Some(false), Some(true), Some(_)) => Some(VehicleState::MaybeLanded),
+            (Some(false), Some(false), Some(true)) => Some(VehicleState::GroundContact),
+            (Some(false), Some(false), Some(false)) => Some(VehicleState::InAir),
+            _ => None,
+        };
+        bad.push(state.is_none().then_some("land detector flags not 0 or 1"));
+        states.push(state.unwrap_or(VehicleState::InAir));
+    }
+    r.name = "vehicle_land_detected".into();
+    r.items = Items::States(states);
+    drop_rows(ctx, r, &bad)
 }
