@@ -527,7 +527,9 @@ fn the_aero_logs_height_above_ground_follows_px4s_dist_bottom() {
 /// GPS height is not fused. The range's mean NIS is in [0.5, 2], as every fused sensor's: with
 /// R = σ̂² (3.1 cm, the sensor's white noise) it was 2.43, because the ground's relief is in
 /// the range-as-height and not in σ̂; covariance matching sets `fusion.rangeVarScale` k > 1
-/// (measured k = 5.7, NIS 0.70, h_rel − d_v RMS 5.4 cm), and the report says so.
+/// (measured k = 3.2, NIS 1.08, h_rel − d_v RMS 5.1 cm), and the report says so. The NIS is
+/// held to [0.8, 1.25]: the matching once ran into a 2-cycle (k 1 ↔ 5.7, NIS 2.44 ↔ 0.70)
+/// and stopped on whichever the pass count hit.
 #[test]
 fn under_height_ref_range_the_height_above_take_off_follows_the_range() {
     let log = aero();
@@ -567,7 +569,7 @@ fn under_height_ref_range_the_height_above_take_off_follows_the_range() {
         assert_eq!(x.h_agl, Some(x.h_rel));
     }
     assert!(
-        (0.5..=2.0).contains(&r.mean_nis),
+        (0.8..=1.25).contains(&r.mean_nis),
         "rangefinder NIS {} under the range reference",
         r.mean_nis
     );

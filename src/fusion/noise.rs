@@ -9,7 +9,7 @@
 //! | `filter.accelVar` ((m/s²)²) | the robust variance of the vertical acceleration over the take-off window (the vibration measured in flight is added per measurement, `fusion.accelNoiseFromData`) |
 //! | `filter.jerkPsd` (m²/s⁵) | the accelerometer's own vertical signal: for a random-walk acceleration of density q the means of two adjacent windows of T s differ by var = 2qT/3; the white noise's 2σ²/N is removed first |
 //! | bias | a random walk (`filter.biasTau = null`) of density 0.13 m/s/√Hz (PX4 EKF2 `baro_bias_nsd`), `filter.biasWalkPsd` = 0.0169 m²/s |
-//! | `fusion.rangeVarScale` (under `heightRef = "range"` only) | starts at 1 (R = σ̂², the rangefinder's own white noise, [`super::sensors::range`]) and is set by the covariance matching below, never below 1: the ground's relief is in the range-as-height and only the innovations see it |
+//! | `fusion.rangeVarScale` (under `heightRef = "range"` only) | starts at 1 (R = σ̂², the rangefinder's own white noise, [`super::sensors::range`]) and is set by the covariance matching below, never below 1, its step in ln k halved each time it changes direction: the ground's relief is in the range-as-height and only the innovations see it |
 //!
 //! A log that starts in the air ([`super::ground`]) has no stationary window: its baro and
 //! accelerometer variances come from their white part over the flight alone, and the source
@@ -381,6 +381,8 @@ pub(super) fn match_innovations(
     ];
     let initial: Vec<f64> = all.iter().map(|m| m.get(p)).collect();
     let mut used = [0usize; 5];
+    // The range's step damping (below): the exponent on its k, and its last direction.
+    let (mut range_step, mut range_up) = (1.0_f64, None::<bool>);
     for _ in 0..MATCHING_PASSES {
         let prep = super::sensors::prepare(log, p)?;
         let pass = super::pass::innovations_pass(&prep, p)?;
@@ -430,6 +432,20 @@ pub(super) fn match_innovations(
             if !k.is_finite() {
                 continue;
             }
+            // The range as the height reference: its R sets how closely the filter follows it,
+            // so HP⁻Hᵀ shrinks as R grows and the full step can overshoot (a 2-cycle k 1 ↔ 5.7
+            // on the aero log, NIS 2.44 ↔ 0.70). Each time the step changes direction, the
+            // step in ln k is halved.
+            let k = if what == Matched::Range {
+                let up = k > 1.0;
+                if range_up.is_some_and(|u| u != up) {
+                    range_step *= 0.5;
+                }
+                range_up = Some(up);
+                k.powf(range_step)
+            } else {
+                k
+            };
             let floor = match what {
                 Matched::Baro => BARO_SIGMA_FLOOR_M * BARO_SIGMA_FLOOR_M,
                 Matched::Accel => 1e-6,

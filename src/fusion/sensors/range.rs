@@ -50,7 +50,7 @@
 //! changes slowly over three samples, and relief at walking-to-survey speeds does. Its R is
 //! therefore `k·σ̂²` with k = `fusion.rangeVarScale`, which the log's noise estimate sets by
 //! covariance matching on the range innovations, never below 1 ([`crate::fusion::noise`]): on
-//! the aero log k = 5.7 (R = (7.4 cm)²), and the range's NIS goes from 2.43 to 0.70.
+//! the aero log k = 3.2 (R = (5.6 cm)²), and the range's NIS goes from 2.43 to 1.08.
 //!
 //! PX4 EKF2 covers the same with fixed parameters, `R = EKF2_RNG_NOISE² + (EKF2_RNG_SFE·d)²`
 //! (0.1 m, 5 %), a default for any sensor and any ground, which on this log is ten times the
