@@ -381,6 +381,49 @@ mod tests {
         assert_eq!((got[0].t, got[0].name.as_str()), (0.0, "B"));
     }
 
+    /// Of each kind (land detector, arming) the state in force at the flight's start, at 0,
+    /// then the changes inside it; a change of the other kind does not hide it.
+    #[test]
+    fn a_flight_keeps_the_states_in_force_at_its_start_and_its_own_changes() {
+        use crate::logs::VehicleState::{self, *};
+        let c = |t: f64, state: VehicleState| StateChange {
+            t,
+            state,
+            source: "EV".into(),
+        };
+        let states = [
+            c(0.0, Armed),
+            c(3.0, InAir),
+            c(40.0, Landed),
+            c(41.0, Disarmed),
+            c(660.0, Armed),
+            c(700.0, InAir),
+        ];
+        let span = FlightSpan {
+            start: 650.0,
+            end: 800.0,
+        };
+        let got: Vec<(f64, VehicleState)> = states_in(&states, span, 650.0)
+            .into_iter()
+            .map(|x| (x.t, x.state))
+            .collect();
+        assert_eq!(
+            got,
+            [(0.0, Landed), (0.0, Disarmed), (10.0, Armed), (50.0, InAir)]
+        );
+        // A change exactly at the start is the one in force, once.
+        let got = states_in(
+            &states,
+            FlightSpan {
+                start: 3.0,
+                end: 5.0,
+            },
+            3.0,
+        );
+        let got: Vec<(f64, VehicleState)> = got.into_iter().map(|x| (x.t, x.state)).collect();
+        assert_eq!(got, [(0.0, Armed), (0.0, InAir)]);
+    }
+
     fn gps(times: &[f64]) -> crate::logs::GpsStream {
         Stream {
             name: "GPS".into(),
