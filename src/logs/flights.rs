@@ -8,7 +8,7 @@
 //! or the one asked for, with a warning naming the others), and `altfuse batch` writes one row
 //! per flight.
 
-use super::{FlightLog, LogMessage, ModeChange, Sample, Stream};
+use super::{FlightLog, LogMessage, ModeChange, Sample, StateChange, Stream};
 use crate::error::{Error, Result};
 
 /// The longest time without any GPS, barometer or accelerometer sample inside one flight (s):
@@ -88,6 +88,35 @@ fn modes_in(modes: &[ModeChange], span: FlightSpan, shift: f64) -> Vec<ModeChang
             ..m.clone()
         }))
         .collect()
+}
+
+/// The autopilot's state changes of one flight, its times from the flight's start: of each
+/// kind (land detector, arming) the state in force when the flight starts at 0, then the
+/// changes inside it.
+fn states_in(states: &[StateChange], span: FlightSpan, shift: f64) -> Vec<StateChange> {
+    let lo = states.partition_point(|s| s.t < span.start);
+    let hi = states.partition_point(|s| s.t <= span.end);
+    let mut out: Vec<StateChange> = Vec::new();
+    for arming in [false, true] {
+        let before = states[..lo]
+            .iter()
+            .rev()
+            .find(|s| s.state.is_arming() == arming);
+        let first_inside = states[lo..hi]
+            .iter()
+            .find(|s| s.state.is_arming() == arming);
+        if let Some(b) = before.filter(|_| first_inside.is_none_or(|f| f.t > span.start)) {
+            out.push(StateChange {
+                t: 0.0,
+                ..b.clone()
+            });
+        }
+    }
+    out.extend(states[lo..hi].iter().map(|s| StateChange {
+        t: s.t - shift,
+        ..s.clone()
+    }));
+    out
 }
 
 impl FlightLog {
@@ -178,6 +207,7 @@ impl FlightLog {
                 .filter_map(|s| cut(s, span, shift))
                 .collect(),
             modes: modes_in(&self.modes, span, shift),
+            states: states_in(&self.states, span, shift),
             messages: self
                 .messages
                 .iter()
@@ -349,6 +379,49 @@ mod tests {
         );
         assert_eq!(got.len(), 1);
         assert_eq!((got[0].t, got[0].name.as_str()), (0.0, "B"));
+    }
+
+    /// Of each kind (land detector, arming) the state in force at the flight's start, at 0,
+    /// then the changes inside it; a change of the other kind does not hide it.
+    #[test]
+    fn a_flight_keeps_the_states_in_force_at_its_start_and_its_own_changes() {
+        use crate::logs::VehicleState::{self, *};
+        let c = |t: f64, state: VehicleState| StateChange {
+            t,
+            state,
+            source: "EV".into(),
+        };
+        let states = [
+            c(0.0, Armed),
+            c(3.0, InAir),
+            c(40.0, Landed),
+            c(41.0, Disarmed),
+            c(660.0, Armed),
+            c(700.0, InAir),
+        ];
+        let span = FlightSpan {
+            start: 650.0,
+            end: 800.0,
+        };
+        let got: Vec<(f64, VehicleState)> = states_in(&states, span, 650.0)
+            .into_iter()
+            .map(|x| (x.t, x.state))
+            .collect();
+        assert_eq!(
+            got,
+            [(0.0, Landed), (0.0, Disarmed), (10.0, Armed), (50.0, InAir)]
+        );
+        // A change exactly at the start is the one in force, once.
+        let got = states_in(
+            &states,
+            FlightSpan {
+                start: 3.0,
+                end: 5.0,
+            },
+            3.0,
+        );
+        let got: Vec<(f64, VehicleState)> = got.into_iter().map(|x| (x.t, x.state)).collect();
+        assert_eq!(got, [(0.0, Armed), (0.0, InAir)]);
     }
 
     fn gps(times: &[f64]) -> crate::logs::GpsStream {
