@@ -449,13 +449,7 @@ fn scaled_pivot_test_agrees_with_the_factorisation_and_the_construction() {
 #[test]
 fn huge_and_tiny_covariances_fall_back_to_the_factorisation() {
     use super::filter::{ldl_pivots_pass, numerically_positive_definite, scaled_pivots_pass};
-    #[rustfmt::skip]
-    let c = Mat4::new(
-        1.0, 0.5, 0.2, 0.3,
-        0.5, 1.0, 0.4, 0.1,
-        0.2, 0.4, 1.0, 0.2,
-        0.3, 0.1, 0.2, 1.0,
-    );
+    let c = covariance();
     assert!(scaled_pivots_pass(&c) && ldl_pivots_pass(&c));
     for s in [1e60, 1e-60] {
         let p = c * s;
