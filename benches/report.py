@@ -59,14 +59,14 @@ def main():
     prod = crit("filter_step_100Hz", "production")
     prod_step = prod / 20001 if prod else None
     ns = lambda b, k: f"{b[k]:.0f}" if k in b else "—"
-    ratio = lambda b, k: f"{b[k] / prod_step:.1f}×" if (k in b and prod_step) else "—"
+    ratio = lambda b, k, d=1: f"{b[k] / prod_step:.{d}f}×" if (k in b and prod_step) else "—"
     w("| rate | samples | altfuse ns/step | numba ns/step | filterpy 4-vector ns/step | filterpy 4 scalar ns/step | numpy loop ns/step | numba ÷ altfuse | filterpy 4-vector ÷ altfuse | filterpy 4 scalar ÷ altfuse |")
     w("|---|---|---|---|---|---|---|---|---|---|")
     for b in streams:
         r = rates.get(round(b["dt"], 6), str(b["dt"]))
         if prod_step:
             w(f"| {r} | {b['samples']} | {prod_step:.0f} | {ns(b, 'numba_ns_per_step')} | {ns(b, 'filterpy_vector_ns_per_step')} | "
-              f"{ns(b, 'filterpy_ns_per_step')} | {ns(b, 'numpy_ns_per_step')} | **{ratio(b, 'numba_ns_per_step')}** | "
+              f"{ns(b, 'filterpy_ns_per_step')} | {ns(b, 'numpy_ns_per_step')} | **{ratio(b, 'numba_ns_per_step', 2)}** | "
               f"**{ratio(b, 'filterpy_vector_ns_per_step')}** | {ratio(b, 'filterpy_ns_per_step')} |")
     finals = []
     for b in streams:
