@@ -187,3 +187,66 @@ fn same_flight_in_other_units_fuses_the_same() {
         assert!((a.h_rel - b.h_rel).abs() < 1e-6);
     }
 }
+
+/// The summary's NIS figures, recomputed from the track's own innovation records: each sensor's
+/// mean over its accepted updates that were not resets, the height sensors' (GPS, baro,
+/// rangefinder) pooled over all of theirs, and the same numbers in the printed summary.
+#[test]
+fn the_summary_nis_is_the_mean_of_the_innovations_and_is_printed() {
+    use altfuse::model::SensorKind;
+    for name in common::log_dirs() {
+        let log = read(&folder(&name), &ColumnMap::new());
+        let track = fuse(&log, &Params::default()).unwrap();
+        let s = &track.summary;
+        let used = |i: usize| {
+            track
+                .innovations
+                .iter()
+                .filter(move |r| r.sensor == i && r.accepted && !r.reset)
+                .map(|r| r.nis)
+        };
+        let (mut pooled, mut n_pooled) = (0.0, 0usize);
+        let text = s.to_string();
+        for (i, sensor) in s.sensors.iter().enumerate() {
+            let nis: Vec<f64> = used(i).collect();
+            let mean = if nis.is_empty() {
+                0.0
+            } else {
+                nis.iter().sum::<f64>() / nis.len() as f64
+            };
+            assert!(
+                (sensor.mean_nis - mean).abs() <= 1e-9 * mean.max(1.0),
+                "{name} {}: {} vs {mean}",
+                sensor.name,
+                sensor.mean_nis
+            );
+            if matches!(
+                sensor.kind,
+                SensorKind::Gps | SensorKind::Baro | SensorKind::Range
+            ) {
+                pooled += nis.iter().sum::<f64>();
+                n_pooled += nis.len();
+            }
+            assert!(
+                text.contains(&format!("mean NIS {mean:.3}")),
+                "{name}: {}'s NIS {mean:.3} not printed:\n{text}",
+                sensor.name
+            );
+        }
+        assert!(n_pooled > 0, "{name}: no height measurement");
+        let pooled = pooled / n_pooled as f64;
+        assert!(
+            (s.mean_height_nis - pooled).abs() <= 1e-9 * pooled.max(1.0),
+            "{name}: {} vs {pooled}",
+            s.mean_height_nis
+        );
+        assert!(
+            text.contains(&format!(
+                "{} epochs, {} resets, mean height NIS {pooled:.3}",
+                track.epochs.len(),
+                s.resets
+            )),
+            "{name}:\n{text}"
+        );
+    }
+}
