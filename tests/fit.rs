@@ -304,3 +304,25 @@ fn a_start_outside_a_physical_range_is_said_and_the_fit_stays_inside() {
         assert!(v.value >= v.lo && v.value <= v.hi, "{fit}");
     }
 }
+
+/// Without a reported vAcc the GPS's noise is fitted as its variance (σ² itself, within ×1.5 of
+/// the truth); with one, as the scale on vAcc² (the test above). The accelerometer's and baro's
+/// records carry values of their own beside the measurement, which must not count as a vAcc.
+#[test]
+fn a_gps_without_vacc_has_its_variance_fitted_not_an_accuracy_scale() {
+    let truth = Truth::default();
+    let mut log = flight(truth, 1);
+    for g in &mut log.gps[0].samples {
+        g.vacc = None;
+    }
+    let fit = fit_noise(&log, &start()).unwrap();
+    println!("{fit}");
+    assert!(
+        !fit.fitted.iter().any(|f| f == "fusion.gpsAccuracyScale"),
+        "{:?}",
+        fit.fitted
+    );
+    let v = value(&fit, "filter.gpsVar");
+    let t = truth.gps_sigma.powi(2);
+    assert!(v > t / 1.5 && v < t * 1.5, "gpsVar {v}, truth {t}\n{fit}");
+}
