@@ -5,7 +5,8 @@
 //! phase (what it keeps) and the most in use at once during it (its peak, which is what a
 //! WebAssembly memory that never shrinks is left at). The phases: parsing the file into tables
 //! (up to the reader's progress report that the file is read), turning the tables into the
-//! log's streams, choosing the flight, fusing + smoothing, and building + packing the page's
+//! log's streams, choosing the flight, fusing + smoothing (each of the fusion's own phases, then
+//! the whole), and building + packing the page's
 //! three figures for 1000-pixel plots. The file is read as the worker reads it, in chunks, so
 //! the file's bytes are never in memory whole.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
@@ -16,10 +17,10 @@ use std::cell::RefCell;
 static ALLOC: memprobe::Counting = memprobe::Counting;
 
 /// (phase, bytes kept after it, peak during it)
-type Phases = Vec<(&'static str, usize, usize)>;
+type Phases = Vec<(String, usize, usize)>;
 
-fn mark(phases: &mut Phases, name: &'static str) {
-    phases.push((name, memprobe::current(), memprobe::peak()));
+fn mark(phases: &mut Phases, name: &str) {
+    phases.push((name.to_owned(), memprobe::current(), memprobe::peak()));
     memprobe::reset_peak();
 }
 
@@ -65,8 +66,16 @@ fn main() {
     let log = altfuse::logs::select_flight(log, None).unwrap();
     mark(&mut phases, "choose the flight");
     let params = altfuse::params::Params::default();
-    let track = altfuse::fusion::fuse(&log, &params).unwrap();
-    mark(&mut phases, "fuse + smooth (FusedTrack)");
+    // The fusion's own phases (`fuse_marked`), then the whole of it: its peak is theirs.
+    let before = phases.len();
+    let track = altfuse::fusion::fuse_marked(&log, &params, &mut |name| {
+        mark(&mut phases, &format!("fuse: {name}"));
+    })
+    .unwrap();
+    mark(&mut phases, "fuse: the rest (FusedTrack)");
+    let fuse_peak = phases[before..].iter().map(|p| p.2).max().unwrap_or(0);
+    let kept = memprobe::current();
+    phases.push(("fuse + smooth (FusedTrack)".to_owned(), kept, fuse_peak));
     let range = altfuse::plot::log_figures::full_range(&track);
     let figures: Vec<_> = altfuse::plot::log_figures::LOG_FIGURES
         .iter()

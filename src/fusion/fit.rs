@@ -26,7 +26,6 @@
 
 use super::optimise::nelder_mead;
 use super::pass::{filter_pass, Decision};
-use super::sensors::prepare;
 use crate::error::{Error, Result};
 use crate::logs::FlightLog;
 use crate::model::SensorKind;
@@ -326,10 +325,13 @@ pub fn fit_noise(log: &FlightLog, params: &Params) -> Result<FitResult> {
     crate::logs::single_flight(log)?;
     // The fit starts from the noise the log gives (when `fusion.noiseFromLog` is on) and then
     // moves it: the parameters it tries, and the ones it returns, are used as given.
-    let mut configured = super::configure(log, params)?.params;
+    let super::Configured {
+        params: mut configured,
+        mut prep,
+        ..
+    } = super::configure(log, params, &mut |_| {})?;
     configured.fusion.noise_from_log = false;
     let params = &configured;
-    let mut prep = prepare(log, params)?;
     let first = filter_pass(&prep, params, None, false)?;
     let decisions = first.decisions;
     let has = |k: SensorKind| prep.sensors.iter().any(|s| s.kind == k);

@@ -44,7 +44,7 @@
 //! from: no dead zone. A touch-down that the baro's drift over the flight hides (it lands
 //! metres from the take-off plane) is not seen: no dead zone there.
 
-use super::sensors::accel::vertical_series;
+use super::sensors::accel::vertical_series_within;
 use crate::logs::{AltFrame, FlightLog};
 use crate::params::Params;
 use crate::stats::{median, robust_mean};
@@ -185,8 +185,8 @@ pub(super) fn detect(log: &FlightLog, params: &Params, t0: f64, t1: f64) -> Star
         }
     }
     // 3. The vertical acceleration.
-    if let Some((name, series)) = vertical_series(log, params) {
-        let a: Vec<f64> = series.iter().filter(|s| inside(s.0)).map(|s| s.1).collect();
+    if let Some((name, series)) = vertical_series_within(log, params, t0, t1) {
+        let a: Vec<f64> = series.iter().map(|s| s.1).collect();
         // Robust: a knock on the airframe is not an acceleration of the vehicle.
         if let Some(m) = (a.len() >= MIN_SAMPLES)
             .then(|| robust_mean(&a, 0.5))

@@ -95,7 +95,7 @@ use crate::model::SensorKind;
 use crate::params::Params;
 use pass::{filter_pass, Decision, LogPass};
 use reference::reference_on;
-use sensors::{prepare, Prepared};
+use sensors::{prepare_found, Prepared};
 use serde::Serialize;
 use std::fmt;
 
@@ -310,16 +310,28 @@ pub struct FusedTrack {
 /// Errors: invalid parameters (named by their JSON path), a log of several flights (fuse one:
 /// [`crate::logs::select_flight`]), a log with no height measurement, a numerical failure.
 pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
+    fuse_marked(log, params, &mut |_| {})
+}
+
+/// [`fuse`], calling `mark` with the name of each phase as it ends (the same name for each of
+/// the noise-matching passes): the benchmarks time and weigh the phases with it
+/// (`benches/tools/fuse_timing.rs`, `benches/tools/mem_phases.rs`).
+pub fn fuse_marked(
+    log: &FlightLog,
+    params: &Params,
+    mark: &mut dyn FnMut(&'static str),
+) -> Result<FusedTrack> {
     params.validate()?;
     crate::logs::single_flight(log)?;
     let Configured {
         params,
         height_ref,
         noise,
-    } = configure(log, params)?;
+        prep,
+    } = configure(log, params, mark)?;
     let params = &params;
-    let prep = prepare(log, params)?;
     let pass = filter_pass(&prep, params, None, true).map_err(|e| name_the_files(e, log))?;
+    mark("filter pass");
     let Prepared {
         events,
         sensors,
@@ -356,6 +368,7 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
     if params.fusion.smooth {
         smooth(&mut kept, &params.process_model()?)?;
     }
+    mark("smoother");
     let mut epochs = kept.into_rows(h_b);
     let times: Vec<f64> = epochs.iter().map(|e| e.t).collect();
     let best: Vec<f64> = epochs.iter().map(|e| e.h_smooth.unwrap_or(e.h)).collect();
@@ -369,11 +382,13 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
         None => None,
     };
     drop((times, best));
+    mark("rows, the autopilot's estimate on them");
     let (resets, mean_height_nis) = nis_report(&mut sensors, &innovations);
     let mut warnings = log.warnings.clone();
     warnings.extend(prep_warnings);
     warnings.extend(restarts);
     let rangefinder = above_ground(log, params, &mut epochs, &sensors, &mut warnings)?;
+    mark("NIS report, height above ground");
     let summary = FusionSummary {
         epochs: epochs.len(),
         sensors: sensors.clone(),
@@ -453,29 +468,43 @@ fn above_ground(
 }
 
 /// The parameters a log is fused with: the height reference resolved (never `auto`), the noise
-/// estimated from the log when `fusion.noiseFromLog` is on ([`noise`]).
-pub(crate) struct Configured {
+/// estimated from the log when `fusion.noiseFromLog` is on ([`noise`]); and the log's
+/// measurements, which do not depend on the noise ([`sensors::prepare_found`]).
+struct Configured {
     /// The parameters to fuse with (`fusion.noiseFromLog` still as given).
-    pub params: Params,
+    params: Params,
     /// The height reference and why it was chosen.
-    pub height_ref: String,
+    height_ref: String,
     /// The values estimated from the log.
-    pub noise: Vec<NoiseValue>,
+    noise: Vec<NoiseValue>,
+    /// The measurements, prepared once for the noise matching's passes and the fusion's.
+    prep: Prepared,
 }
 
-/// Resolves the height reference and estimates the noise of `log` ([`Configured`]).
-pub(crate) fn configure(log: &FlightLog, params: &Params) -> Result<Configured> {
+/// Resolves the height reference, prepares the measurements of `log` and estimates their noise
+/// ([`Configured`]); `mark` is called at the end of each phase ([`fuse_marked`]).
+fn configure(
+    log: &FlightLog,
+    params: &Params,
+    mark: &mut dyn FnMut(&'static str),
+) -> Result<Configured> {
     let (r, why) = height_ref::resolve(log, params.fusion.height_ref)?;
-    let takeoff = takeoff::find(log, params).map(|f| f.plane);
-    let (mut p, mut noise) = noise::from_log(log, params, takeoff.as_ref());
+    // The plane depends only on `fusion` parameters the noise does not set: found once.
+    let found = takeoff::find(log, params);
+    let (mut p, mut noise) = noise::from_log(log, params, found.as_ref().map(|f| &f.plane));
     p.fusion.height_ref = r;
     p.validate()?;
-    noise::match_innovations(log, &mut p, &mut noise).map_err(|e| name_the_files(e, log))?;
+    mark("take-off plane, noise from the log");
+    let prep = prepare_found(log, &p, found)?;
+    mark("prepare the measurements");
+    noise::match_innovations(&prep, &mut p, &mut noise, mark)
+        .map_err(|e| name_the_files(e, log))?;
     p.validate()?;
     Ok(Configured {
         params: p,
         height_ref: why,
         noise,
+        prep,
     })
 }
 

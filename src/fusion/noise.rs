@@ -342,9 +342,10 @@ impl Matched {
 /// cannot see (vibration in flight, the baro's propwash) is measured on the flight itself.
 /// A GPS that reports its accuracy keeps the autopilots' rule (module documentation).
 pub(super) fn match_innovations(
-    log: &FlightLog,
+    prep: &super::sensors::Prepared,
     p: &mut Params,
     out: &mut [NoiseValue],
+    mark: &mut dyn FnMut(&'static str),
 ) -> crate::error::Result<()> {
     use crate::model::SensorKind;
     if !p.fusion.noise_from_log {
@@ -359,8 +360,7 @@ pub(super) fn match_innovations(
     let initial: Vec<f64> = all.iter().map(|m| m.get(p)).collect();
     let mut used = [0usize; 4];
     for _ in 0..MATCHING_PASSES {
-        let prep = super::sensors::prepare(log, p)?;
-        let pass = super::pass::innovations_pass(&prep, p)?;
+        let pass = super::pass::innovations_pass(prep, p)?;
         // Per channel: Σ R over its events, and Σ (y² − s) and the count over its accepted
         // innovations.
         let nc = prep.channels.len();
@@ -420,6 +420,7 @@ pub(super) fn match_innovations(
                 used[i] = d_n[ch];
             }
         }
+        mark("noise matching pass");
         if !changed {
             break;
         }

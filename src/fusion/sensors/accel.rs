@@ -215,6 +215,44 @@ pub(in crate::fusion) fn vertical_series(
     Some((acc.name.clone(), series))
 }
 
+/// [`vertical_series`] over the samples with `t0 ≤ t ≤ t1` alone (the take-off window): the
+/// attitude cursor walks over the others without converting them, so every value is the one
+/// the whole series has there.
+pub(in crate::fusion) fn vertical_series_within(
+    log: &FlightLog,
+    params: &Params,
+    t0: f64,
+    t1: f64,
+) -> Option<(String, Vec<(f64, f64)>)> {
+    let acc = log.accel.first()?;
+    let att = log
+        .attitude
+        .as_ref()
+        .filter(|a| !a.samples.is_empty() && acc.meta == AccelAxes::Xyz);
+    let mut j = 0usize;
+    let series = acc
+        .samples
+        .iter()
+        .filter_map(|s| {
+            if !(s.t >= t0 && s.t <= t1) {
+                if let Some(att) = att {
+                    advance(&att.samples, &mut j, s.t);
+                }
+                return None;
+            }
+            let a = match att {
+                Some(att) => {
+                    let (roll, pitch) = attitude_at(&att.samples, &mut j, s.t);
+                    vertical_acceleration(s.body, roll, pitch)
+                }
+                None => vertical_acceleration_level(s.body[2]),
+            };
+            (a.abs() <= params.fusion.accel_limit).then_some((s.t, a))
+        })
+        .collect();
+    Some((acc.name.clone(), series))
+}
+
 /// One block of raw samples averaged into one measurement.
 struct Block {
     /// Index of the block (time from the first sample over the block width).
@@ -320,6 +358,13 @@ pub fn vertical_acceleration_level(f_z: f64) -> f64 {
     -(f_z + G_N)
 }
 
+/// Moves the cursor `j` of [`attitude_at`] to time `t`.
+fn advance(s: &[crate::logs::AttitudeSample], j: &mut usize, t: f64) {
+    while *j + 1 < s.len() && s[*j + 1].t <= t {
+        *j += 1;
+    }
+}
+
 /// Roll and pitch at `t`, linearly interpolated (the roll difference wrapped to ±π), held at the
 /// ends; `j` is a cursor that only moves forward for increasing `t`.
 pub(in crate::fusion) fn attitude_at(
@@ -327,9 +372,7 @@ pub(in crate::fusion) fn attitude_at(
     j: &mut usize,
     t: f64,
 ) -> (f64, f64) {
-    while *j + 1 < s.len() && s[*j + 1].t <= t {
-        *j += 1;
-    }
+    advance(s, j, t);
     let a = s[*j];
     match s.get(*j + 1) {
         Some(b) if t > a.t => {

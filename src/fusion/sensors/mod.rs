@@ -137,9 +137,26 @@ impl Prepared {
 }
 
 /// Every sensor's measurements of `log`, in time order (at equal times in channel order, stable).
+///
+/// They depend on `params` only through `fusion` and `filter.baroScale`, never through the
+/// variances (`filter.baroVar`, `accelVar`, `gpsVar`: each measurement's R is computed when it
+/// is fused, [`Sensor::variance`]): the noise matching and the fit re-run the filter over one
+/// set of them.
+#[cfg(test)]
 pub(super) fn prepare(log: &FlightLog, params: &Params) -> Result<Prepared> {
+    prepare_found(log, params, takeoff::find(log, params))
+}
+
+/// The measurements of `log` (as `prepare` in the tests: in time order, at equal times in
+/// channel order, stable; independent of the variances) with the take-off plane already found
+/// ([`takeoff::find`] with the same `fusion` parameters), so that it is not looked for twice.
+pub(super) fn prepare_found(
+    log: &FlightLog,
+    params: &Params,
+    found: Option<takeoff::Found>,
+) -> Result<Prepared> {
     let expected = SENSORS.iter().map(|s| s.expected(log, params)).sum();
-    let (takeoff, warnings, start) = match takeoff::find(log, params) {
+    let (takeoff, warnings, start) = match found {
         Some(f) => (Some(f.plane), f.warnings, Some(f.start)),
         None => (None, Vec::new(), None),
     };
