@@ -68,6 +68,8 @@ const wallMs = Date.now() - t0;
 sampling = false;
 await sampler;
 const load = await page.evaluate(() => window.altfuse.lastLoad);
+// The worker's wasm memory at the end of each phase of the fusion (LogSession::fuse).
+const fusePhases = await page.evaluate(() => window.altfuse.lastLog?.memoryPhases ?? []);
 const memorySeen = await page.evaluate(() => window.altfuseMemorySeen);
 const report = await page.evaluate(() => document.getElementById('log-status')?.textContent?.slice(0, 400) ?? '');
 const drawn = await page.evaluate(() => [...document.querySelectorAll('canvas')].filter((c) => c.width > 0).length);
@@ -75,7 +77,8 @@ await browser.close();
 srv.close();
 if (errors.length) throw new Error(`page errors: ${errors.join('; ')}`);
 const bytes = fs.statSync(file).size;
-const out = { label, file, bytes, wallMs, ...load, totalMs: load.handOffMs + load.readParseFuseDrawMs, workerJsHeapPeakBytes: peakHeap, wasmMemorySeenBytes: memorySeen, canvases: drawn, report };
+const out = { label, file, bytes, wallMs, ...load, totalMs: load.handOffMs + load.readParseFuseDrawMs, workerJsHeapPeakBytes: peakHeap, wasmMemorySeenBytes: memorySeen, wasmMemoryFusePhases: fusePhases, canvases: drawn, report };
 out.memoryRatio = (out.wasmMemoryBytes + peakHeap) / bytes;
 if (outPath) fs.writeFileSync(outPath, JSON.stringify(out, null, 2));
 console.log(`${label}: ${(bytes / 1e6).toFixed(1)} MB, file → drawn plots ${out.totalMs.toFixed(0)} ms (hand-off ${load.handOffMs.toFixed(0)}, fuse ${load.fuseMs?.toFixed(0)}, draw ${load.drawMs?.toFixed(0)}; node wall ${wallMs} ms); worker wasm memory ${(out.wasmMemoryBytes / 1e6).toFixed(0)} MB (as the replies came: ${memorySeen.map((m) => (m / 1e6).toFixed(0)).join(' → ')} MB) + JS heap peak ${(peakHeap / 1e6).toFixed(1)} MB = ${out.memoryRatio.toFixed(2)}× the file`);
+if (fusePhases.length) console.log(`  wasm memory in the fuse: ${fusePhases.map(([n, b]) => `${n} ${(b / 1e6).toFixed(0)}`).join(' → ')} MB`);

@@ -248,7 +248,7 @@ fn mean_nis(track: &FusedTrack, kind: SensorKind) -> Option<f64> {
             .get(inn.sensor)
             .is_some_and(|s| s.kind == kind);
         if is_kind && inn.accepted && !inn.reset {
-            sum += inn.nis;
+            sum += inn.nis();
             n += 1;
         }
     }

@@ -93,7 +93,7 @@ use crate::estimator::smooth;
 use crate::logs::FlightLog;
 use crate::model::SensorKind;
 use crate::params::Params;
-use pass::{filter_pass, Decision, LogPass};
+use pass::{consuming_pass, LogPass};
 use reference::reference_on;
 use sensors::{prepare_found, Prepared};
 use serde::Serialize;
@@ -147,13 +147,19 @@ pub struct InnovationRecord {
     pub y: f64,
     /// Innovation variance s (unit²).
     pub s: f64,
-    /// Normalised innovation squared y²/s.
-    pub nis: f64,
     /// False when the gate rejected the measurement.
     pub accepted: bool,
     /// True when the filter was re-initialised from this measurement (`y`, `s` are then those
     /// before the reset).
     pub reset: bool,
+}
+
+impl InnovationRecord {
+    /// Normalised innovation squared y²/s (as the update computed it: not stored, so that a
+    /// record is as small as the measurement it replaces in memory, `pass::consuming_pass`).
+    pub fn nis(&self) -> f64 {
+        self.y * self.y / self.s
+    }
 }
 
 /// What happened to one sensor's measurements.
@@ -327,13 +333,12 @@ pub fn fuse_marked(
         params,
         height_ref,
         noise,
-        prep,
+        mut prep,
     } = configure(log, params, mark)?;
     let params = &params;
-    let pass = filter_pass(&prep, params, None, true).map_err(|e| name_the_files(e, log))?;
+    let pass = consuming_pass(&mut prep, params).map_err(|e| name_the_files(e, log))?;
     mark("filter pass");
     let Prepared {
-        events,
         sensors,
         warnings: prep_warnings,
         takeoff,
@@ -344,23 +349,16 @@ pub fn fuse_marked(
     let LogPass {
         epochs: kept,
         innovations,
-        decisions,
+        skipped,
         log_likelihood,
         restarts,
         dead_zoned,
+        ..
     } = pass;
-    // The events are needed only for counting the skipped ones: freed before the smoother runs
-    // (peak memory).
     let mut sensors = sensors;
-    for (_, ev) in decisions
-        .iter()
-        .zip(&events)
-        .filter(|(d, _)| **d == Decision::Skip)
-    {
-        sensors[usize::from(ev.channel)].dropped += 1;
+    for (s, n) in sensors.iter_mut().zip(skipped) {
+        s.dropped += n;
     }
-    drop(events);
-    drop(decisions);
     let h_b = takeoff.map_or(0.0, |t| t.h_zero);
     let ground_effect =
         ground_effect_report(&params.fusion, takeoff.as_ref(), &windows, dead_zoned);
@@ -370,18 +368,7 @@ pub fn fuse_marked(
     }
     mark("smoother");
     let mut epochs = kept.into_rows(h_b);
-    let times: Vec<f64> = epochs.iter().map(|e| e.t).collect();
-    let best: Vec<f64> = epochs.iter().map(|e| e.h_smooth.unwrap_or(e.h)).collect();
-    let reference = match reference_on(log, params, &times, &best, takeoff.as_ref()) {
-        Some((vals, how)) => {
-            for (e, v) in epochs.iter_mut().zip(vals) {
-                e.h_ref = v;
-            }
-            Some(how)
-        }
-        None => None,
-    };
-    drop((times, best));
+    let reference = reference_on(log, params, &mut epochs, takeoff.as_ref());
     mark("rows, the autopilot's estimate on them");
     let (resets, mean_height_nis) = nis_report(&mut sensors, &innovations);
     let mut warnings = log.warnings.clone();
@@ -556,7 +543,7 @@ fn nis_report(sensors: &mut [SensorSummary], innovations: &[InnovationRecord]) -
         if inn.accepted {
             s.accepted += 1;
             if !inn.reset {
-                nis_sum[inn.sensor] += inn.nis;
+                nis_sum[inn.sensor] += inn.nis();
             }
         } else {
             s.rejected += 1;

@@ -18,7 +18,7 @@ use crate::params::Params;
 const UPPER: &[(usize, usize)] = crate::estimator::pass::UPPER.split_at(1).1;
 
 /// How many of [`UPPER`]'s entries an epoch's row holds until the smoother has passed it.
-const IN_ROW: usize = 4;
+const IN_ROW: usize = 6;
 
 /// The entries of [`UPPER`] kept beside the rows.
 const BESIDE: usize = 9 - IN_ROW;
@@ -31,12 +31,13 @@ const BLOCK: usize = 4096;
 /// P: every number once, in as little memory as the pass's output allows (the page's log worker
 /// holds a one-hour log's 360 000 epochs; WebAssembly memory never shrinks).
 ///
-/// * Until the smoother has passed an epoch, the four fields of its row that are only filled in
-///   after smoothing (`h_smooth`, `p_hh_smooth`, `h_rel`, `h_ref`) hold P₀₁, P₀₂, P₀₃ and P₁₁;
-///   the other five entries are kept beside the rows, in blocks of [`BLOCK`] epochs (blocks
-///   fit in the gaps the log's reading left, where one long vector would not). The smoother
-///   reads an epoch's posterior before it writes its smoothed values, as [`Epochs::smoothed`]
-///   allows; [`LogEpochs::into_rows`] sets all four fields.
+/// * Until the smoother has passed an epoch, the six fields of its row that are only filled in
+///   after smoothing (`h_smooth`, `p_hh_smooth`, `h_rel`, `h_ref`, and `h_agl`, `h_agl_sigma`
+///   after the terrain filter) hold P₀₁, P₀₂, P₀₃, P₁₁, P₁₂ and P₁₃; the other three entries
+///   are kept beside the rows, in blocks of [`BLOCK`] epochs (blocks fit in the gaps the log's
+///   reading left, where one long vector would not). The smoother reads an epoch's posterior
+///   before it writes its smoothed values, as [`Epochs::smoothed`] allows;
+///   [`LogEpochs::into_rows`] sets all six fields.
 /// * The step into an epoch is the difference of its time and the previous one's (the
 ///   filter's own step, the same subtraction), so it is not stored; the few epochs that start a
 ///   segment are listed by index.
@@ -89,8 +90,8 @@ impl Epochs for LogEpochs {
             p_hh_smooth: Some(p[1]),
             h_rel: p[2],
             h_ref: Some(p[3]),
-            h_agl: None,
-            h_agl_sigma: None,
+            h_agl: Some(p[4]),
+            h_agl_sigma: Some(p[5]),
         });
         if k % BLOCK == 0 {
             self.rest.push(Vec::with_capacity(BLOCK));
@@ -118,8 +119,15 @@ impl Epochs for LogEpochs {
     }
     fn posterior(&self, k: usize) -> Estimate<NX> {
         let row = &self.rows[k];
-        let in_row = [row.h_smooth, row.p_hh_smooth, Some(row.h_rel), row.h_ref]
-            .map(|v| v.unwrap_or(f64::NAN));
+        let in_row = [
+            row.h_smooth,
+            row.p_hh_smooth,
+            Some(row.h_rel),
+            row.h_ref,
+            row.h_agl,
+            row.h_agl_sigma,
+        ]
+        .map(|v| v.unwrap_or(f64::NAN));
         let beside = self.rest[k / BLOCK][k % BLOCK];
         let mut p = Mat4::zeros();
         p[(0, 0)] = row.p_hh;
@@ -142,7 +150,7 @@ impl Epochs for LogEpochs {
 impl LogEpochs {
     /// The output rows, with `h_rel` set against the take-off plane at `h_b` (and the fields
     /// that held P's entries set: no smoothed values where the smoother has not run, no
-    /// reference altitude yet).
+    /// reference altitude or height above ground yet).
     pub fn into_rows(self, h_b: f64) -> Vec<FusedEpoch> {
         let (from, mut rows) = (self.smoothed_from, self.rows);
         drop(self.rest);
@@ -151,7 +159,7 @@ impl LogEpochs {
                 r.h_smooth = None;
                 r.p_hh_smooth = None;
             }
-            r.h_ref = None;
+            (r.h_ref, r.h_agl, r.h_agl_sigma) = (None, None, None);
             r.h_rel = r.h_smooth.unwrap_or(r.h) - h_b;
         }
         rows
@@ -177,6 +185,8 @@ pub(super) struct LogPass {
     pub innovations: Vec<InnovationRecord>,
     /// One per measurement (without `replay`).
     pub decisions: Vec<Decision>,
+    /// Per channel, its measurements skipped (before the filter started).
+    pub skipped: Vec<usize>,
     /// `−½ Σ (ln 2πs + y²/s)` over the accepted measurements that were not resets.
     pub log_likelihood: f64,
     /// The estimator's restarts after a step too long for the model, as warnings.
@@ -245,6 +255,33 @@ pub(super) fn innovations_pass(prep: &Prepared, params: &Params) -> Result<LogPa
     run(prep, params, None, true, false)
 }
 
+/// [`filter_pass`] keeping everything (the fusion's own pass), which consumes the measurements:
+/// each one's innovation record is written where the measurement was (the two are the same
+/// size, and collecting a `Vec`'s own iterator reuses its allocation), so the measurements and
+/// the innovations are never in memory side by side. `prep.events` is left empty.
+pub(super) fn consuming_pass(prep: &mut Prepared, params: &Params) -> Result<LogPass> {
+    let events = std::mem::take(&mut prep.events);
+    let mut runner = Runner::new(prep, &events, params, None, true)?;
+    let mut failed = None;
+    let innovations: Vec<InnovationRecord> = events
+        .into_iter()
+        .enumerate()
+        .filter_map(|(k, ev)| {
+            if failed.is_some() {
+                return None;
+            }
+            runner.step(k, &ev).unwrap_or_else(|e| {
+                failed = Some(e);
+                None
+            })
+        })
+        .collect();
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    runner.finish(innovations)
+}
+
 fn run(
     prep: &Prepared,
     params: &Params,
@@ -252,17 +289,66 @@ fn run(
     keep: bool,
     keep_epochs: bool,
 ) -> Result<LogPass> {
-    let model: ProcessModel = params.process_model()?;
-    let reset_after = params.fusion.reset_after;
-    let n = prep.events.len();
-    let mut pass: Option<Pass<LogEpochs>> = None;
-    let mut innovations = Vec::with_capacity(if keep { n } else { 0 });
-    let mut decisions = Vec::with_capacity(if replay.is_none() { n } else { 0 });
-    let mut ll = 0.0;
-    let mut last_height_accept = f64::NEG_INFINITY;
-    let mut dead_zoned = 0usize;
-    let ln2pi = (2.0 * std::f64::consts::PI).ln();
+    let mut runner = Runner::new(prep, &prep.events, params, replay, keep_epochs)?;
+    let mut innovations = Vec::with_capacity(if keep { prep.events.len() } else { 0 });
     for (k, ev) in prep.events.iter().enumerate() {
+        if let Some(inn) = runner.step(k, ev)? {
+            if keep {
+                innovations.push(inn);
+            }
+        }
+    }
+    runner.finish(innovations)
+}
+
+/// The state of a filter pass between two measurements ([`Runner::step`]).
+struct Runner<'a> {
+    prep: &'a Prepared,
+    params: &'a Params,
+    model: ProcessModel,
+    replay: Option<&'a [Decision]>,
+    /// Room for the epochs when they are kept: one per distinct time.
+    epochs: Option<usize>,
+    pass: Option<Pass<LogEpochs>>,
+    decisions: Vec<Decision>,
+    skipped: Vec<usize>,
+    ll: f64,
+    last_height_accept: f64,
+    dead_zoned: usize,
+    /// ln 2π, of the log-likelihood.
+    ln2pi: f64,
+}
+
+impl<'a> Runner<'a> {
+    /// A pass over `events` (in time order) with the channels of `prep`.
+    fn new(
+        prep: &'a Prepared,
+        events: &[super::sensors::Event],
+        params: &'a Params,
+        replay: Option<&'a [Decision]>,
+        keep_epochs: bool,
+    ) -> Result<Runner<'a>> {
+        Ok(Runner {
+            prep,
+            params,
+            model: params.process_model()?,
+            replay,
+            // Room for an epoch per distinct time (the events are in time order).
+            epochs: keep_epochs.then(|| events.windows(2).filter(|w| w[0].t != w[1].t).count() + 1),
+            pass: None,
+            decisions: Vec::with_capacity(if replay.is_none() { events.len() } else { 0 }),
+            skipped: vec![0; prep.channels.len()],
+            ll: 0.0,
+            last_height_accept: f64::NEG_INFINITY,
+            dead_zoned: 0,
+            ln2pi: (2.0 * std::f64::consts::PI).ln(),
+        })
+    }
+
+    /// Fuses measurement `k`, `ev`: its record, or `None` when it is skipped (before the first
+    /// height measurement).
+    fn step(&mut self, k: usize, ev: &super::sensors::Event) -> Result<Option<InnovationRecord>> {
+        let (prep, params) = (self.prep, self.params);
         let channel = &prep.channels[usize::from(ev.channel)];
         let sensor = channel.sensor;
         let mut m = Measurement {
@@ -270,28 +356,25 @@ fn run(
             z: ev.z,
             r: sensor.variance(ev, channel.index, params),
         };
-        let decided = replay.and_then(|d| d.get(k).copied());
+        let decided = self.replay.and_then(|d| d.get(k).copied());
         let height = sensor.height(ev.z, 0.0, params);
         // Start at the first height measurement.
-        let p = match pass.as_mut() {
+        let p = match self.pass.as_mut() {
             Some(p) => p,
             None => {
                 let Some(h) = height.filter(|_| decided != Some(Decision::Skip)) else {
-                    if replay.is_none() {
-                        decisions.push(Decision::Skip);
+                    if self.replay.is_none() {
+                        self.decisions.push(Decision::Skip);
                     }
-                    continue;
+                    self.skipped[usize::from(ev.channel)] += 1;
+                    return Ok(None);
                 };
                 let est = initial_estimate(h, 0.0, params)?;
                 let filter =
-                    AltitudeFilter::new(model, est.x, est.p, params.filter.baro_scale, None)?;
-                last_height_accept = ev.t;
-                // Room for an epoch per distinct time (the events are in time order).
-                let epochs = keep_epochs.then(|| {
-                    let times = prep.events.windows(2).filter(|w| w[0].t != w[1].t).count();
-                    LogEpochs::with_capacity(times + 1)
-                });
-                pass.insert(Pass::new(filter, epochs))
+                    AltitudeFilter::new(self.model, est.x, est.p, params.filter.baro_scale, None)?;
+                self.last_height_accept = ev.t;
+                let epochs = self.epochs.map(LogEpochs::with_capacity);
+                self.pass.insert(Pass::new(filter, epochs))
             }
         };
         if p.time() != Some(ev.t) {
@@ -311,7 +394,7 @@ fn run(
             let kept = dead_zone(y, dz);
             if kept != y {
                 m.z = predicted + kept;
-                dead_zoned += 1;
+                self.dead_zoned += 1;
             }
         }
         let mut inn = p.fuse_gated(&m, sensor.gate(params))?;
@@ -323,8 +406,8 @@ fn run(
             None => gate_decision(
                 inn.accepted,
                 height.is_some(),
-                ev.t - last_height_accept,
-                reset_after,
+                ev.t - self.last_height_accept,
+                params.fusion.reset_after,
             ),
         };
         let reset = decision == Decision::Reset;
@@ -340,43 +423,45 @@ fn run(
             inn.accepted = p.fuse_gated(&m, None)?.accepted;
         }
         if inn.accepted && height.is_some() {
-            last_height_accept = ev.t;
+            self.last_height_accept = ev.t;
         }
         if inn.accepted && !reset {
-            ll -= 0.5 * (ln2pi + inn.s.ln() + inn.nis);
+            self.ll -= 0.5 * (self.ln2pi + inn.s.ln() + inn.nis);
         }
-        if replay.is_none() {
-            decisions.push(decision);
+        if self.replay.is_none() {
+            self.decisions.push(decision);
         }
-        if keep {
-            innovations.push(InnovationRecord {
-                t: ev.t,
-                sensor: usize::from(ev.channel),
-                y: inn.y,
-                s: inn.s,
-                nis: inn.nis,
-                accepted: inn.accepted,
-                reset,
-            });
-        }
+        Ok(Some(InnovationRecord {
+            t: ev.t,
+            sensor: usize::from(ev.channel),
+            y: inn.y,
+            s: inn.s,
+            accepted: inn.accepted,
+            reset,
+        }))
     }
-    let Some(pass) = pass else {
-        return Err(Error::NothingToFuse(
-            "it has no GPS fix and no usable barometer sample, so there is no height to fuse"
-                .into(),
-        ));
-    };
-    let restarts = pass
-        .restarts()
-        .iter()
-        .map(|r| format!("filter: {r}"))
-        .collect();
-    Ok(LogPass {
-        restarts,
-        epochs: pass.finish().unwrap_or_default(),
-        innovations,
-        decisions,
-        log_likelihood: ll,
-        dead_zoned,
-    })
+
+    /// The pass's output, with the innovations it gave (`innovations`, kept or not).
+    fn finish(self, innovations: Vec<InnovationRecord>) -> Result<LogPass> {
+        let Some(pass) = self.pass else {
+            return Err(Error::NothingToFuse(
+                "it has no GPS fix and no usable barometer sample, so there is no height to fuse"
+                    .into(),
+            ));
+        };
+        let restarts = pass
+            .restarts()
+            .iter()
+            .map(|r| format!("filter: {r}"))
+            .collect();
+        Ok(LogPass {
+            restarts,
+            epochs: pass.finish().unwrap_or_default(),
+            innovations,
+            decisions: self.decisions,
+            skipped: self.skipped,
+            log_likelihood: self.ll,
+            dead_zoned: self.dead_zoned,
+        })
+    }
 }

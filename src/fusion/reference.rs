@@ -1,7 +1,7 @@
 //! The autopilot's own altitude estimate, resampled onto the fused epochs and put in the fused
 //! frame, for the `h_ref` column and the comparison plots.
 
-use super::TakeoffPlane;
+use super::{FusedEpoch, TakeoffPlane};
 use crate::logs::{AltFrame, FlightLog};
 use crate::params::Params;
 use crate::stats::robust_mean;
@@ -10,14 +10,31 @@ use crate::stats::robust_mean;
 const REFERENCE_OFFSET_FLOOR_M: f64 = 2.0;
 
 /// The reference stream to compare with (MSL preferred when the GPS is MSL), resampled onto
-/// `times` and put in the fused frame. Returns the values and a description.
+/// the times of `epochs` and put in the fused frame, into their `h_ref` (the fused altitude
+/// there is the smoothed one, else the filtered one). Returns its description; `None`, and
+/// every `h_ref` `None`, without a reference.
 pub(super) fn reference_on(
     log: &FlightLog,
     params: &Params,
-    times: &[f64],
-    fused: &[f64],
+    epochs: &mut [FusedEpoch],
     takeoff: Option<&TakeoffPlane>,
-) -> Option<(Vec<Option<f64>>, String)> {
+) -> Option<String> {
+    let how = resample(log, params, epochs, takeoff);
+    if how.is_none() {
+        for e in epochs.iter_mut() {
+            e.h_ref = None;
+        }
+    }
+    how
+}
+
+/// [`reference_on`], which leaves the `h_ref` as they are when it returns `None`.
+fn resample(
+    log: &FlightLog,
+    params: &Params,
+    epochs: &mut [FusedEpoch],
+    takeoff: Option<&TakeoffPlane>,
+) -> Option<String> {
     let gps_msl = log.gps.first().is_some_and(|g| g.meta == AltFrame::Msl);
     // A height above ground (frame `Ground`, PX4 `dist_bottom`) is no altitude reference.
     let altitude = || {
@@ -31,23 +48,20 @@ pub(super) fn reference_on(
     let max_gap = params.fusion.reference_max_gap;
     let s = &r.samples;
     let mut j = 0usize;
-    let mut vals: Vec<Option<f64>> = times
-        .iter()
-        .map(|&t| {
-            while j + 1 < s.len() && s[j + 1].t <= t {
-                j += 1;
-            }
-            let a = s[j];
-            if t == a.t {
-                return Some(a.alt);
-            }
-            let b = s.get(j + 1)?;
-            if t < a.t || b.t - a.t > max_gap {
-                return None;
-            }
-            Some(a.alt + (t - a.t) / (b.t - a.t) * (b.alt - a.alt))
-        })
-        .collect();
+    for e in epochs.iter_mut() {
+        let t = e.t;
+        while j + 1 < s.len() && s[j + 1].t <= t {
+            j += 1;
+        }
+        let a = s[j];
+        e.h_ref = if t == a.t {
+            Some(a.alt)
+        } else {
+            s.get(j + 1)
+                .filter(|b| !(t < a.t || b.t - a.t > max_gap))
+                .map(|b| a.alt + (t - a.t) / (b.t - a.t) * (b.alt - a.alt))
+        };
+    }
     let same_frame = gps_msl && r.meta.frame == AltFrame::Msl;
     let how = if same_frame {
         "MSL, as logged".to_owned()
@@ -62,11 +76,10 @@ pub(super) fn reference_on(
         let robust = |v: Vec<f64>| robust_mean(&v, REFERENCE_OFFSET_FLOOR_M).map(|r| r.mean);
         let in_window = window.and_then(|(a, b, hb)| {
             robust(
-                times
+                epochs
                     .iter()
-                    .zip(&vals)
-                    .filter(|(t, _)| **t >= a && **t <= b)
-                    .filter_map(|(_, v)| *v)
+                    .filter(|e| e.t >= a && e.t <= b)
+                    .filter_map(|e| e.h_ref)
                     .collect(),
             )
             .map(|m| (hb - m, "shifted to equal H_b over the take-off window"))
@@ -75,15 +88,15 @@ pub(super) fn reference_on(
             Some(o) => o,
             None => (
                 robust(
-                    vals.iter()
-                        .zip(fused)
-                        .filter_map(|(v, h)| v.map(|v| h - v))
+                    epochs
+                        .iter()
+                        .filter_map(|e| e.h_ref.map(|v| e.h_smooth.unwrap_or(e.h) - v))
                         .collect(),
                 )?,
                 "shifted to the fused altitude's mean over the overlap (no sample at take-off)",
             ),
         };
-        for v in vals.iter_mut().flatten() {
+        for v in epochs.iter_mut().filter_map(|e| e.h_ref.as_mut()) {
             *v += offset;
         }
         format!(
@@ -91,5 +104,5 @@ pub(super) fn reference_on(
             r.meta.frame, r.meta.name
         )
     };
-    Some((vals, format!("{}: {how}", r.name)))
+    Some(format!("{}: {how}", r.name))
 }

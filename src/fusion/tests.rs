@@ -423,3 +423,32 @@ fn csv_has_the_contract_columns() {
     assert!(row.ends_with(','), "h_ref empty without a reference: {row}");
     assert_eq!(text.lines().count(), track.epochs.len() + 1);
 }
+
+#[test]
+fn the_fusions_pass_writes_the_innovations_where_the_measurements_were() {
+    // The memory of a one-hour log: the records take the measurements' allocation instead of
+    // a second one beside it. And the pass is the borrowing pass's, record for record.
+    assert_eq!(
+        std::mem::size_of::<InnovationRecord>(),
+        std::mem::size_of::<super::sensors::Event>()
+    );
+    let log = synthetic(20.0, |t| 3.0 * t, true);
+    let p = log_params();
+    let mut prep = prepare(&log, &p).unwrap();
+    let borrowed = filter_pass(&prep, &p, None, true).unwrap();
+    let (at, room) = (prep.events.as_ptr() as usize, prep.events.capacity());
+    let n = prep.events.len();
+    let pass = super::pass::consuming_pass(&mut prep, &p).unwrap();
+    assert!(prep.events.is_empty());
+    assert_eq!(pass.innovations.as_ptr() as usize, at);
+    assert_eq!(pass.innovations.capacity(), room);
+    let skipped: usize = pass.skipped.iter().sum();
+    assert_eq!(pass.innovations.len() + skipped, n);
+    assert_eq!(pass.innovations, borrowed.innovations);
+    assert_eq!(pass.decisions, borrowed.decisions);
+    assert_eq!(
+        pass.log_likelihood.to_bits(),
+        borrowed.log_likelihood.to_bits()
+    );
+    assert_eq!(pass.epochs.len(), borrowed.epochs.len());
+}

@@ -87,6 +87,21 @@ struct FuseReport<'a> {
     fuse_ms: f64,
     /// Building the figures (reduced to the canvases' columns) and packing them.
     figures_ms: f64,
+    /// The worker's WebAssembly memory (bytes) at the end of each phase of the fusion
+    /// ([`crate::fusion::fuse_marked`]): which one grows it (it never shrinks).
+    memory_phases: Vec<(&'static str, f64)>,
+}
+
+/// The WebAssembly memory's size (bytes; 0 natively).
+fn memory_bytes() -> f64 {
+    #[cfg(target_arch = "wasm32")]
+    {
+        core::arch::wasm32::memory_size(0) as f64 * 65536.0
+    }
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        0.0
+    }
 }
 
 #[wasm_bindgen]
@@ -195,7 +210,10 @@ impl LogSession {
             .as_ref()
             .ok_or_else(|| js_err("no flight log has been read yet"))?;
         let t0 = now_ms();
-        let track = crate::fusion::fuse(log, &p)?;
+        let mut memory_phases = vec![("before the fusion", memory_bytes())];
+        let track = crate::fusion::fuse_marked(log, &p, &mut |name| {
+            memory_phases.push((name, memory_bytes()));
+        })?;
         let t1 = now_ms();
         self.photos = super::photos::table(log, &track);
         self.track = Some(track);
@@ -212,6 +230,7 @@ impl LogSession {
             full,
             fuse_ms: t1 - t0,
             figures_ms: t2 - t1,
+            memory_phases,
         })?;
         // `{…, figures: {figures, points}}`, as setWindow and figures return them.
         js_sys::Reflect::set(&report, &"figures".into(), &figures)?;

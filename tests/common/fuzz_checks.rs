@@ -268,7 +268,7 @@ pub fn check_track(track: &FusedTrack) {
         );
     }
     for r in &track.innovations {
-        for v in [r.t, r.y, r.s, r.nis] {
+        for v in [r.t, r.y, r.s, r.nis()] {
             assert_finite(&format!("innovation at t = {}", r.t), v);
         }
     }

@@ -52,6 +52,7 @@ impl Sensor for Gps {
                     aux: vacc2,
                     var: 0.0,
                     channel: id,
+                    seq: 0,
                 });
             }
             if no_fix > 0 {
@@ -136,7 +137,7 @@ mod tests {
             );
             assert!(inn.s > r, "s {} ≤ R {r}", inn.s);
             checked += 1;
-            nis += inn.nis;
+            nis += inn.nis();
             n += 1.0;
         }
         assert!(checked > 500, "{checked} fixes checked");
