@@ -277,7 +277,6 @@ impl Block {
             aux: n,
             var: if with_vib { self.vib } else { 0.0 },
             channel,
-            seq: 0,
         }
     }
 }

@@ -65,7 +65,6 @@ impl Sensor for Baro {
                     aux: 0.0,
                     var: 0.0,
                     channel: id,
-                    seq: 0,
                 }),
                 None => bad += 1,
             }

@@ -52,7 +52,6 @@ impl Sensor for Gps {
                     aux: vacc2,
                     var: 0.0,
                     channel: id,
-                    seq: 0,
                 });
             }
             if no_fix > 0 {

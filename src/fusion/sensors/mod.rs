@@ -81,10 +81,6 @@ pub(super) struct Event {
     pub var: f64,
     /// Index into [`Prepared::channels`].
     pub channel: u16,
-    /// Its place among the measurements as the sensors gave them (set by [`prepare_found`]):
-    /// the last key of the sort, so that an in-place sort keeps equal times of one channel in
-    /// that order. It fits in the padding after `channel`.
-    pub seq: u32,
 }
 
 /// One stream of the log as the filter sees it.
@@ -179,23 +175,7 @@ pub(super) fn prepare_found(
     // Grown by pushes in a number only estimated (the accelerometer is block-averaged): give
     // back the slack before the filter pass allocates beside it.
     out.events.shrink_to_fit();
-    // In time order, at equal times in channel order, and then as given: every key distinct,
-    // so an unstable sort gives the stable order, without the stable sort's scratch buffer
-    // (half the events: it grew the page's WebAssembly memory by 8 MB on a one-hour log).
-    match u32::try_from(out.events.len()) {
-        Ok(_) => {
-            for (i, e) in (0u32..).zip(out.events.iter_mut()) {
-                e.seq = i;
-            }
-            out.events.sort_unstable_by(|a, b| {
-                a.t.total_cmp(&b.t)
-                    .then(a.channel.cmp(&b.channel))
-                    .then(a.seq.cmp(&b.seq))
-            });
-        }
-        Err(_) => out
-            .events
-            .sort_by(|a, b| a.t.total_cmp(&b.t).then(a.channel.cmp(&b.channel))),
-    }
+    out.events
+        .sort_by(|a, b| a.t.total_cmp(&b.t).then(a.channel.cmp(&b.channel)));
     Ok(out)
 }

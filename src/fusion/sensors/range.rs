@@ -334,7 +334,6 @@ impl Sensor for Range {
                 aux: 0.0,
                 var: v.var,
                 channel: id,
-                seq: 0,
             });
         }
         out.dropped(id, set.rejected.total());
