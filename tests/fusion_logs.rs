@@ -203,7 +203,7 @@ fn the_summary_nis_is_the_mean_of_the_innovations_and_is_printed() {
                 .innovations
                 .iter()
                 .filter(move |r| r.sensor == i && r.accepted && !r.reset)
-                .map(|r| r.nis)
+                .map(|r| r.nis())
         };
         let (mut pooled, mut n_pooled) = (0.0, 0usize);
         let text = s.to_string();

@@ -94,9 +94,9 @@ use crate::estimator::smooth;
 use crate::logs::FlightLog;
 use crate::model::SensorKind;
 use crate::params::Params;
-use pass::{filter_pass, Decision, LogPass};
+use pass::{consuming_pass, LogPass};
 use reference::reference_on;
-use sensors::{prepare, Prepared};
+use sensors::{prepare_found, Prepared};
 use serde::Serialize;
 use std::fmt;
 
@@ -148,13 +148,19 @@ pub struct InnovationRecord {
     pub y: f64,
     /// Innovation variance s (unit²).
     pub s: f64,
-    /// Normalised innovation squared y²/s.
-    pub nis: f64,
     /// False when the gate rejected the measurement.
     pub accepted: bool,
     /// True when the filter was re-initialised from this measurement (`y`, `s` are then those
     /// before the reset).
     pub reset: bool,
+}
+
+impl InnovationRecord {
+    /// Normalised innovation squared y²/s (as the update computed it: not stored, so that a
+    /// record is as small as the measurement it replaces in memory, `pass::consuming_pass`).
+    pub fn nis(&self) -> f64 {
+        self.y * self.y / self.s
+    }
 }
 
 /// What happened to one sensor's measurements.
@@ -311,18 +317,29 @@ pub struct FusedTrack {
 /// Errors: invalid parameters (named by their JSON path), a log of several flights (fuse one:
 /// [`crate::logs::select_flight`]), a log with no height measurement, a numerical failure.
 pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
+    fuse_marked(log, params, &mut |_| {})
+}
+
+/// [`fuse`], calling `mark` with the name of each phase as it ends (the same name for each of
+/// the noise-matching passes): the benchmarks time and weigh the phases with it
+/// (`benches/tools/fuse_timing.rs`, `benches/tools/mem_phases.rs`).
+pub fn fuse_marked(
+    log: &FlightLog,
+    params: &Params,
+    mark: &mut dyn FnMut(&'static str),
+) -> Result<FusedTrack> {
     params.validate()?;
     crate::logs::single_flight(log)?;
     let Configured {
         params,
         height_ref,
         noise,
-    } = configure(log, params)?;
+        mut prep,
+    } = configure(log, params, mark)?;
     let params = &params;
-    let prep = prepare(log, params)?;
-    let pass = filter_pass(&prep, params, None, true).map_err(|e| name_the_files(e, log))?;
+    let pass = consuming_pass(&mut prep, params).map_err(|e| name_the_files(e, log))?;
+    mark("filter pass");
     let Prepared {
-        events,
         sensors,
         warnings: prep_warnings,
         takeoff,
@@ -333,23 +350,16 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
     let LogPass {
         epochs: kept,
         innovations,
-        decisions,
+        skipped,
         log_likelihood,
         restarts,
         dead_zoned,
+        ..
     } = pass;
-    // The events are needed only for counting the skipped ones: freed before the smoother runs
-    // (peak memory).
     let mut sensors = sensors;
-    for (_, ev) in decisions
-        .iter()
-        .zip(&events)
-        .filter(|(d, _)| **d == Decision::Skip)
-    {
-        sensors[usize::from(ev.channel)].dropped += 1;
+    for (s, n) in sensors.iter_mut().zip(skipped) {
+        s.dropped += n;
     }
-    drop(events);
-    drop(decisions);
     let h_b = takeoff.map_or(0.0, |t| t.h_zero);
     let ground_effect =
         ground_effect_report(&params.fusion, takeoff.as_ref(), &windows, dead_zoned);
@@ -357,24 +367,16 @@ pub fn fuse(log: &FlightLog, params: &Params) -> Result<FusedTrack> {
     if params.fusion.smooth {
         smooth(&mut kept, &params.process_model()?)?;
     }
+    mark("smoother");
     let mut epochs = kept.into_rows(h_b);
-    let times: Vec<f64> = epochs.iter().map(|e| e.t).collect();
-    let best: Vec<f64> = epochs.iter().map(|e| e.h_smooth.unwrap_or(e.h)).collect();
-    let reference = match reference_on(log, params, &times, &best, takeoff.as_ref()) {
-        Some((vals, how)) => {
-            for (e, v) in epochs.iter_mut().zip(vals) {
-                e.h_ref = v;
-            }
-            Some(how)
-        }
-        None => None,
-    };
-    drop((times, best));
+    let reference = reference_on(log, params, &mut epochs, takeoff.as_ref());
+    mark("rows, the autopilot's estimate on them");
     let (resets, mean_height_nis) = nis_report(&mut sensors, &innovations);
     let mut warnings = log.warnings.clone();
     warnings.extend(prep_warnings);
     warnings.extend(restarts);
     let rangefinder = above_ground(log, params, &mut epochs, &sensors, &mut warnings)?;
+    mark("NIS report, height above ground");
     let summary = FusionSummary {
         epochs: epochs.len(),
         sensors: sensors.clone(),
@@ -457,30 +459,44 @@ fn above_ground(
 }
 
 /// The parameters a log is fused with: the height reference resolved (never `auto`), the noise
-/// estimated from the log when `fusion.noiseFromLog` is on ([`noise`]).
-pub(crate) struct Configured {
+/// estimated from the log when `fusion.noiseFromLog` is on ([`noise`]); and the log's
+/// measurements, which do not depend on the noise ([`sensors::prepare_found`]).
+struct Configured {
     /// The parameters to fuse with (`fusion.noiseFromLog` still as given).
-    pub params: Params,
+    params: Params,
     /// The height reference and why it was chosen.
-    pub height_ref: String,
+    height_ref: String,
     /// The values estimated from the log.
-    pub noise: Vec<NoiseValue>,
+    noise: Vec<NoiseValue>,
+    /// The measurements, prepared once for the noise matching's passes and the fusion's.
+    prep: Prepared,
 }
 
-/// Resolves the height reference and estimates the noise of `log` ([`Configured`]).
-pub(crate) fn configure(log: &FlightLog, params: &Params) -> Result<Configured> {
+/// Resolves the height reference, prepares the measurements of `log` and estimates their noise
+/// ([`Configured`]); `mark` is called at the end of each phase ([`fuse_marked`]).
+fn configure(
+    log: &FlightLog,
+    params: &Params,
+    mark: &mut dyn FnMut(&'static str),
+) -> Result<Configured> {
     let (r, why) = height_ref::resolve(log, params.fusion.height_ref)?;
-    let takeoff = takeoff::find(log, params).map(|f| f.plane);
+    // The plane depends only on `fusion` parameters the noise does not set: found once.
+    let found = takeoff::find(log, params);
     let mut resolved = params.clone();
     resolved.fusion.height_ref = r;
-    let (mut p, mut noise) = noise::from_log(log, &resolved, takeoff.as_ref());
+    let (mut p, mut noise) = noise::from_log(log, &resolved, found.as_ref().map(|f| &f.plane));
     p.validate()?;
-    noise::match_innovations(log, &mut p, &mut noise).map_err(|e| name_the_files(e, log))?;
+    mark("take-off plane, noise from the log");
+    let prep = prepare_found(log, &p, found)?;
+    mark("prepare the measurements");
+    noise::match_innovations(&prep, &mut p, &mut noise, mark)
+        .map_err(|e| name_the_files(e, log))?;
     p.validate()?;
     Ok(Configured {
         params: p,
         height_ref: why,
         noise,
+        prep,
     })
 }
 
@@ -532,7 +548,7 @@ fn nis_report(sensors: &mut [SensorSummary], innovations: &[InnovationRecord]) -
         if inn.accepted {
             s.accepted += 1;
             if !inn.reset {
-                nis_sum[inn.sensor] += inn.nis;
+                nis_sum[inn.sensor] += inn.nis();
             }
         } else {
             s.rejected += 1;

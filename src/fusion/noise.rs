@@ -364,9 +364,10 @@ impl Matched {
 /// cannot see (vibration in flight, the baro's propwash) is measured on the flight itself.
 /// A GPS that reports its accuracy keeps the autopilots' rule (module documentation).
 pub(super) fn match_innovations(
-    log: &FlightLog,
+    prep: &super::sensors::Prepared,
     p: &mut Params,
     out: &mut [NoiseValue],
+    mark: &mut dyn FnMut(&'static str),
 ) -> crate::error::Result<()> {
     use crate::model::SensorKind;
     if !p.fusion.noise_from_log {
@@ -384,8 +385,7 @@ pub(super) fn match_innovations(
     // The range's step damping (below): the exponent on its k, and its last direction.
     let (mut range_step, mut range_up) = (1.0_f64, None::<bool>);
     for _ in 0..MATCHING_PASSES {
-        let prep = super::sensors::prepare(log, p)?;
-        let pass = super::pass::innovations_pass(&prep, p)?;
+        let pass = super::pass::innovations_pass(prep, p)?;
         // Per channel: Σ R over its events, and Σ (y² − s) and the count over its accepted
         // innovations.
         let nc = prep.channels.len();
@@ -462,6 +462,7 @@ pub(super) fn match_innovations(
                 used[i] = d_n[ch];
             }
         }
+        mark("noise matching pass");
         if !changed {
             break;
         }

@@ -136,7 +136,7 @@ mod tests {
             );
             assert!(inn.s > r, "s {} ≤ R {r}", inn.s);
             checked += 1;
-            nis += inn.nis;
+            nis += inn.nis();
             n += 1.0;
         }
         assert!(checked > 500, "{checked} fixes checked");
