@@ -36,9 +36,17 @@
 //! y + DZ; ArduPilot does the same with the zero moved to −0.5 m. altfuse uses PX4's form
 //! ([`dead_zone`]), `fusion.groundEffectDeadZone`.
 //!
-//! The autopilots know when to apply it from the land detector and the throttle (PX4
-//! `in_ground_effect`; ArduCopter `takeoff_expected` from arming until 5 s after throttle-up or
-//! 0.5 m of climb, `touchdown_expected` on a slow descent). A log gives neither reliably, but it
+//! The autopilots know when to apply it from the land detector and the throttle: PX4's land
+//! detector sets `vehicle_land_detected.in_ground_effect` in the take-off ramp-up, below
+//! `LNDMC_ALT_GND` after it and on a descent without horizontal movement, EKF2 sets
+//! `_control_status.flags.gnd_effect` from it and drops it 10 s after it was last set
+//! (`GNDEFFECT_TIMEOUT`) or once landed; ArduCopter sets EKF3's `setTakeoffExpected` from
+//! arming until 5 s after throttle-up or 0.5 m of climb and `setTouchdownExpected` on a slow
+//! descent. altfuse reads neither PX4's `in_ground_effect` nor ArduCopter's flags, but where
+//! the log has the land detector's states ([`super::landed::ground_transitions`]: PX4
+//! `vehicle_land_detected`, ArduPilot `EV` NOT_LANDED / LAND_COMPLETE) the dead zone applies
+//! in the air within [`GROUND_EFFECT_S`] of each of the autopilot's lift-offs and touch-downs
+//! ([`windows_in_air`]: after a lift-off, before a touch-down), as PX4's estimator would. Without them, the log still
 //! gives the whole flight: [`ground_effect_windows`] finds each time the baro altitude above the
 //! take-off plane (median over ±[`SMOOTH_S`]) crosses [`AIRBORNE_M`] while climbing or
 //! descending (and, with a GPS, the GPS agrees), a lift-off or a touch-down, and the dead zone
@@ -344,7 +352,7 @@ pub fn ground_effect_windows(heights: &[(f64, f64)], gps: &[(f64, f64)]) -> Vec<
         let k = smooth.partition_point(|s| s.0 < t).min(smooth.len() - 1);
         smooth[k].1
     };
-    let mut out: Vec<(f64, f64)> = Vec::new();
+    let mut crossings: Vec<f64> = Vec::new();
     for w in smooth.windows(2) {
         let (t, up, was) = (w[1].0, w[1].1 > AIRBORNE_M, w[0].1 > AIRBORNE_M);
         let change = at(t + CROSSING_S) - at(t - CROSSING_S);
@@ -369,9 +377,51 @@ pub fn ground_effect_windows(heights: &[(f64, f64)], gps: &[(f64, f64)]) -> Vec<
                 continue;
             }
         }
-        let (a, b) = (t - GROUND_EFFECT_S, t + GROUND_EFFECT_S);
+        crossings.push(t);
+    }
+    windows_around(&crossings)
+}
+
+/// The time intervals (s) within [`GROUND_EFFECT_S`] of each lift-off or touch-down at `times`
+/// (in time order), merged where they overlap.
+pub fn windows_around(times: &[f64]) -> Vec<(f64, f64)> {
+    merged(
+        times
+            .iter()
+            .map(|&t| (t - GROUND_EFFECT_S, t + GROUND_EFFECT_S)),
+    )
+}
+
+/// The time intervals (s) in the air within [`GROUND_EFFECT_S`] of each of the autopilot's
+/// lift-offs (`true`) and touch-downs (`false`) at `transitions` (in time order): the
+/// [`GROUND_EFFECT_S`] after a lift-off and before a touch-down, merged. PX4 EKF2 applies its
+/// dead zone only while its land detector says in the air (`gnd_effect` is cleared when not
+/// `in_air`): on the ground a dead zone on the negative innovations only ratchets the height
+/// up, as it did over the 5 s after the touch-down of log0039 and over a ground test's 0.5 s
+/// "in the air" (the VTOL log).
+/// Each interval ends at the next transition (a hop shorter than [`GROUND_EFFECT_S`] is
+/// in the air only between its lift-off and its touch-down).
+pub fn windows_in_air(transitions: &[(f64, bool)]) -> Vec<(f64, f64)> {
+    merged((0..transitions.len()).map(|k| {
+        let (t, lift_off) = transitions[k];
+        if lift_off {
+            let next = transitions.get(k + 1).map_or(f64::INFINITY, |n| n.0);
+            (t, (t + GROUND_EFFECT_S).min(next))
+        } else {
+            let prev = k
+                .checked_sub(1)
+                .map_or(f64::NEG_INFINITY, |k| transitions[k].0);
+            ((t - GROUND_EFFECT_S).max(prev), t)
+        }
+    }))
+}
+
+/// `intervals` (in order of their starts) merged where they overlap.
+fn merged(intervals: impl Iterator<Item = (f64, f64)>) -> Vec<(f64, f64)> {
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for (a, b) in intervals {
         match out.last_mut() {
-            Some(last) if last.1 >= a => last.1 = b,
+            Some(last) if last.1 >= a => last.1 = last.1.max(b),
             _ => out.push((a, b)),
         }
     }
@@ -458,6 +508,24 @@ mod tests {
             .map(|t| (t, 3.0 * ((t - 150.0).clamp(0.0, 1.0))))
             .collect();
         assert_eq!(ground_effect_windows(&step, &climbing).len(), 1);
+    }
+
+    /// The autopilot's windows are in the air only: 5 s after a lift-off, 5 s before a
+    /// touch-down, each cut at the transition next to it; a 3 s hop is one window from its
+    /// lift-off to its touch-down.
+    #[test]
+    fn the_autopilots_windows_are_in_the_air() {
+        let w = windows_in_air(&[(10.0, true), (60.0, false), (62.0, true), (100.0, false)]);
+        assert_eq!(
+            w,
+            vec![(10.0, 15.0), (55.0, 60.0), (62.0, 67.0), (95.0, 100.0)]
+        );
+        assert_eq!(
+            windows_in_air(&[(10.0, true), (13.0, false)]),
+            vec![(10.0, 13.0)]
+        );
+        assert_eq!(windows_in_air(&[(0.0, false)]), vec![(-5.0, 0.0)]);
+        assert!(windows_in_air(&[]).is_empty());
     }
 
     #[test]

@@ -21,10 +21,15 @@ const CLIMB_S: f64 = 10.0;
 /// True altitude and vertical acceleration at `t`: standing, then the smooth climb to
 /// `GROUND + CLIMB_M`, held.
 fn truth(t: f64) -> (f64, f64) {
+    truth_to(CLIMB_M, t)
+}
+
+/// [`truth`] with a climb of `climb` m.
+fn truth_to(climb: f64, t: f64) -> (f64, f64) {
     let x = ((t - LIFT_OFF) / CLIMB_S).clamp(0.0, 1.0);
-    let h = GROUND + CLIMB_M * x * x * x * (10.0 - 15.0 * x + 6.0 * x * x);
+    let h = GROUND + climb * x * x * x * (10.0 - 15.0 * x + 6.0 * x * x);
     let a = if (0.0..1.0).contains(&x) {
-        CLIMB_M * (60.0 * x - 180.0 * x * x + 120.0 * x * x * x) / (CLIMB_S * CLIMB_S)
+        climb * (60.0 * x - 180.0 * x * x + 120.0 * x * x * x) / (CLIMB_S * CLIMB_S)
     } else {
         0.0
     };
@@ -34,6 +39,12 @@ fn truth(t: f64) -> (f64, f64) {
 /// A take-off log of `duration` s: GPS 5 Hz (σ 1 m, vAcc 1 m), baro altitude 20 Hz (σ 0.15 m)
 /// read `propwash(t)` m low, a level IMU 100 Hz (σ 0.3 m/s²). Fixed seed.
 fn take_off(duration: f64, propwash: impl Fn(f64) -> f64) -> FlightLog {
+    take_off_to(CLIMB_M, duration, propwash)
+}
+
+/// [`take_off`] with a climb of `climb` m.
+fn take_off_to(climb: f64, duration: f64, propwash: impl Fn(f64) -> f64) -> FlightLog {
+    let truth = |t: f64| truth_to(climb, t);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(13);
     let n1 = Normal::new(0.0, 1.0).unwrap();
     let mut log = FlightLog::empty(Clock::Boot, 0.0);
@@ -215,5 +226,83 @@ fn a_log_cut_mid_climb_starts_in_the_air_and_from_its_start_on_the_ground() {
         track.warnings.iter().any(|w| w.contains("first position")),
         "{:?}",
         track.warnings
+    );
+}
+
+/// A hop to 1.5 m, below the 2 m the data's lift-off detection needs ([`AIRBORNE_M`]), with
+/// the same 2 m of propwash over its first 3 s: from the data alone no lift-off is seen and
+/// the baro drags the height down by more than 1 m. With the autopilot's NOT_LANDED logged
+/// at the lift-off (ArduPilot `EV` 28 at 20 s), the dead zone applies over 20–25 s (the 5 s
+/// in the air after it, as PX4 EKF2 applies it only in the air) and keeps most of the 2 m
+/// propwash out: the worst error is under half of it (the filter sees only the positive
+/// innovations' noise from the lift-off on; the climb's test above also had the seconds before
+/// its crossing).
+#[test]
+fn the_autopilots_lift_off_places_the_dead_zone_where_the_data_sees_none() {
+    use crate::logs::{StateChange, VehicleState};
+    let hop = 1.5;
+    let mut log = take_off_to(hop, 60.0, propwash);
+    let data_only = fuse(&log, &params(4.0)).unwrap();
+    assert!(
+        data_only.summary.ground_effect.contains("never applied"),
+        "{}",
+        data_only.summary.ground_effect
+    );
+    log.states = vec![
+        StateChange {
+            t: LIFT_OFF - 1.0,
+            state: VehicleState::Armed,
+            source: "EV".into(),
+        },
+        StateChange {
+            t: LIFT_OFF,
+            state: VehicleState::InAir,
+            source: "EV".into(),
+        },
+    ];
+    let with_states = fuse(&log, &params(4.0)).unwrap();
+    let report = &with_states.summary.ground_effect;
+    assert!(
+        report.contains("(20.0–25.0 s)") && !report.contains(": 0 innovations"),
+        "{report}"
+    );
+    assert!(
+        with_states
+            .warnings
+            .iter()
+            .any(|w| w.contains("autopilot's lift-offs (20.0 s)")),
+        "{:?}",
+        with_states.warnings
+    );
+    let err = |track: &FusedTrack| {
+        track
+            .epochs
+            .iter()
+            .filter(|e| e.t >= LIFT_OFF && e.t <= LIFT_OFF + 3.0)
+            .map(|e| {
+                (e.h - track.summary.takeoff.unwrap().h_zero - (truth_to(hop, e.t).0 - GROUND))
+                    .abs()
+            })
+            .fold(0.0, f64::max)
+    };
+    // ArduCopter with its ground-effect compensation off: no dead zone, as its EKF.
+    let mut comp_off = log.clone();
+    comp_off.parameters.insert("GND_EFFECT_COMP".into(), 0.0);
+    let off = fuse(&comp_off, &params(4.0)).unwrap();
+    assert!(
+        off.summary.ground_effect.contains("never applied")
+            && off
+                .warnings
+                .iter()
+                .any(|w| w.contains("GND_EFFECT_COMP = 0")),
+        "{} {:?}",
+        off.summary.ground_effect,
+        off.warnings
+    );
+    let (e_data, e_states) = (err(&data_only), err(&with_states));
+    assert!(e_data > 1.5, "from the data alone: worst error {e_data} m");
+    assert!(
+        e_states < 1.0,
+        "at the autopilot's lift-off: worst error {e_states} m (data alone {e_data} m)"
     );
 }

@@ -83,6 +83,52 @@ pub(super) fn autopilot_says(log: &FlightLog, t0: f64, t1: f64) -> Option<(bool,
     }
 }
 
+/// Whether a land-detector state is on the ground (landed, maybe landed, ground contact).
+fn grounded(s: VehicleState) -> bool {
+    s != VehicleState::InAir
+}
+
+/// The autopilot's lift-off in `(t0, t1]`: its land detector's first change to "in the air"
+/// there (PX4 `vehicle_land_detected` with none of landed, maybe landed, ground contact;
+/// ArduPilot `EV` 28 NOT_LANDED). Both autopilots set it without delay when the thrust rises
+/// (PX4's hysteresis delays only the landed side; ArduCopter clears `land_complete` as the
+/// throttle goes up), so what follows it is flight.
+pub(super) fn lift_off(log: &FlightLog, t0: f64, t1: f64) -> Option<&StateChange> {
+    log.states
+        .iter()
+        .filter(|c| !c.state.is_arming())
+        .find(|c| c.t > t0 && c.t <= t1 && c.state == VehicleState::InAir)
+}
+
+/// Every lift-off (`true`) and touch-down (`false`) the autopilot's land detector logged, in
+/// time order: each change between "in the air" and any of the ground states (a touch-down
+/// at its first ground state, PX4's ground contact before maybe landed and landed). The state
+/// before the first change is [`before_change`]'s for a change-only source, else the first
+/// sample's. Empty when the log has no land detector.
+pub(super) fn ground_transitions(log: &FlightLog) -> Vec<(f64, bool)> {
+    let mut changes = log.states.iter().filter(|c| !c.state.is_arming());
+    let Some(first) = changes.next() else {
+        return Vec::new();
+    };
+    let mut out = Vec::new();
+    let mut on_ground = grounded(first.state);
+    if change_only(first) {
+        if let Some(before) = before_change(first) {
+            if grounded(before) != on_ground {
+                out.push((first.t, !on_ground));
+            }
+        }
+    }
+    for c in changes {
+        let g = grounded(c.state);
+        if g != on_ground {
+            out.push((c.t, !g));
+            on_ground = g;
+        }
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -139,5 +185,42 @@ mod tests {
             why,
             "the autopilot's land detector says landed (until in the air at 3.5 s, the first EV change)"
         );
+    }
+
+    /// Lift-offs and touch-downs from the land detector: PX4's landed → in the air → ground
+    /// contact → maybe landed → landed is one lift-off and one touch-down (at the ground
+    /// contact); ArduPilot's first NOT_LANDED is a lift-off from the ground it implies before
+    /// it; arming changes are none of them.
+    #[test]
+    fn lift_offs_and_touch_downs_from_the_land_detector() {
+        use VehicleState::*;
+        let px4 = log(&[
+            (0.3, Landed, "vehicle_land_detected"),
+            (1.0, Armed, "vehicle_status"),
+            (4.2, InAir, "vehicle_land_detected"),
+            (60.0, GroundContact, "vehicle_land_detected"),
+            (60.4, MaybeLanded, "vehicle_land_detected"),
+            (61.0, Landed, "vehicle_land_detected"),
+            (62.0, Disarmed, "vehicle_status"),
+        ]);
+        assert_eq!(ground_transitions(&px4), vec![(4.2, true), (60.0, false)]);
+        assert_eq!(lift_off(&px4, 0.5, 5.5).map(|c| c.t), Some(4.2));
+        assert_eq!(lift_off(&px4, 0.5, 4.0), None);
+        assert_eq!(lift_off(&px4, 4.2, 9.0), None);
+        let ap = log(&[
+            (2.0, Armed, "EV"),
+            (3.4, InAir, "EV"),
+            (90.0, MaybeLanded, "EV"),
+            (91.0, Landed, "EV"),
+            (95.0, InAir, "EV"),
+        ]);
+        assert_eq!(
+            ground_transitions(&ap),
+            vec![(3.4, true), (90.0, false), (95.0, true)]
+        );
+        assert!(ground_transitions(&log(&[(0.0, Armed, "EV")])).is_empty());
+        // A log that starts in the air and lands: one touch-down.
+        let late = log(&[(50.0, Landed, "EV")]);
+        assert_eq!(ground_transitions(&late), vec![(50.0, false)]);
     }
 }

@@ -1,7 +1,12 @@
 //! The take-off plane: P_b, T_b and H_b of eq. 10, from the first stationary seconds of the log.
 //!
 //! The window is `fusion.stationarySeconds` long and starts once both a baro sample and a GPS fix
-//! exist (either alone when the other is missing). P_b and T_b are averaged over the baro samples
+//! exist (either alone when the other is missing); it ends early at the autopilot's lift-off
+//! where the log has its land detector ([`super::landed::lift_off`]: PX4 `vehicle_land_detected`,
+//! ArduPilot `EV` NOT_LANDED), so that the plane, the stationary noise statistics
+//! ([`super::noise`]), the accelerometer offset and the reference's offset average no flight,
+//! unless that leaves less than [`MIN_WINDOW_S`] or too few samples (then the full window is
+//! kept and a warning says how much flight it holds). P_b and T_b are averaged over the baro samples
 //! in it (T_b from the logged temperature, else the ISA temperature at H_b), H_b over the GPS
 //! fixes (0 without GPS: the baro altitude is then height above take-off). Every one of these
 //! is a robust mean ([`crate::stats::robust_mean`]): one corrupt sample in the window (a GPS
@@ -171,6 +176,67 @@ fn autopilot_origin(log: &FlightLog, t0: f64, t1: f64) -> Option<(f64, String)> 
     })
 }
 
+/// Shortest take-off window (s) the autopilot's lift-off may leave: a second of a 10 Hz baro
+/// and a 5 Hz GPS.
+pub const MIN_WINDOW_S: f64 = 1.0;
+/// Fewest baro samples the shortened window must keep (what the noise statistics need,
+/// [`super::noise`]).
+const MIN_WINDOW_BARO: usize = 10;
+/// Fewest GPS fixes the shortened window must keep, where the log has fixes in the full one.
+const MIN_WINDOW_GPS: usize = 3;
+
+/// The end of the take-off window that starts at `t_start` and would end at `t_full`: the
+/// autopilot's lift-off ([`super::landed::lift_off`]) where it comes before `t_full`, so that
+/// no flight is averaged into the plane, the noise statistics and the accelerometer offset;
+/// `t_full` when there is none, or when it would leave less than [`MIN_WINDOW_S`] or too few
+/// samples (a warning says so: the window then averages flight).
+fn window_end(log: &FlightLog, t_start: f64, t_full: f64, warnings: &mut Vec<String>) -> f64 {
+    let Some(c) = super::landed::lift_off(log, t_start, t_full) else {
+        return t_full;
+    };
+    let count = |ts: &mut dyn Iterator<Item = f64>, t1: f64| {
+        ts.filter(|&t| t >= t_start && t <= t1).count()
+    };
+    let baro = |t1: f64| {
+        log.baro
+            .first()
+            .map_or(0, |b| count(&mut b.samples.iter().map(|s| s.t), t1))
+    };
+    let gps = |t1: f64| {
+        log.gps
+            .iter()
+            .map(|g| count(&mut g.samples.iter().filter(|s| s.fix_ok).map(|s| s.t), t1))
+            .sum::<usize>()
+    };
+    let (nb, ng) = (baro(c.t), gps(c.t));
+    let short = c.t - t_start < MIN_WINDOW_S
+        || (baro(t_full) > 0 && nb < MIN_WINDOW_BARO)
+        || (gps(t_full) > 0 && ng < MIN_WINDOW_GPS);
+    if short {
+        warnings.push(format!(
+            "take-off window: the autopilot's lift-off ({} {} at {:.2} s) leaves {:.2} s ({nb} baro samples, {ng} GPS fixes), less than {MIN_WINDOW_S} s, {MIN_WINDOW_BARO} baro samples or {MIN_WINDOW_GPS} GPS fixes: the window keeps its {:.1}–{:.1} s and averages {:.2} s of flight",
+            c.source,
+            c.state,
+            c.t,
+            c.t - t_start,
+            t_start,
+            t_full,
+            t_full - c.t
+        ));
+        return t_full;
+    }
+    warnings.push(format!(
+        "take-off window: ended at the autopilot's lift-off ({} {} at {:.2} s), {:.2} s before its full {:.1} s: {:.2} s on the ground, {nb} baro samples, {ng} GPS fixes",
+        c.source,
+        c.state,
+        c.t,
+        t_full - c.t,
+        t_full - t_start,
+        c.t - t_start
+    ));
+    c.t
+}
+
 /// [`takeoff_plane`] with the warnings about the samples it left out and the start's evidence.
 pub(super) fn find(log: &FlightLog, params: &Params) -> Option<Found> {
     let fp = &params.fusion;
@@ -187,9 +253,9 @@ pub(super) fn find(log: &FlightLog, params: &Params) -> Option<Found> {
         (None, Some(b)) => b,
         (None, None) => return None,
     };
-    let t_end = t_start + fp.stationary_seconds;
-    let inside = |t: f64| t >= t_start && t <= t_end;
     let mut warnings = Vec::new();
+    let t_end = window_end(log, t_start, t_start + fp.stationary_seconds, &mut warnings);
+    let inside = |t: f64| t >= t_start && t <= t_end;
     let gps_alts: Vec<(f64, f64)> = log
         .gps
         .iter()
@@ -343,5 +409,76 @@ mod tests {
             assert_relative_eq!(tk.plane.altitude, h, epsilon = 1e-9);
             assert_relative_eq!(tk.plane.temperature, t_isa, epsilon = 1e-9);
         }
+    }
+
+    /// A take-off at 500 m MSL whose autopilot logs NOT_LANDED at 3.0 s, 3 s into the 5 s
+    /// window, and then climbs at 3 m/s: over the full window the GPS mean is biased by the
+    /// 11 flight fixes of 0–6 m (mean 3 m, 26 fixes: +1.27 m), the pressure mean likewise.
+    /// Ended at the lift-off, H_b is the ground's 500 m and P_b the ground's pressure; a
+    /// lift-off 0.5 s in leaves too little, and the full window is kept with a warning.
+    #[test]
+    fn the_window_ends_at_the_autopilots_lift_off() {
+        use crate::atmosphere::{altitude_from_pressure, pressure};
+        use crate::logs::{StateChange, VehicleState};
+        let ground = 500.0;
+        let climb = |t: f64, lift: f64| ground + 3.0 * (t - lift).max(0.0);
+        let flight = |lift: f64| {
+            let mut log = log_at(ground);
+            for s in &mut log.gps[0].samples {
+                s.alt = climb(s.t, lift);
+            }
+            for s in &mut log.baro[0].samples {
+                s.pressure_pa = Some(pressure(climb(s.t, lift)).unwrap());
+            }
+            log.states = vec![
+                StateChange {
+                    t: 0.0,
+                    state: VehicleState::Armed,
+                    source: "EV".into(),
+                },
+                StateChange {
+                    t: lift,
+                    state: VehicleState::InAir,
+                    source: "EV".into(),
+                },
+            ];
+            log
+        };
+        let p = Params::default();
+        let mut no_states = flight(3.0);
+        no_states.states.clear();
+        let biased = find(&no_states, &p).unwrap();
+        assert_relative_eq!(biased.plane.t_end, 5.0, epsilon = 1e-9);
+        assert!(
+            biased.plane.plane.altitude - ground > 1.0,
+            "{:?}",
+            biased.plane
+        );
+        let f = find(&flight(3.0), &p).unwrap();
+        assert!(f.plane.on_ground, "{}", f.start.evidence);
+        assert_relative_eq!(f.plane.t_end, 3.0, epsilon = 1e-9);
+        assert_relative_eq!(f.plane.plane.altitude, ground, epsilon = 1e-9);
+        assert_relative_eq!(
+            altitude_from_pressure(f.plane.plane.pressure).unwrap(),
+            ground,
+            epsilon = 1e-6
+        );
+        assert!(
+            f.warnings
+                .iter()
+                .any(|w| w.contains("ended at the autopilot's lift-off")),
+            "{:?}",
+            f.warnings
+        );
+        let short = find(&flight(0.5), &p).unwrap();
+        assert_relative_eq!(short.plane.t_end, 5.0, epsilon = 1e-9);
+        assert!(
+            short
+                .warnings
+                .iter()
+                .any(|w| w.contains("keeps its 0.0–5.0 s")),
+            "{:?}",
+            short.warnings
+        );
     }
 }

@@ -5,18 +5,29 @@
 //! A log with only a baro altitude (ArduPilot `BARO.Alt` without pressure, a generic table) uses
 //! it shifted into the GPS frame over the take-off window ([`TakeoffPlane::baro_altitude`]).
 //!
-//! Near a lift-off or a touch-down ([`crate::fusion::ground::ground_effect_windows`]) its
+//! Near a lift-off or a touch-down (the autopilot's, from its land detector where the log has
+//! it, [`crate::fusion::landed::ground_transitions`]; else those of
+//! [`crate::fusion::ground::ground_effect_windows`]) its
 //! negative innovations get PX4 EKF2's ground-effect dead zone of `fusion.groundEffectDeadZone`
 //! ([`crate::fusion::ground::dead_zone`]): the downwash raises the static pressure, and the baro
-//! reads low.
+//! reads low. Not on an ArduPilot log whose `GND_EFFECT_COMP` is 0: its autopilot applied no
+//! dead zone (on log0036, log0039 and the fmuv5 log, the dead zone at the autopilot's own
+//! lift-offs and touch-downs moved the RMS against its estimate from 0.54 to 0.82 m and from
+//! 0.12 to 1.64 m).
 
 use super::{Event, Prepared, Sensor};
 use crate::error::Result;
-use crate::fusion::ground::ground_effect_windows;
+use crate::fusion::ground::{ground_effect_windows, windows_in_air, GROUND_EFFECT_S};
+use crate::fusion::landed::ground_transitions;
 use crate::fusion::TakeoffPlane;
 use crate::logs::FlightLog;
 use crate::model::SensorKind;
 use crate::params::Params;
+
+/// ArduCopter's switch of its ground-effect compensation: with it 0 the vehicle's EKF never
+/// applies `EK3_GND_EFF_DZ` (`update_ground_effect_detector` clears takeoff and touchdown
+/// expected), and neither does the fusion of its log.
+const GND_EFFECT_COMP: &str = "GND_EFFECT_COMP";
 
 /// The barometric height measurement.
 pub(in crate::fusion) struct Baro;
@@ -70,8 +81,18 @@ impl Sensor for Baro {
             }
         }
         // Ground effect: within seconds of each lift-off and touch-down of a log that starts on
-        // the ground (a log that starts in the air has no ground to measure from).
-        if tk.on_ground && params.fusion.ground_effect_dead_zone > 0.0 {
+        // the ground (a log that starts in the air has no ground to measure from): the
+        // autopilot's own where its land detector is logged, else those the data show.
+        let comp_off = log
+            .parameters
+            .get(GND_EFFECT_COMP)
+            .is_some_and(|v| *v == 0.0);
+        if comp_off && tk.on_ground && params.fusion.ground_effect_dead_zone > 0.0 {
+            out.warnings.push(format!(
+                "ground effect: no baro dead zone: the log's {GND_EFFECT_COMP} = 0, its autopilot applied none (ArduCopter sets EKF3's takeoff/touchdown expected only with it on), and its estimate, the reference, follows the baro through the propwash"
+            ));
+        }
+        if !comp_off && tk.on_ground && params.fusion.ground_effect_dead_zone > 0.0 {
             let heights: Vec<(f64, f64)> = out.events[first..]
                 .iter()
                 .map(|e| (e.t, e.z - tk.plane.altitude))
@@ -87,7 +108,13 @@ impl Sensor for Baro {
                         .collect()
                 })
                 .unwrap_or_default();
-            let windows = ground_effect_windows(&heights, &gps);
+            let autopilot = ground_transitions(log);
+            let windows = if autopilot.is_empty() {
+                ground_effect_windows(&heights, &gps)
+            } else {
+                out.warnings.push(autopilot_note(log, &autopilot));
+                windows_in_air(&autopilot)
+            };
             let mut k = 0usize;
             for e in &mut out.events[first..] {
                 while k < windows.len() && windows[k].1 < e.t {
@@ -125,6 +152,32 @@ impl Sensor for Baro {
         let dz = params.fusion.ground_effect_dead_zone;
         (ev.aux > 0.0 && dz > 0.0).then_some(dz)
     }
+}
+
+/// The report's note on ground-effect windows from the autopilot's land detector.
+fn autopilot_note(log: &FlightLog, transitions: &[(f64, bool)]) -> String {
+    let source = log
+        .states
+        .iter()
+        .find(|c| !c.state.is_arming())
+        .map_or("", |c| c.source.as_str());
+    let times = |up: bool| -> String {
+        let t: Vec<String> = transitions
+            .iter()
+            .filter(|a| a.1 == up)
+            .map(|a| format!("{:.1} s", a.0))
+            .collect();
+        if t.is_empty() {
+            "none".into()
+        } else {
+            t.join(", ")
+        }
+    };
+    format!(
+        "ground effect: the baro dead zone applies over the {GROUND_EFFECT_S} s after each of the autopilot's lift-offs ({}) and before each of its touch-downs ({}), from its land detector ({source}), not around those the data show",
+        times(true),
+        times(false)
+    )
 }
 
 #[cfg(test)]
