@@ -176,8 +176,13 @@ fn fusing_a_binary_gives_the_track_of_its_csv_exports() {
                 ranged += 1;
             }
             // The forum log holds two flights: the longest of each, as `altfuse fuse` chooses.
-            let b = altfuse::logs::select_flight(b, None).unwrap();
+            let mut b = altfuse::logs::select_flight(b, None).unwrap();
             let c = altfuse::logs::select_flight(c, None).unwrap();
+            // The exports carry neither the autopilot's land detector (`EV`), which ends the
+            // take-off window and places the ground-effect windows, nor `GND_EFFECT_COMP`:
+            // the binary is compared without them.
+            b.states.clear();
+            b.parameters.remove("GND_EFFECT_COMP");
             let tb = fuse(&b, &params).unwrap();
             let tc = fuse(&c, &params).unwrap();
             assert_eq!(tb.summary.height_ref, tc.summary.height_ref, "{folder}");
