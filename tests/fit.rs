@@ -5,10 +5,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use altfuse::fusion::{fit_noise, BoundSide, FitResult};
-use altfuse::logs::{
-    AccelAxes, AccelSample, AccelStream, AltFrame, BaroSample, BaroStream, Clock, Datum, FlightLog,
-    GpsSample, GpsStream,
-};
+use altfuse::logs::{synth, AccelSample, AltFrame, BaroSample, FlightLog, GpsSample};
 use altfuse::params::{HeightRef, Params};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -62,7 +59,7 @@ fn flight(truth: Truth, seed: u64) -> FlightLog {
     let dt = 0.01;
     let steps = (truth.duration / dt) as usize;
     let (mut h, mut v, mut w, mut b) = (100.0, 0.0, 0.0, 0.0);
-    let mut log = FlightLog::empty(Clock::Boot, 0.0);
+    let mut log = synth::flight();
     let (mut gps, mut baro, mut acc) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..=steps {
         let t = k as f64 * dt;
@@ -105,28 +102,9 @@ fn flight(truth: Truth, seed: u64) -> FlightLog {
         }
         b += (truth.bias_walk_psd * dt).sqrt() * n.sample(&mut rng);
     }
-    log.gps.push(GpsStream {
-        name: "GPS".into(),
-        sources: Vec::new(),
-        meta: AltFrame::Msl,
-        samples: gps,
-    });
-    log.baro.push(BaroStream {
-        name: "BARO".into(),
-        sources: Vec::new(),
-        meta: Datum {
-            frame: AltFrame::Relative,
-            name: String::new(),
-            origin_msl: None,
-        },
-        samples: baro,
-    });
-    log.accel.push(AccelStream {
-        name: "IMU".into(),
-        sources: Vec::new(),
-        meta: AccelAxes::Xyz,
-        samples: acc,
-    });
+    log.gps.push(synth::gps(gps));
+    log.baro.push(synth::baro(AltFrame::Relative, baro));
+    log.accel.push(synth::imu(acc));
     log
 }
 

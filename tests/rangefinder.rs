@@ -11,8 +11,8 @@ mod common;
 use altfuse::atmosphere::G_N;
 use altfuse::fusion::{fuse, vertical_ranges, FusedTrack};
 use altfuse::logs::{
-    read_logs, AccelAxes, AccelSample, AccelStream, AltFrame, AttitudeSample, AttitudeStream,
-    Clock, ColumnMap, FlightLog, GpsSample, GpsStream, InputFile, RangeSample, RangeStream,
+    read_logs, synth, AccelSample, AltFrame, AttitudeSample, AttitudeStream, ColumnMap, FlightLog,
+    GpsSample, InputFile, RangeSample, RangeStream,
 };
 use altfuse::params::{HeightRef, Params};
 use rand::SeedableRng;
@@ -53,7 +53,7 @@ fn attitude(samples: Vec<AttitudeSample>) -> Option<AttitudeStream> {
 #[test]
 fn the_vertical_range_is_range_times_cos_roll_times_cos_pitch() {
     let (roll, pitch) = (0.3f64, -0.2f64);
-    let mut log = FlightLog::empty(Clock::Boot, 0.0);
+    let mut log = synth::flight();
     log.attitude = attitude(
         (0..=10)
             .map(|k| AttitudeSample {
@@ -92,7 +92,7 @@ fn a_range_at_44_9_degrees_of_tilt_is_kept_and_at_45_1_rejected() {
         (30.0, 36.0, false),
         (30.0, 30.0, true),
     ];
-    let mut log = FlightLog::empty(Clock::Boot, 0.0);
+    let mut log = synth::flight();
     log.attitude = attitude(
         cases
             .iter()
@@ -126,7 +126,7 @@ fn a_range_at_44_9_degrees_of_tilt_is_kept_and_at_45_1_rejected() {
 /// ArduPilot rangefinder takes `RNGFND1_MIN_CM` / `RNGFND1_MAX_CM`.
 #[test]
 fn out_of_range_bad_quality_and_sideways_samples_are_rejected() {
-    let mut log = FlightLog::empty(Clock::Boot, 0.0);
+    let mut log = synth::flight();
     let mut s = vec![
         sample(0.0, 0.1),  // below min
         sample(0.1, 0.2),  // = min: kept
@@ -168,7 +168,7 @@ fn out_of_range_bad_quality_and_sideways_samples_are_rejected() {
     );
 
     // ArduPilot: no limits in the message, the parameters give [0.5, 7] m.
-    let mut log = FlightLog::empty(Clock::Boot, 0.0);
+    let mut log = synth::flight();
     let mut rfnd: Vec<RangeSample> = [0.3, 2.0, 6.9, 7.5]
         .iter()
         .enumerate()
@@ -194,7 +194,7 @@ fn the_range_noise_is_measured_from_the_data_and_floored_at_a_centimetre() {
     for (sigma, seed) in [(0.3, 5u64), (0.03, 6), (0.002, 7)] {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
         let n1 = Normal::new(0.0, 1.0).unwrap();
-        let mut log = FlightLog::empty(Clock::Boot, 0.0);
+        let mut log = synth::flight();
         let d = |t: f64| 2.0 + t / 10.0;
         log.ranges.push(ranges(
             "distance_sensor_0",
@@ -220,7 +220,7 @@ fn the_range_noise_is_measured_from_the_data_and_floored_at_a_centimetre() {
             assert_eq!(want, 1e-4);
         }
     }
-    let mut log = FlightLog::empty(Clock::Boot, 0.0);
+    let mut log = synth::flight();
     log.ranges.push(ranges(
         "distance_sensor_0",
         (0..10).map(|k| sample(k as f64, 4.0 + k as f64)).collect(),
@@ -256,12 +256,9 @@ fn survey_over(sigma: fn(f64) -> f64, ground: fn(f64) -> f64) -> Survey {
     let w = std::f64::consts::TAU / 40.0;
     let h = move |t: f64| 112.0 + 3.0 * (w * t).sin();
     let a = move |t: f64| -3.0 * w * w * (w * t).sin();
-    let mut log = FlightLog::empty(Clock::Boot, 0.0);
-    log.gps.push(GpsStream {
-        name: "GPS".into(),
-        sources: Vec::new(),
-        meta: AltFrame::Msl,
-        samples: (0..750)
+    let mut log = synth::flight();
+    log.gps.push(synth::gps(
+        (0..750)
             .map(|k| {
                 let t = k as f64 * 0.2;
                 GpsSample {
@@ -272,12 +269,9 @@ fn survey_over(sigma: fn(f64) -> f64, ground: fn(f64) -> f64) -> Survey {
                 }
             })
             .collect(),
-    });
-    log.accel.push(AccelStream {
-        name: "IMU".into(),
-        sources: Vec::new(),
-        meta: AccelAxes::Xyz,
-        samples: (0..15_000)
+    ));
+    log.accel.push(synth::imu(
+        (0..15_000)
             .map(|k| {
                 let t = k as f64 * 0.01 + 0.003;
                 AccelSample {
@@ -286,7 +280,7 @@ fn survey_over(sigma: fn(f64) -> f64, ground: fn(f64) -> f64) -> Survey {
                 }
             })
             .collect(),
-    });
+    ));
     log.attitude = attitude(
         (0..=150)
             .map(|k| AttitudeSample {

@@ -4,10 +4,7 @@
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 
 use altfuse::fusion::fuse;
-use altfuse::logs::{
-    AccelAxes, AccelSample, AccelStream, AltFrame, BaroSample, BaroStream, Clock, Datum, FlightLog,
-    GpsSample, GpsStream,
-};
+use altfuse::logs::{synth, AccelSample, AltFrame, BaroSample, FlightLog, GpsSample};
 use altfuse::model::SensorKind;
 use altfuse::params::{HeightRef, Params};
 
@@ -16,13 +13,10 @@ const G: f64 = 9.80665;
 /// A vehicle standing at 100 m for 60 s: GPS 5 Hz (a ±0.3 m square wave, vAcc `vacc`), and
 /// with `baro`, a baro altitude at 10 Hz (±0.05 m) plus `spike(t)`; a level IMU at 100 Hz.
 fn still(vacc: Option<f64>, baro: Option<&dyn Fn(f64) -> f64>) -> FlightLog {
-    let mut log = FlightLog::empty(Clock::Boot, 0.0);
+    let mut log = synth::flight();
     let sq = |k: usize, a: f64| if k % 2 == 0 { a } else { -a };
-    log.gps.push(GpsStream {
-        name: "GPS".into(),
-        sources: Vec::new(),
-        meta: AltFrame::Msl,
-        samples: (0..300)
+    log.gps.push(synth::gps(
+        (0..300)
             .map(|k| GpsSample {
                 t: k as f64 * 0.2,
                 alt: 100.0 + sq(k, 0.3),
@@ -30,17 +24,11 @@ fn still(vacc: Option<f64>, baro: Option<&dyn Fn(f64) -> f64>) -> FlightLog {
                 fix_ok: true,
             })
             .collect(),
-    });
+    ));
     if let Some(spike) = baro {
-        log.baro.push(BaroStream {
-            name: "BARO".into(),
-            sources: Vec::new(),
-            meta: Datum {
-                frame: AltFrame::Relative,
-                name: String::new(),
-                origin_msl: None,
-            },
-            samples: (0..600)
+        log.baro.push(synth::baro(
+            AltFrame::Relative,
+            (0..600)
                 .map(|k| {
                     let t = k as f64 * 0.1 + 0.05;
                     BaroSample {
@@ -51,19 +39,16 @@ fn still(vacc: Option<f64>, baro: Option<&dyn Fn(f64) -> f64>) -> FlightLog {
                     }
                 })
                 .collect(),
-        });
+        ));
     }
-    log.accel.push(AccelStream {
-        name: "IMU".into(),
-        sources: Vec::new(),
-        meta: AccelAxes::Xyz,
-        samples: (0..6000)
+    log.accel.push(synth::imu(
+        (0..6000)
             .map(|k| AccelSample {
                 t: k as f64 * 0.01 + 0.003,
                 body: [0.0, 0.0, -G],
             })
             .collect(),
-    });
+    ));
     log
 }
 

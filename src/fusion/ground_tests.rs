@@ -2,10 +2,7 @@
 
 use super::*;
 use crate::atmosphere::G_N;
-use crate::logs::{
-    AccelAxes, AccelSample, AccelStream, AltFrame, BaroSample, BaroStream, Clock, Datum, GpsSample,
-    GpsStream,
-};
+use crate::logs::{synth, AccelSample, AltFrame, BaroSample, GpsSample};
 use crate::params::HeightRef;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -36,12 +33,9 @@ fn truth(t: f64) -> (f64, f64) {
 fn take_off(duration: f64, propwash: impl Fn(f64) -> f64) -> FlightLog {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(13);
     let n1 = Normal::new(0.0, 1.0).unwrap();
-    let mut log = FlightLog::empty(Clock::Boot, 0.0);
-    log.gps.push(GpsStream {
-        name: "GPS".into(),
-        sources: Vec::new(),
-        meta: AltFrame::Msl,
-        samples: (0..=(duration * 5.0) as usize)
+    let mut log = synth::flight();
+    log.gps.push(synth::gps(
+        (0..=(duration * 5.0) as usize)
             .map(|k| {
                 let t = k as f64 / 5.0;
                 GpsSample {
@@ -52,16 +46,10 @@ fn take_off(duration: f64, propwash: impl Fn(f64) -> f64) -> FlightLog {
                 }
             })
             .collect(),
-    });
-    log.baro.push(BaroStream {
-        name: "BARO".into(),
-        sources: Vec::new(),
-        meta: Datum {
-            frame: AltFrame::Unknown,
-            name: String::new(),
-            origin_msl: None,
-        },
-        samples: (0..=(duration * 20.0) as usize)
+    ));
+    log.baro.push(synth::baro(
+        AltFrame::Unknown,
+        (0..=(duration * 20.0) as usize)
             .map(|k| {
                 let t = k as f64 / 20.0 + 0.01;
                 BaroSample {
@@ -72,12 +60,9 @@ fn take_off(duration: f64, propwash: impl Fn(f64) -> f64) -> FlightLog {
                 }
             })
             .collect(),
-    });
-    log.accel.push(AccelStream {
-        name: "IMU".into(),
-        sources: Vec::new(),
-        meta: AccelAxes::Xyz,
-        samples: (0..=(duration * 100.0) as usize)
+    ));
+    log.accel.push(synth::imu(
+        (0..=(duration * 100.0) as usize)
             .map(|k| {
                 let t = k as f64 / 100.0 + 0.003;
                 AccelSample {
@@ -86,7 +71,7 @@ fn take_off(duration: f64, propwash: impl Fn(f64) -> f64) -> FlightLog {
                 }
             })
             .collect(),
-    });
+    ));
     log
 }
 

@@ -107,26 +107,12 @@ fn from_parameters(log: &FlightLog) -> (HeightRef, String) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::logs::{AltFrame, BaroStream, Clock, Datum, GpsStream, RangeSample, RangeStream};
+    use crate::logs::{synth, AltFrame, RangeSample, RangeStream};
 
     fn log_with(params: &[(&str, f64)]) -> FlightLog {
-        let mut log = FlightLog::empty(Clock::Boot, 0.0);
-        log.gps.push(GpsStream {
-            name: "GPS".into(),
-            sources: Vec::new(),
-            meta: AltFrame::Msl,
-            samples: Vec::new(),
-        });
-        log.baro.push(BaroStream {
-            name: "BARO".into(),
-            sources: Vec::new(),
-            meta: Datum {
-                frame: AltFrame::Unknown,
-                name: String::new(),
-                origin_msl: None,
-            },
-            samples: Vec::new(),
-        });
+        let mut log = synth::flight();
+        log.gps.push(synth::gps(Vec::new()));
+        log.baro.push(synth::baro(AltFrame::Unknown, Vec::new()));
         log.parameters = params.iter().map(|(k, v)| ((*k).to_owned(), *v)).collect();
         log
     }

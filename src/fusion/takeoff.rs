@@ -294,17 +294,14 @@ pub(super) fn find(log: &FlightLog, params: &Params) -> Option<Found> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::logs::{AltFrame, BaroStream, Clock, Datum, GpsSample, GpsStream};
+    use crate::logs::{synth, AltFrame, GpsSample};
     use approx::assert_relative_eq;
 
     /// A log with GPS at `h` m and a pressure but no temperature.
     fn log_at(h: f64) -> FlightLog {
-        let mut log = FlightLog::empty(Clock::Boot, 0.0);
-        log.gps.push(GpsStream {
-            name: "GPS".into(),
-            sources: Vec::new(),
-            meta: AltFrame::Msl,
-            samples: (0..50)
+        let mut log = synth::flight();
+        log.gps.push(synth::gps(
+            (0..50)
                 .map(|k| GpsSample {
                     t: k as f64 * 0.2,
                     alt: h,
@@ -312,16 +309,10 @@ mod tests {
                     fix_ok: true,
                 })
                 .collect(),
-        });
-        log.baro.push(BaroStream {
-            name: "BARO".into(),
-            sources: Vec::new(),
-            meta: Datum {
-                frame: AltFrame::Unknown,
-                name: String::new(),
-                origin_msl: None,
-            },
-            samples: (0..100)
+        ));
+        log.baro.push(synth::baro(
+            AltFrame::Unknown,
+            (0..100)
                 .map(|k| BaroSample {
                     t: k as f64 * 0.1,
                     pressure_pa: Some(85_000.0),
@@ -329,7 +320,7 @@ mod tests {
                     temp_c: None,
                 })
                 .collect(),
-        });
+        ));
         log
     }
 

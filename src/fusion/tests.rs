@@ -6,11 +6,8 @@ use super::*;
 use crate::atmosphere::{ReferencePlane, G_N};
 use crate::estimator::Epochs;
 use crate::export::write_fused_csv;
-use crate::logs::{AccelAxes, AltFrame, Datum};
-use crate::logs::{
-    AccelSample, AccelStream, AttitudeSample, AttitudeStream, BaroSample, BaroStream, Clock,
-    GpsSample, GpsStream,
-};
+use crate::logs::{synth, AltFrame};
+use crate::logs::{AccelSample, AttitudeSample, AttitudeStream, BaroSample, GpsSample};
 use crate::model::NX;
 use crate::textbook::{self, Gaussian};
 use approx::assert_relative_eq;
@@ -53,10 +50,6 @@ fn vertical_acceleration_hand_cases() {
     assert_relative_eq!(vertical_acceleration_level(-G - 1.0), 1.0);
 }
 
-fn empty_log() -> FlightLog {
-    FlightLog::empty(Clock::Boot, 0.0)
-}
-
 fn truth(t: f64) -> (f64, f64) {
     // Stationary for 10 s, then h = 100 + 10·(1 − cos(0.1(t − 10))).
     if t < 10.0 {
@@ -75,7 +68,7 @@ fn truth(t: f64) -> (f64, f64) {
 fn synthetic(duration: f64, gps_fault: impl Fn(f64) -> f64, with_baro: bool) -> FlightLog {
     let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
     let n1 = Normal::new(0.0, 1.0).unwrap();
-    let mut log = empty_log();
+    let mut log = synth::flight();
     let gps: Vec<GpsSample> = (0..=(duration * 5.0) as usize)
         .map(|k| {
             let t = k as f64 / 5.0;
@@ -87,12 +80,7 @@ fn synthetic(duration: f64, gps_fault: impl Fn(f64) -> f64, with_baro: bool) -> 
             }
         })
         .collect();
-    log.gps.push(GpsStream {
-        name: "GPS".into(),
-        sources: Vec::new(),
-        meta: AltFrame::Msl,
-        samples: gps,
-    });
+    log.gps.push(synth::gps(gps));
     if with_baro {
         let baro = (0..=(duration * 10.0) as usize)
             .map(|k| {
@@ -105,18 +93,9 @@ fn synthetic(duration: f64, gps_fault: impl Fn(f64) -> f64, with_baro: bool) -> 
                 }
             })
             .collect();
-        log.baro.push(BaroStream {
-            name: "BARO".into(),
-            sources: Vec::new(),
-            // Not `Relative`: a relative baro altitude of +7 m at the start would say the
-            // vehicle is 7 m above its ground calibration, in the air (`fusion::ground`).
-            meta: Datum {
-                frame: AltFrame::Unknown,
-                name: String::new(),
-                origin_msl: None,
-            },
-            samples: baro,
-        });
+        // Not `Relative`: a relative baro altitude of +7 m at the start would say the
+        // vehicle is 7 m above its ground calibration, in the air (`fusion::ground`).
+        log.baro.push(synth::baro(AltFrame::Unknown, baro));
     }
     let acc = (0..=(duration * 100.0) as usize)
         .map(|k| {
@@ -128,12 +107,7 @@ fn synthetic(duration: f64, gps_fault: impl Fn(f64) -> f64, with_baro: bool) -> 
             }
         })
         .collect();
-    log.accel.push(AccelStream {
-        name: "IMU".into(),
-        sources: Vec::new(),
-        meta: AccelAxes::Xyz,
-        samples: acc,
-    });
+    log.accel.push(synth::imu(acc));
     log
 }
 
@@ -244,7 +218,7 @@ fn takeoff_plane_from_a_stationary_segment() {
         pressure: 98_000.0,
         altitude: 300.0,
     };
-    let mut log = empty_log();
+    let mut log = synth::flight();
     let h = |t: f64| {
         if t < 8.0 {
             300.0
@@ -252,11 +226,8 @@ fn takeoff_plane_from_a_stationary_segment() {
             300.0 + 5.0 * (t - 8.0)
         }
     };
-    log.gps.push(GpsStream {
-        name: "GPS".into(),
-        sources: Vec::new(),
-        meta: AltFrame::Msl,
-        samples: (0..100)
+    log.gps.push(synth::gps(
+        (0..100)
             .map(|k| {
                 let t = 2.0 + k as f64 * 0.2;
                 // ±0.5 m alternating noise averages out over the window.
@@ -269,16 +240,10 @@ fn takeoff_plane_from_a_stationary_segment() {
                 }
             })
             .collect(),
-    });
-    log.baro.push(BaroStream {
-        name: "BARO".into(),
-        sources: Vec::new(),
-        meta: Datum {
-            frame: AltFrame::Unknown,
-            name: String::new(),
-            origin_msl: None,
-        },
-        samples: (0..200)
+    ));
+    log.baro.push(synth::baro(
+        AltFrame::Unknown,
+        (0..200)
             .map(|k| {
                 let t = k as f64 * 0.1;
                 BaroSample {
@@ -289,7 +254,7 @@ fn takeoff_plane_from_a_stationary_segment() {
                 }
             })
             .collect(),
-    });
+    ));
     let mut p = Params::default();
     p.fusion.stationary_seconds = 4.0;
     let tk = takeoff_plane(&log, &p).unwrap();

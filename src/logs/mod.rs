@@ -50,6 +50,8 @@ mod generic;
 mod map;
 mod mavlink;
 mod px4;
+#[doc(hidden)]
+pub mod synth;
 mod table;
 mod toolkit;
 mod types;

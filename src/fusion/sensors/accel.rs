@@ -351,22 +351,10 @@ mod tests {
     use super::*;
     use crate::fusion::fuse;
     use crate::fusion::sensors::prepare;
-    use crate::logs::{
-        AccelSample, AccelStream, AltFrame, AttitudeSample, AttitudeStream, Clock, GpsSample,
-        GpsStream,
-    };
+    use crate::logs::{synth, AccelSample, AttitudeSample, AttitudeStream, GpsSample};
     use crate::model::SensorKind;
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
-
-    fn accel_stream(samples: Vec<AccelSample>) -> AccelStream {
-        AccelStream {
-            name: "IMU".into(),
-            sources: Vec::new(),
-            meta: AccelAxes::Xyz,
-            samples,
-        }
-    }
 
     /// A vehicle standing still at 100 m for 120 s: GPS 5 Hz with σ = vAcc = 1 m, a level
     /// 200 Hz accelerometer with white noise of σ = 0.5 m/s². Averaged to 20 Hz (n = 10 per
@@ -379,12 +367,9 @@ mod tests {
         let sigma = 0.5;
         let mut rng = rand_pcg::Pcg64::seed_from_u64(21);
         let n1 = Normal::new(0.0, 1.0).unwrap();
-        let mut log = FlightLog::empty(Clock::Boot, 0.0);
-        log.gps.push(GpsStream {
-            name: "GPS".into(),
-            sources: Vec::new(),
-            meta: AltFrame::Msl,
-            samples: (0..600)
+        let mut log = synth::flight();
+        log.gps.push(synth::gps(
+            (0..600)
                 .map(|k| GpsSample {
                     t: k as f64 * 0.2,
                     alt: 100.0 + n1.sample(&mut rng),
@@ -392,8 +377,8 @@ mod tests {
                     fix_ok: true,
                 })
                 .collect(),
-        });
-        log.accel.push(accel_stream(
+        ));
+        log.accel.push(synth::imu(
             (0..24_000)
                 .map(|k| AccelSample {
                     t: k as f64 / 200.0 + 0.001,
@@ -433,7 +418,7 @@ mod tests {
     fn attitude_between_its_samples_is_interpolated_to_the_closed_form() {
         let pitch = |t: f64| 0.1 + 0.6 * t;
         let roll = |t: f64| -0.2 + 0.3 * t;
-        let mut log = FlightLog::empty(Clock::Boot, 0.0);
+        let mut log = synth::flight();
         log.attitude = Some(AttitudeStream {
             name: "ATT".into(),
             sources: Vec::new(),
@@ -449,7 +434,7 @@ mod tests {
                 })
                 .collect(),
         });
-        log.accel.push(accel_stream(
+        log.accel.push(synth::imu(
             (0..240)
                 .map(|k| AccelSample {
                     t: 0.003 + k as f64 / 125.0,

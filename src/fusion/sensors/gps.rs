@@ -86,7 +86,7 @@ impl Sensor for Gps {
 #[cfg(test)]
 mod tests {
     use crate::fusion::fuse;
-    use crate::logs::{AltFrame, Clock, FlightLog, GpsSample, GpsStream};
+    use crate::logs::{synth, GpsSample};
     use crate::params::Params;
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
@@ -102,12 +102,9 @@ mod tests {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(13);
         let n1 = Normal::new(0.0, 1.0).unwrap();
         let vacc = |k: usize| if k % 2 == 0 { 1.5 } else { 3.0 };
-        let mut log = FlightLog::empty(Clock::Boot, 0.0);
-        log.gps.push(GpsStream {
-            name: "GPS".into(),
-            sources: Vec::new(),
-            meta: AltFrame::Msl,
-            samples: (0..600)
+        let mut log = synth::flight();
+        log.gps.push(synth::gps(
+            (0..600)
                 .map(|k| GpsSample {
                     t: k as f64 * 0.2,
                     alt: 100.0 + vacc(k) * n1.sample(&mut rng),
@@ -115,7 +112,7 @@ mod tests {
                     fix_ok: true,
                 })
                 .collect(),
-        });
+        ));
         let mut p = Params::default();
         p.fusion.noise_from_log = false;
         p.fusion.gate_sigma = None;
