@@ -155,6 +155,19 @@ struct Msg<'m> {
     times: Times,
 }
 
+impl Msg<'_> {
+    /// The field in slot `k`, converted from the unit the format gives to `unit` and recorded
+    /// as used for `used_as`.
+    fn field(&mut self, ctx: &mut Ctx, k: usize, used_as: &str, unit: Unit) -> Vec<f64> {
+        ctx.take(&mut self.p, k, used_as, unit, UnitSource::Format)
+    }
+
+    /// The message's last (or only) stream: `fields` named `name`, on its rows and time axes.
+    fn stream(self, name: impl Into<String>, fields: Fields) -> Raw {
+        self.times.on(Raw::new(name, self.lines, fields))
+    }
+}
+
 /// Reads one ArduPilot message type: its fields, time axes and instance column, then the
 /// message family's own reader; several instances become one stream each.
 pub(crate) fn read(ctx: &mut Ctx, ty: &str) -> Result<Vec<Raw>> {
@@ -209,47 +222,28 @@ pub(crate) fn read(ctx: &mut Ctx, ty: &str) -> Result<Vec<Raw>> {
 
 /// `BARO`, `BAR2`, `BAR3`: pressure (Pa), altitude (m above the boot calibration) and
 /// temperature (°C) as one baro stream.
-fn read_baro(ctx: &mut Ctx, m: Msg) -> Raw {
-    let Msg {
-        ty,
-        mut p,
-        lines,
-        times,
-    } = m;
-    let fmt = UnitSource::Format;
-    let press = ctx.take(&mut p, 4, "baro pressure", Unit::Pa, fmt);
-    let alt = ctx.take(
-        &mut p,
-        5,
-        "baro altitude above the boot calibration",
-        Unit::M,
-        fmt,
-    );
-    let temp = ctx.take(&mut p, 6, "baro temperature", Unit::DegC, fmt);
+fn read_baro(ctx: &mut Ctx, mut m: Msg) -> Raw {
+    let pressure = m.field(ctx, 4, "baro pressure", Unit::Pa);
+    let alt = m.field(ctx, 5, "baro altitude above the boot calibration", Unit::M);
+    let temp_c = m.field(ctx, 6, "baro temperature", Unit::DegC);
+    let ty = m.ty;
     let fields = Fields::Baro {
-        pressure: press,
+        pressure,
         alt,
-        temp_c: temp,
+        temp_c,
     };
-    times
-        .on(Raw::new(ty, lines, fields))
+    m.stream(ty, fields)
         .priority(numbered(ty))
         .frame(AltFrame::Relative, "ground calibration at boot")
 }
 
 /// `GPS`, `GPS2`: the altitude (m MSL) and whether `Status` ≥ 3 as one GPS stream, its vertical
 /// accuracy left for `GPA` to join.
-fn read_gps(ctx: &mut Ctx, m: Msg) -> Raw {
-    let Msg {
-        ty,
-        mut p,
-        lines,
-        times,
-    } = m;
-    let n = p.rows();
-    let alt = ctx.take(&mut p, 4, "GPS altitude MSL", Unit::M, UnitSource::Format);
-    let status = p.take(5);
-    if let Some(c) = p.idx[5] {
+fn read_gps(ctx: &mut Ctx, mut m: Msg) -> Raw {
+    let n = m.p.rows();
+    let alt = m.field(ctx, 4, "GPS altitude MSL", Unit::M);
+    let status = m.p.take(5);
+    if let Some(c) = m.p.idx[5] {
         ctx.record(c, "GPS fix status (≥ 3 = 3D fix)");
     }
     let fix = status
@@ -261,42 +255,24 @@ fn read_gps(ctx: &mut Ctx, m: Msg) -> Raw {
         vacc: super::nan(n),
         fix_ok: fix,
     };
-    times
-        .on(Raw::new(ty, lines, fields))
+    let ty = m.ty;
+    m.stream(ty, fields)
         .priority(numbered(ty))
         .frame(AltFrame::Msl, "mean sea level")
 }
 
 /// `GPA`, `GPA2`: the vertical accuracy (m), to be joined to `GPS` / `GPS2`.
-fn read_gpa(ctx: &mut Ctx, m: Msg) -> Raw {
-    let Msg {
-        ty,
-        mut p,
-        lines,
-        times,
-    } = m;
-    let vacc = ctx.take(
-        &mut p,
-        4,
-        "GPS vertical accuracy",
-        Unit::M,
-        UnitSource::Format,
-    );
-    let mut raw = times.on(Raw::new(ty, lines, Fields::GpsVacc { vacc }));
+fn read_gpa(ctx: &mut Ctx, mut m: Msg) -> Raw {
+    let vacc = m.field(ctx, 4, "GPS vertical accuracy", Unit::M);
+    let ty = m.ty;
+    let mut raw = m.stream(ty, Fields::GpsVacc { vacc });
     raw.join = Some(if ty == "GPA2" { "GPS2" } else { "GPS" }.to_owned());
     raw
 }
 
 /// `IMU`, `IMU2`, `IMU3`: the specific force (m/s², body FRD) as one accel stream.
-fn read_imu(ctx: &mut Ctx, m: Msg) -> Raw {
-    let Msg {
-        ty,
-        mut p,
-        lines,
-        times,
-    } = m;
-    let fmt = UnitSource::Format;
-    let mut axis = |k| ctx.take(&mut p, k, "specific force, body FRD", Unit::Mps2, fmt);
+fn read_imu(ctx: &mut Ctx, mut m: Msg) -> Raw {
+    let mut axis = |k| m.field(ctx, k, "specific force, body FRD", Unit::Mps2);
     let (x, y, z) = (axis(4), axis(5), axis(6));
     let fields = Fields::Accel {
         x,
@@ -304,81 +280,50 @@ fn read_imu(ctx: &mut Ctx, m: Msg) -> Raw {
         z,
         axes: AccelAxes::Xyz,
     };
-    times.on(Raw::new(ty, lines, fields)).priority(numbered(ty))
+    let ty = m.ty;
+    m.stream(ty, fields).priority(numbered(ty))
 }
 
 /// The attitude sources `ATT` (preferred), `NKF1`/`XKF1`, `AHR2`: roll and pitch (degrees,
 /// converted to rad); the EKF types also give the reference `−PD` (m above the EKF origin).
-fn read_attitude(ctx: &mut Ctx, m: Msg) -> Vec<Raw> {
-    let Msg {
-        ty,
-        mut p,
-        lines,
-        times,
-    } = m;
-    let fmt = UnitSource::Format;
-    let roll = ctx.take(&mut p, 4, "roll", Unit::Deg, fmt);
-    let pitch = ctx.take(&mut p, 5, "pitch", Unit::Deg, fmt);
+fn read_attitude(ctx: &mut Ctx, mut m: Msg) -> Vec<Raw> {
+    let roll = m.field(ctx, 4, "roll", Unit::Deg);
+    let pitch = m.field(ctx, 5, "pitch", Unit::Deg);
+    let ty = m.ty;
     let prio = match ty {
         "ATT" => 0,
         "NKF1" | "XKF1" => 1,
         _ => 2,
     };
-    let mut out = vec![times
-        .on(Raw::new(
-            ty,
-            lines.clone(),
-            Fields::Attitude { roll, pitch },
-        ))
-        .priority(prio)];
-    if ty.ends_with("KF1") {
-        let pd = ctx.take(&mut p, 6, "EKF position, down (negated)", Unit::M, fmt);
-        let up = pd.iter().map(|d| -d).collect();
-        out.push(
-            times
-                .on(Raw::new(
-                    format!("{ty}.PD"),
-                    lines,
-                    Fields::Reference { alt: up },
-                ))
-                .frame(AltFrame::Relative, "EKF origin (−PD)"),
-        );
+    let attitude = Fields::Attitude { roll, pitch };
+    if !ty.ends_with("KF1") {
+        return vec![m.stream(ty, attitude).priority(prio)];
     }
+    let mut out = vec![m
+        .times
+        .on(Raw::new(ty, m.lines.clone(), attitude))
+        .priority(prio)];
+    let pd = m.field(ctx, 6, "EKF position, down (negated)", Unit::M);
+    let up = pd.iter().map(|d| -d).collect();
+    out.push(
+        m.stream(format!("{ty}.PD"), Fields::Reference { alt: up })
+            .frame(AltFrame::Relative, "EKF origin (−PD)"),
+    );
     out
 }
 
 /// `POS`: the EKF altitude (m MSL) as a reference stream.
-fn read_pos(ctx: &mut Ctx, m: Msg) -> Raw {
-    let Msg {
-        mut p,
-        lines,
-        times,
-        ..
-    } = m;
-    let alt = ctx.take(&mut p, 4, "EKF altitude MSL", Unit::M, UnitSource::Format);
-    times
-        .on(Raw::new("POS.Alt", lines, Fields::Reference { alt }))
+fn read_pos(ctx: &mut Ctx, mut m: Msg) -> Raw {
+    let alt = m.field(ctx, 4, "EKF altitude MSL", Unit::M);
+    m.stream("POS.Alt", Fields::Reference { alt })
         .priority(1)
         .frame(AltFrame::Msl, "mean sea level")
 }
 
 /// `CTUN`: the EKF altitude above home (m) as a reference stream.
-fn read_ctun(ctx: &mut Ctx, m: Msg) -> Raw {
-    let Msg {
-        mut p,
-        lines,
-        times,
-        ..
-    } = m;
-    let alt = ctx.take(
-        &mut p,
-        4,
-        "EKF altitude above home",
-        Unit::M,
-        UnitSource::Format,
-    );
-    times
-        .on(Raw::new("CTUN.Alt", lines, Fields::Reference { alt }))
+fn read_ctun(ctx: &mut Ctx, mut m: Msg) -> Raw {
+    let alt = m.field(ctx, 4, "EKF altitude above home", Unit::M);
+    m.stream("CTUN.Alt", Fields::Reference { alt })
         .priority(2)
         .frame(AltFrame::Relative, "home")
 }
