@@ -540,10 +540,7 @@ impl Params {
         bounds::AMPLITUDE.check("scenario.amplitude", s.amplitude)?;
         bounds::OMEGA.check("scenario.omega", s.omega)?;
         let se = &self.sensors;
-        bounds::VARIANCE_M2.check("sensors.gpsVar[0]", se.gps_var[0])?;
-        bounds::VARIANCE_M2.check("sensors.gpsVar[1]", se.gps_var[1])?;
-        bounds::VARIANCE_M2.check("sensors.baroVar", se.baro_var)?;
-        bounds::VARIANCE_ACCEL.check("sensors.accelVar", se.accel_var)?;
+        bounds::noise("sensors", se.gps_var, se.baro_var, se.accel_var)?;
         self.sensor_bias()?;
         bounds::BARO_SCALE.check("sensors.baroScale", se.baro_scale)?;
         let fault = &se.fault;
@@ -561,10 +558,7 @@ impl Params {
         }
         bounds::FAULT_MAGNITUDE.check("sensors.fault.magnitude", fault.magnitude)?;
         let f = &self.filter;
-        bounds::VARIANCE_M2.check("filter.gpsVar[0]", f.gps_var[0])?;
-        bounds::VARIANCE_M2.check("filter.gpsVar[1]", f.gps_var[1])?;
-        bounds::VARIANCE_M2.check("filter.baroVar", f.baro_var)?;
-        bounds::VARIANCE_ACCEL.check("filter.accelVar", f.accel_var)?;
+        bounds::noise("filter", f.gps_var, f.baro_var, f.accel_var)?;
         self.process_model()?;
         bounds::BARO_SCALE.check("filter.baroScale", f.baro_scale)?;
         for (i, v) in f.x0.iter().enumerate() {
@@ -860,6 +854,17 @@ pub mod bounds {
     /// 0.1 m to 100 m, the baro-versus-GPS offset a day's weather and a sensor's temperature
     /// drift can make once the take-off plane has removed the weather at take-off.
     pub const FIT_BIAS_VAR: Bound = b(1e-2, 1e4, "m²", "σ from 0.1 m to 100 m");
+
+    /// Checks the noise variances `{prefix}.gpsVar[0]`, `gpsVar[1]`, `baroVar` and `accelVar`,
+    /// in that order: the true ones (`sensors`) and the filter's assumed ones (`filter`).
+    pub fn noise(prefix: &str, gps_var: [f64; 2], baro_var: f64, accel_var: f64) -> Result<()> {
+        for (i, v) in gps_var.iter().enumerate() {
+            VARIANCE_M2.check(&format!("{prefix}.gpsVar[{i}]"), *v)?;
+        }
+        VARIANCE_M2.check(&format!("{prefix}.baroVar"), baro_var)?;
+        VARIANCE_ACCEL.check(&format!("{prefix}.accelVar"), accel_var)?;
+        Ok(())
+    }
 
     /// Checks the bias fields `{prefix}.biasVar`, `biasTau` (`None`: a random walk) and
     /// `biasWalkPsd`: the ones the chosen process uses.
