@@ -39,6 +39,74 @@ pub(crate) const USED: [&str; 9] = [
     "vehicle_global_position",
 ];
 
+/// Every column the topic readers below read from the topics that carry most of a log's
+/// values (`sensor_combined` at up to 400 Hz, the 40 fields of `vehicle_local_position`, the 25
+/// of `vehicle_gps_position`, `vehicle_air_data` and `vehicle_attitude` at 50 Hz). A binary
+/// ULog (`binary::ulog`) keeps only these as values, which makes reading it about twice as fast
+/// and its tables less than half as large; the topics' other fields keep their header (for
+/// recognition, and the report), after the kept ones, and read as empty. Every other topic
+/// keeps every field. A reader that starts to read another column of these topics adds it
+/// here; `binary::ulog`'s test `kept_columns_are_those_the_readers_use` reads the real ULogs
+/// both ways.
+pub(crate) const COLUMNS: [(&str, &[&str]); 5] = [
+    (
+        "vehicle_air_data",
+        &[
+            "timestamp",
+            "timestamp_sample",
+            "baro_pressure_pa",
+            "baro_alt_meter",
+            "baro_temp_celcius",
+            "baro_temp_celsius",
+        ],
+    ),
+    (
+        "vehicle_gps_position",
+        &[
+            "timestamp",
+            "timestamp_sample",
+            "alt",
+            "altitude_msl_m",
+            "epv",
+            "fix_type",
+        ],
+    ),
+    (
+        "sensor_combined",
+        &[
+            "timestamp",
+            "accelerometer_timestamp_relative",
+            "accelerometer_m_s2[0]",
+            "accelerometer_m_s2[1]",
+            "accelerometer_m_s2[2]",
+        ],
+    ),
+    (
+        "vehicle_attitude",
+        &[
+            "timestamp",
+            "timestamp_sample",
+            "q[0]",
+            "q[1]",
+            "q[2]",
+            "q[3]",
+        ],
+    ),
+    (
+        "vehicle_local_position",
+        &[
+            "timestamp",
+            "timestamp_sample",
+            "z",
+            "ref_alt",
+            "z_valid",
+            "z_global",
+            "dist_bottom",
+            "dist_bottom_valid",
+        ],
+    ),
+];
+
 /// Topics recognised as PX4 but without anything used here.
 const UNUSED: [&str; 22] = [
     // read by `logs::events` (`logged_messages` is a binary ULog's logged strings)

@@ -46,84 +46,20 @@ fn tabled(topic: &str) -> bool {
     EVENT_TOPICS.contains(&topic) || crate::logs::px4::USED.contains(&topic)
 }
 
-/// The columns the PX4 topic readers (`logs::px4`) read from the topics that carry most of a
-/// log's values (`sensor_combined` at up to 400 Hz, the 40 fields of `vehicle_local_position`,
-/// the 25 of `vehicle_gps_position`, `vehicle_air_data` and `vehicle_attitude` at 50 Hz):
-/// only these are kept as values, which makes reading a log about twice as fast and its tables
-/// less than half as large. The topics' other fields keep their header (for recognition, and the
-/// report), after the kept ones, and read as empty. Every other topic keeps every field.
-/// `tests::kept_columns_are_those_the_readers_use` reads the real ULogs both ways.
-const KEPT: [(&str, &[&str]); 5] = [
-    (
-        "vehicle_air_data",
-        &[
-            "timestamp",
-            "timestamp_sample",
-            "baro_pressure_pa",
-            "baro_alt_meter",
-            "baro_temp_celcius",
-            "baro_temp_celsius",
-        ],
-    ),
-    (
-        "vehicle_gps_position",
-        &[
-            "timestamp",
-            "timestamp_sample",
-            "alt",
-            "altitude_msl_m",
-            "epv",
-            "fix_type",
-        ],
-    ),
-    (
-        "sensor_combined",
-        &[
-            "timestamp",
-            "accelerometer_timestamp_relative",
-            "accelerometer_m_s2[0]",
-            "accelerometer_m_s2[1]",
-            "accelerometer_m_s2[2]",
-        ],
-    ),
-    (
-        "vehicle_attitude",
-        &[
-            "timestamp",
-            "timestamp_sample",
-            "q[0]",
-            "q[1]",
-            "q[2]",
-            "q[3]",
-        ],
-    ),
-    (
-        "vehicle_local_position",
-        &[
-            "timestamp",
-            "timestamp_sample",
-            "z",
-            "ref_alt",
-            "z_valid",
-            "z_global",
-            "dist_bottom",
-            "dist_bottom_valid",
-        ],
-    ),
-];
-
-/// Whether field `field` of `topic` is kept as values ([`KEPT`]).
+/// Whether field `field` of `topic` is kept as values: one the PX4 reader reads
+/// ([`crate::logs::px4::COLUMNS`]), or any field of a topic that list does not name.
 fn kept(topic: &str, field: &str) -> bool {
     if cfg!(test) && KEEP_ALL.with(std::cell::Cell::get) {
         return true;
     }
-    KEPT.iter()
+    crate::logs::px4::COLUMNS
+        .iter()
         .find(|(t, _)| *t == topic)
         .is_none_or(|(_, fields)| fields.contains(&field))
 }
 
 thread_local! {
-    /// Unit tests only: keep every field (to compare with [`KEPT`]).
+    /// Unit tests only: keep every field (to compare with [`crate::logs::px4::COLUMNS`]).
     static KEEP_ALL: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
@@ -162,7 +98,7 @@ struct State {
     /// The tables, in the order they were met; `by_name` finds one by topic and instance.
     tables: Vec<MemTable>,
     by_name: BTreeMap<(String, u8), usize>,
-    /// Per table, the headers of the fields not kept ([`KEPT`]), added after the others.
+    /// Per table, the headers of the fields not kept ([`kept`]), added after the others.
     bare: Vec<Vec<String>>,
     subs: HashMap<u16, Sub>,
     /// Topic, instance and count of subscriptions whose id was later given to another topic.
@@ -397,10 +333,7 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
         let mut first_error: Option<String> = None;
         loop {
             if !src.have(3) {
-                if src.available() > 0 {
-                    cut = Some((src.offset(), src.available(), None));
-                    src.skip(src.available());
-                }
+                cut = src.cut().map(|(at, have)| (at, have, None));
                 break;
             }
             let at = src.offset();
@@ -425,8 +358,7 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
                 continue;
             }
             if !src.have(3 + size) {
-                cut = Some((at, src.available(), Some((ty, 3 + size))));
-                src.skip(src.available());
+                cut = src.cut().map(|(at, have)| (at, have, Some((ty, 3 + size))));
                 break;
             }
             let record = &src.peek()[..3 + size];
@@ -466,14 +398,10 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
     let mut skipped = skips.finish(src.offset());
     skipped.extend(warnings);
     log.warnings = skipped;
-    if let Some((at, have, what)) = cut {
-        log.warnings.push(match what {
-            Some((ty, len)) => format!(
-                "the file ends mid-record: a `{}` record of {len} bytes at byte offset {at} has only {have}; it is left out",
-                ty as char
-            ),
-            None => format!("the file ends with {have} stray bytes at byte offset {at}"),
-        });
+    if let Some((at, have, record)) = cut {
+        let name = record.map(|(ty, len)| (format!("`{}`", ty as char), len));
+        let record = name.as_ref().map(|(name, len)| (name.as_str(), *len));
+        log.warnings.push(super::cut_warning(at, have, record));
     }
     if let Some(e) = src.error.take() {
         log.warnings.push(e);
@@ -536,7 +464,7 @@ mod tests {
         log.unwrap_or_else(|e| panic!("{path}: {e}"))
     }
 
-    /// The fields left out of `KEPT`'s topics change nothing the readers make of a real log: the
+    /// The fields left out of `px4::COLUMNS`' topics change nothing the readers make of a real log: the
     /// streams, the report and the parameters are those of reading every field.
     #[test]
     fn kept_columns_are_those_the_readers_use() {
