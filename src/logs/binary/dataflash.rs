@@ -116,10 +116,7 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
     let mut cut = None;
     loop {
         if !src.have(3) {
-            if src.available() > 0 {
-                cut = Some((src.offset(), src.available(), None));
-                src.skip(src.available());
-            }
+            cut = src.cut().map(|(at, have)| (at, have, None));
             break;
         }
         let at = src.offset();
@@ -134,8 +131,9 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
         };
         let len = usize::from(fmt.msg_len);
         if !src.have(len) {
-            cut = Some((at, src.available(), Some((fmt.name.clone(), len))));
-            src.skip(src.available());
+            cut = src
+                .cut()
+                .map(|(at, have)| (at, have, Some((fmt.name.clone(), len))));
             break;
         }
         skips.end(Some(at));
@@ -234,13 +232,9 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
     }
     let end = src.offset();
     let mut warnings = skips.finish(end);
-    if let Some((at, have, what)) = cut {
-        warnings.push(match what {
-            Some((name, len)) => format!(
-                "the file ends mid-record: a {name} record of {len} bytes at byte offset {at} has only {have}; it is left out"
-            ),
-            None => format!("the file ends with {have} stray bytes at byte offset {at}"),
-        });
+    if let Some((at, have, record)) = cut {
+        let record = record.as_ref().map(|(name, len)| (name.as_str(), *len));
+        warnings.push(super::cut_warning(at, have, record));
     }
     if let Some(e) = src.error.take() {
         warnings.push(e);

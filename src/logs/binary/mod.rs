@@ -352,6 +352,25 @@ impl<'r> Source<'r> {
     pub fn available(&self) -> usize {
         self.buf.len() - self.pos
     }
+
+    /// The end of the file, short of a whole record: skips the bytes left and returns where
+    /// they start (byte offset) and how many there are, `None` when none are.
+    pub fn cut(&mut self) -> Option<(u64, usize)> {
+        let (at, have) = (self.offset(), self.available());
+        self.skip(have);
+        (have > 0).then_some((at, have))
+    }
+}
+
+/// The warning for a file that ends with `have` bytes at byte offset `at`: the start of a
+/// `record` (its name and whole length) when its header was read, else stray bytes.
+pub(crate) fn cut_warning(at: u64, have: usize, record: Option<(&str, usize)>) -> String {
+    match record {
+        Some((name, len)) => format!(
+            "the file ends mid-record: a {name} record of {len} bytes at byte offset {at} has only {have}; it is left out"
+        ),
+        None => format!("the file ends with {have} stray bytes at byte offset {at}"),
+    }
 }
 
 /// Keeps track of a stretch of skipped bytes, to report it once with its start and length.

@@ -93,10 +93,7 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
     let mut versions = [0usize; 2];
     loop {
         if !src.have(8 + 8) {
-            if src.available() > 0 {
-                cut = Some((src.offset(), src.available()));
-                src.skip(src.available());
-            }
+            cut = src.cut();
             break;
         }
         src.have(MAX_RECORD);
@@ -108,8 +105,7 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
                 if b.len() < 8 + need {
                     // A frame that the file is too short for: the end, cut mid-record.
                     if src.available() < MAX_RECORD {
-                        cut = Some((at, src.available()));
-                        src.skip(src.available());
+                        cut = src.cut();
                         break;
                     }
                 }
