@@ -232,17 +232,9 @@ pub(crate) fn read(ctx: &mut Ctx) -> Result<Option<Vec<EventRaw>>> {
             c.get("DISTANCE_SENSOR.signal_quality"),
             c.get("DISTANCE_SENSOR.orientation"),
         );
+        // Quality 0: unknown, 1: invalid, 100: perfect.
         let ranges = (0..n)
-            .map(|i| RangeSample {
-                t: f64::NAN,
-                distance: d[i],
-                min: within(lo[i], RANGE_M),
-                max: within(hi[i], RANGE_M),
-                // 0: unknown, 1: invalid, 100: perfect.
-                quality: within(q[i], (1.0, 100.0)),
-                orientation: code(o[i], 255).map(|o| o as u8),
-                status: None,
-            })
+            .map(|i| distance_sensor_row(d[i], (lo[i], hi[i]), q[i], (1.0, 100.0), o[i]))
             .collect();
         let mut times = vec![epoch.clone()];
         if let Some(a) = boot_axis(ctx, &c, "DISTANCE_SENSOR.time_boot_ms", Unit::Ms) {

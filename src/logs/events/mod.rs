@@ -222,6 +222,28 @@ pub(crate) fn code(v: f64, max: u32) -> Option<u32> {
 
 /// The distances a rangefinder can report (m).
 pub(crate) const RANGE_M: (f64, f64) = (0.0, 1000.0);
+
+/// One row of a `distance_sensor` (PX4) or `DISTANCE_SENSOR` (MAVLink), in metres: the
+/// distance, the sensor's limits when within [`RANGE_M`], the signal quality when within
+/// `quality` (the range the format's valid values span: each marks "unknown" its own way) and
+/// the orientation code. The time is set later.
+pub(crate) fn distance_sensor_row(
+    distance: f64,
+    (min, max): (f64, f64),
+    signal: f64,
+    quality: (f64, f64),
+    orientation: f64,
+) -> RangeSample {
+    RangeSample {
+        t: f64::NAN,
+        distance,
+        min: within(min, RANGE_M),
+        max: within(max, RANGE_M),
+        quality: within(signal, quality),
+        orientation: code(orientation, 255).map(|o| o as u8),
+        status: None,
+    }
+}
 /// Latitudes and longitudes (degrees).
 pub(crate) const LAT: (f64, f64) = (-90.0, 90.0);
 pub(crate) const LON: (f64, f64) = (-180.0, 180.0);

@@ -128,16 +128,8 @@ pub(crate) fn read(ctx: &mut Ctx, topic: &str) -> Result<Vec<EventRaw>> {
             );
             let r = raw(Items::Ranges(
                 (0..n)
-                    .map(|i| RangeSample {
-                        t: f64::NAN,
-                        distance: d[i],
-                        min: within(lo[i], RANGE_M),
-                        max: within(hi[i], RANGE_M),
-                        // −1: unknown.
-                        quality: within(q[i], (0.0, 100.0)),
-                        orientation: code(o[i], 255).map(|o| o as u8),
-                        status: None,
-                    })
+                    // Quality −1: unknown.
+                    .map(|i| distance_sensor_row(d[i], (lo[i], hi[i]), q[i], (0.0, 100.0), o[i]))
                     .collect(),
             ));
             let bad = range_checks(&r);
