@@ -4,14 +4,7 @@
 
 mod common;
 
-use std::process::{Command, Output};
-
-fn altfuse(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_altfuse"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
+use common::{altfuse, assert_clean_error};
 
 fn tmp(name: &str, contents: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("altfuse-cli-{}", std::process::id()));
@@ -19,14 +12,6 @@ fn tmp(name: &str, contents: &str) -> std::path::PathBuf {
     let p = dir.join(name);
     std::fs::write(&p, contents).unwrap();
     p
-}
-
-fn assert_clean_error(out: &Output, needle: &str) {
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "should fail: {err}");
-    assert!(!err.contains("panicked"), "panic: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    assert!(err.contains(needle), "expected `{needle}` in: {err}");
 }
 
 #[test]
@@ -114,19 +99,19 @@ fn calibrate_errors_name_file_line_and_column() {
             .to_str()
             .unwrap(),
     ]);
-    assert_clean_error(&out, "line 3, column `u_t`");
+    assert_clean_error(&out, &["line 3, column `u_t`"]);
     let out = altfuse(&[
         "calibrate",
         tmp("short.csv", "u_s,u_t,u_ref\n1,2,3\n").to_str().unwrap(),
     ]);
-    assert_clean_error(&out, "at least 9 rows");
+    assert_clean_error(&out, &["at least 9 rows"]);
     let out = altfuse(&[
         "calibrate",
         tmp("nocol.csv", "a,b\n1,2\n").to_str().unwrap(),
     ]);
-    assert_clean_error(&out, "column `u_s`");
+    assert_clean_error(&out, &["column `u_s`"]);
     let out = altfuse(&["calibrate", "/nonexistent/table.csv"]);
-    assert_clean_error(&out, "/nonexistent/table.csv");
+    assert_clean_error(&out, &["/nonexistent/table.csv"]);
 }
 
 #[test]
@@ -153,20 +138,20 @@ fn isa_altitude_and_pressure_calculator() {
 
 #[test]
 fn bad_input_is_one_line_and_nonzero_exit() {
-    assert_clean_error(&altfuse(&["isa", "--altitude", "40000"]), "out of range");
+    assert_clean_error(&altfuse(&["isa", "--altitude", "40000"]), &["out of range"]);
     let bad = tmp("bad.json", r#"{"filter": {"gpsVar": [100, 0]}}"#);
     assert_clean_error(
         &altfuse(&["simulate", "--params", bad.to_str().unwrap()]),
-        "filter.gpsVar[1]",
+        &["filter.gpsVar[1]"],
     );
     let unknown = tmp("unk.json", r#"{"filter": {"gspVar": [1, 1]}}"#);
     assert_clean_error(
         &altfuse(&["simulate", "--params", unknown.to_str().unwrap()]),
-        "gspVar",
+        &["gspVar"],
     );
     let broken = tmp("broken.json", "{ not json");
     assert_clean_error(
         &altfuse(&["simulate", "--params", broken.to_str().unwrap()]),
-        "broken.json",
+        &["broken.json"],
     );
 }

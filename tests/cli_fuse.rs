@@ -4,15 +4,9 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use common::{altfuse, assert_clean_error};
 
-fn altfuse(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_altfuse"))
-        .args(args)
-        .output()
-        .expect("runs")
-}
+use std::path::{Path, PathBuf};
 
 fn tmp(name: &str, contents: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("altfuse-cli-fuse-{}", std::process::id()));
@@ -32,16 +26,6 @@ fn files(folder: &str) -> Vec<String> {
         .collect();
     v.sort();
     v
-}
-
-fn assert_clean_error(out: &Output, needles: &[&str]) {
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "should fail: {err}");
-    assert!(!err.contains("panicked"), "panic: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    for n in needles {
-        assert!(err.contains(n), "expected `{n}` in: {err}");
-    }
 }
 
 const CONTRACT: &str = "t,h,v,a,b,p_hh,h_smooth,p_hh_smooth,h_rel,h_ref";

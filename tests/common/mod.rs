@@ -5,6 +5,28 @@
 use std::collections::HashMap;
 use std::path::PathBuf;
 
+/// Runs the `altfuse` command-line tool cargo built for the tests with `args`, as a user runs
+/// it, and waits for it.
+#[cfg(feature = "cli")]
+pub fn altfuse(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_altfuse"))
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+/// A run that failed as a user should see it: a nonzero exit, one line on stderr holding
+/// every needle, no panic.
+pub fn assert_clean_error(out: &std::process::Output, needles: &[&str]) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "should fail: {err}");
+    assert!(!err.contains("panicked"), "panic: {err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
+    for n in needles {
+        assert!(err.contains(n), "expected `{n}` in: {err}");
+    }
+}
+
 /// Path of a file in `tests/golden/`.
 pub fn golden(name: &str) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
