@@ -113,7 +113,7 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
     formats.insert(FMT_TYPE, Arc::new(fmt_of_fmt()));
     let mut tables: BTreeMap<String, MemTable> = BTreeMap::new();
     let mut skips = Skips::default();
-    let mut cut = None;
+    let cut;
     loop {
         if !src.have(3) {
             cut = src.cut().map(|(at, have)| (at, have, None));

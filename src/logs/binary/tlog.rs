@@ -89,7 +89,7 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
     let mut log = BinLog::default();
     let mut tables: BTreeMap<&'static str, MemTable> = BTreeMap::new();
     let mut skips = Skips::default();
-    let mut cut = None;
+    let cut;
     let mut versions = [0usize; 2];
     loop {
         if !src.have(8 + 8) {

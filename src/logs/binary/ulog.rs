@@ -312,7 +312,7 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
         |m: &TaggedLoggedStringMessage| on_string(m.log_level, m.timestamp, m.logged_message);
     let mut warnings = Vec::new();
     let mut skips = Skips::default();
-    let mut cut = None;
+    let cut;
     {
         let mut parser = LogParser::default();
         parser.set_data_message_callback(&mut on_data);
