@@ -189,6 +189,26 @@ fn every_log_that_starts_on_the_ground_is_detected_on_the_ground() {
     assert_eq!(with_states, 5, "logs with the autopilot's state");
 }
 
+/// `log` without its GPS, baro, accelerometer and attitude samples before `t0` (s): the log of
+/// the same flight had it started later.
+fn starting_at(log: &FlightLog, t0: f64) -> FlightLog {
+    let mut c = log.clone();
+    let keep = |t: f64| t >= t0;
+    for g in &mut c.gps {
+        g.samples.retain(|s| keep(s.t));
+    }
+    for b in &mut c.baro {
+        b.samples.retain(|s| keep(s.t));
+    }
+    for a in &mut c.accel {
+        a.samples.retain(|s| keep(s.t));
+    }
+    if let Some(att) = &mut c.attitude {
+        att.samples.retain(|s| keep(s.t));
+    }
+    c
+}
+
 /// The autopilot's own state against the other evidence, on the synthetic survey (which logs
 /// none of its own): cut on a leg at 80 m (the baro 80 m above its ground calibration says
 /// the air), a land detector that says landed wins, and so does a disarmed heartbeat; the
@@ -203,23 +223,7 @@ fn the_autopilots_land_detector_outranks_the_other_evidence() {
     let log = folder_log("synthetic_survey");
     assert!(log.states.is_empty());
     let t_start = log.baro[0].samples[0].t;
-    let cut = |from: f64| {
-        let mut c = log.clone();
-        let keep = |t: f64| t >= t_start + from;
-        for g in &mut c.gps {
-            g.samples.retain(|s| keep(s.t));
-        }
-        for b in &mut c.baro {
-            b.samples.retain(|s| keep(s.t));
-        }
-        for a in &mut c.accel {
-            a.samples.retain(|s| keep(s.t));
-        }
-        if let Some(att) = &mut c.attitude {
-            att.samples.retain(|s| keep(s.t));
-        }
-        c
-    };
+    let cut = |from: f64| starting_at(&log, t_start + from);
     let with = |mut l: FlightLog, state: VehicleState, source: &str| {
         let t = l.baro[0].samples[0].t;
         l.states.push(StateChange {
@@ -274,20 +278,7 @@ fn the_survey_cut_mid_flight_starts_in_the_air() {
     assert!(whole.summary.takeoff.unwrap().on_ground);
     let t_start = log.baro[0].samples[0].t;
     for (cut, evidence) in [(40.0, "vertical speed"), (150.0, "height above its origin")] {
-        let mut c = log.clone();
-        let keep = |t: f64| t >= t_start + cut;
-        for g in &mut c.gps {
-            g.samples.retain(|s| keep(s.t));
-        }
-        for b in &mut c.baro {
-            b.samples.retain(|s| keep(s.t));
-        }
-        for a in &mut c.accel {
-            a.samples.retain(|s| keep(s.t));
-        }
-        if let Some(att) = &mut c.attitude {
-            att.samples.retain(|s| keep(s.t));
-        }
+        let c = starting_at(&log, t_start + cut);
         let track = fuse(&c, &Params::default()).unwrap();
         let start = track.summary.start.clone().unwrap();
         println!("survey cut at {cut} s: {start}");
