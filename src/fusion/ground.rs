@@ -528,6 +528,20 @@ mod tests {
         assert!(windows_in_air(&[]).is_empty());
     }
 
+    /// One corrupt baro altitude among 100 standing samples would make a climb of over
+    /// 0.5 m/s (PX4's `LNDMC_Z_VEL_MAX`) on its own; without it the slope is the ground's 0.
+    #[test]
+    fn one_corrupt_altitude_does_not_make_a_slope() {
+        let mut s: Vec<(f64, f64)> = (0..100)
+            .map(|k| (0.05 * k as f64, 0.01 * (k % 3) as f64))
+            .collect();
+        s[99].1 = 500.0;
+        assert!(slope(&s).unwrap() > VERTICAL_SPEED_IN_AIR);
+        let kept = inliers(s, 2.0);
+        assert_eq!(kept.len(), 99);
+        assert!(slope(&kept).unwrap().abs() < 1e-3);
+    }
+
     #[test]
     fn slope_of_a_line() {
         let s: Vec<(f64, f64)> = (0..10).map(|k| (k as f64, 3.0 - 0.7 * k as f64)).collect();

@@ -275,7 +275,7 @@ fn the_autopilots_lift_off_places_the_dead_zone_where_the_data_sees_none() {
     comp_off.parameters.insert("GND_EFFECT_COMP".into(), 0.0);
     let off = fuse(&comp_off, &params(4.0)).unwrap();
     assert!(
-        off.summary.ground_effect.contains("never applied")
+        off.summary.ground_effect.contains("GND_EFFECT_COMP = 0")
             && off
                 .warnings
                 .iter()

@@ -361,8 +361,13 @@ pub fn fuse_marked(
         s.dropped += n;
     }
     let h_b = takeoff.map_or(0.0, |t| t.h_zero);
-    let ground_effect =
-        ground_effect_report(&params.fusion, takeoff.as_ref(), &windows, dead_zoned);
+    let ground_effect = ground_effect_report(
+        &params.fusion,
+        takeoff.as_ref(),
+        &windows,
+        dead_zoned,
+        sensors::baro::ground_effect_comp_off(log),
+    );
     let mut kept = kept;
     if params.fusion.smooth {
         smooth(&mut kept, &params.process_model()?)?;
@@ -507,6 +512,7 @@ fn ground_effect_report(
     takeoff: Option<&TakeoffPlane>,
     windows: &[(f64, f64)],
     dead_zoned: usize,
+    comp_off: bool,
 ) -> String {
     let dz = fp.ground_effect_dead_zone;
     if dz <= 0.0 {
@@ -514,6 +520,9 @@ fn ground_effect_report(
     }
     if takeoff.is_some_and(|t| !t.on_ground) {
         return "none: the log starts in the air (no ground to measure from)".into();
+    }
+    if comp_off {
+        return "dead zone off: the log's GND_EFFECT_COMP = 0 (its autopilot applied none)".into();
     }
     if windows.is_empty() {
         return format!("{dz} m dead zone never applied: no lift-off or touch-down seen");

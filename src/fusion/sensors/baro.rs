@@ -29,6 +29,14 @@ use crate::params::Params;
 /// expected), and neither does the fusion of its log.
 const GND_EFFECT_COMP: &str = "GND_EFFECT_COMP";
 
+/// Whether the log is an ArduPilot log whose `GND_EFFECT_COMP` is 0: its autopilot applied no
+/// dead zone, so neither does the fusion.
+pub(crate) fn ground_effect_comp_off(log: &FlightLog) -> bool {
+    log.parameters
+        .get(GND_EFFECT_COMP)
+        .is_some_and(|v| *v == 0.0)
+}
+
 /// The barometric height measurement.
 pub(in crate::fusion) struct Baro;
 
@@ -83,10 +91,7 @@ impl Sensor for Baro {
         // Ground effect: within seconds of each lift-off and touch-down of a log that starts on
         // the ground (a log that starts in the air has no ground to measure from): the
         // autopilot's own where its land detector is logged, else those the data show.
-        let comp_off = log
-            .parameters
-            .get(GND_EFFECT_COMP)
-            .is_some_and(|v| *v == 0.0);
+        let comp_off = ground_effect_comp_off(log);
         if comp_off && tk.on_ground && params.fusion.ground_effect_dead_zone > 0.0 {
             out.warnings.push(format!(
                 "ground effect: no baro dead zone: the log's {GND_EFFECT_COMP} = 0, its autopilot applied none (ArduCopter sets EKF3's takeoff/touchdown expected only with it on), and its estimate, the reference, follows the baro through the propwash"
