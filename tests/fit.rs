@@ -172,6 +172,28 @@ fn the_fit_recovers_known_noise_and_the_held_out_half_improves() {
     );
     assert!(h.per_measurement_after > h.per_measurement_before, "{fit}");
     assert!(h.split_time > 0.45 * truth.duration && h.split_time < 0.55 * truth.duration);
+    // Per measurement is the total over the count, on both halves, and printed so.
+    let n_fit = fit.fit_measurements as f64;
+    for (per, total, n) in [
+        (
+            h.per_measurement_before,
+            h.log_likelihood_before,
+            h.measurements as f64,
+        ),
+        (
+            h.per_measurement_after,
+            h.log_likelihood_after,
+            h.measurements as f64,
+        ),
+    ] {
+        assert!((per * n - total).abs() <= 1e-9 * total.abs(), "{fit}");
+    }
+    let first = format!(
+        "{:.4} -> {:.4} per measurement)",
+        fit.log_likelihood_before / n_fit,
+        fit.log_likelihood_after / n_fit
+    );
+    assert!(fit.to_string().contains(&first), "{first}\n{fit}");
     // Nothing is on a bound.
     assert!(fit.values.iter().all(|v| v.at_bound.is_none()), "{fit}");
     // The held-out score is the whole run's minus the first half's: with the starting
@@ -281,6 +303,21 @@ fn a_start_outside_a_physical_range_is_said_and_the_fit_stays_inside() {
     for v in &fit.values {
         assert!(v.value >= v.lo && v.value <= v.hi, "{fit}");
     }
+}
+
+/// A start below its range is said too: an accelerometer variance of 1e-6 (σ 0.001 m/s²) is
+/// below EKF2_ACC_NOISE's minimum of 0.01 m/s².
+#[test]
+fn a_start_below_a_physical_range_is_said() {
+    let mut p = start();
+    p.filter.accel_var = 1e-6;
+    let fit = fit_noise(&flight(Truth::default(), 5), &p).unwrap();
+    let n = notes(&fit);
+    assert!(
+        n.contains("filter.accelVar started at 0.000001, outside its physical range")
+            || n.contains("filter.accelVar started at 1e-6, outside its physical range"),
+        "{n}"
+    );
 }
 
 /// Without a reported vAcc the GPS's noise is fitted as its variance (σ² itself, within ×1.5 of
