@@ -145,7 +145,7 @@ pub(super) fn from_log(
             p.filter.bias_walk_psd,
             "m²/s",
             format!(
-                "random walk of {BARO_BIAS_NSD} m/s/√Hz (PX4 EKF2 baro_bias_nsd); biasTau null"
+                "a random walk of {BARO_BIAS_NSD} m/s/√Hz (PX4 EKF2 baro_bias_nsd), so filter.biasTau is null (no Gauss–Markov pull)"
             ),
         ));
     }
