@@ -191,28 +191,7 @@ pub(in crate::fusion) fn vertical_series(
     log: &FlightLog,
     params: &Params,
 ) -> Option<(String, Vec<(f64, f64)>)> {
-    let acc = log.accel.first()?;
-    let att = log
-        .attitude
-        .as_ref()
-        .filter(|a| !a.samples.is_empty() && acc.meta == AccelAxes::Xyz);
-    let mut j = 0usize;
-    let series = acc
-        .samples
-        .iter()
-        .map(|s| {
-            let a = match att {
-                Some(att) => {
-                    let (roll, pitch) = attitude_at(&att.samples, &mut j, s.t);
-                    vertical_acceleration(s.body, roll, pitch)
-                }
-                None => vertical_acceleration_level(s.body[2]),
-            };
-            (s.t, a)
-        })
-        .filter(|(_, a)| a.abs() <= params.fusion.accel_limit)
-        .collect();
-    Some((acc.name.clone(), series))
+    vertical_series_within(log, params, f64::NEG_INFINITY, f64::INFINITY)
 }
 
 /// [`vertical_series`] over the samples with `t0 ≤ t ≤ t1` alone (the take-off window): the
