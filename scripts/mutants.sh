@@ -9,7 +9,8 @@
 # - The build phase holds the lock; the test phase runs the test binaries the build made,
 #   without cargo (the queue for the lock is the cost, not the 5 s of tests).
 # Tests: the lib's, tests/noise_from_log.rs, tests/fusion_logs.rs, tests/sensor_edges.rs,
-# tests/rangefinder.rs, tests/ground_start.rs (the rangefinder, terrain and in-air start modules').
+# tests/rangefinder.rs, tests/ground_start.rs (the rangefinder, terrain and in-air start modules'),
+# tests/fit.rs (the noise fit's).
 set -euo pipefail
 out=${1:?usage: scripts/mutants.sh OUT_DIR [cargo-mutants options]}
 shift
@@ -36,5 +37,5 @@ chmod +x "$work/cargo"
 cd "$work/src"
 CARGO="$work/cargo" CARGO_TARGET_DIR="$work/target" cargo-mutants mutants --no-shuffle -j 1 \
   --timeout 900 --build-timeout 1800 \
-  -C --lib -C --test=noise_from_log -C --test=fusion_logs -C --test=sensor_edges -C --test=rangefinder -C --test=ground_start \
+  -C --lib -C --test=noise_from_log -C --test=fusion_logs -C --test=sensor_edges -C --test=rangefinder -C --test=ground_start -C --test=fit \
   -o "$out" "$@"
