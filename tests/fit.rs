@@ -341,3 +341,20 @@ fn a_gps_without_vacc_has_its_variance_fitted_not_an_accuracy_scale() {
     let t = truth.gps_sigma.powi(2);
     assert!(v > t / 1.5 && v < t * 1.5, "gpsVar {v}, truth {t}\n{fit}");
 }
+
+/// Only the sensors the log has are fitted: without a barometer, neither its variance nor its
+/// bias walk.
+#[test]
+fn a_log_without_a_baro_fits_no_baro_parameter() {
+    let mut log = flight(Truth::default(), 1);
+    log.baro.clear();
+    let fit = fit_noise(&log, &start()).unwrap();
+    for name in ["filter.baroVar", "filter.biasWalkPsd"] {
+        assert!(!fit.fitted.iter().any(|f| f == name), "{:?}", fit.fitted);
+    }
+    assert!(
+        fit.fitted.iter().any(|f| f == "filter.accelVar"),
+        "{:?}",
+        fit.fitted
+    );
+}

@@ -250,3 +250,17 @@ fn the_summary_nis_is_the_mean_of_the_innovations_and_is_printed() {
         );
     }
 }
+
+/// A record's NIS is y²/s: an innovation of 3 m with a variance of 4 m² is 2.25.
+#[test]
+fn a_records_nis_is_its_innovation_squared_over_its_variance() {
+    let r = altfuse::fusion::InnovationRecord {
+        t: 0.0,
+        sensor: 0,
+        y: 3.0,
+        s: 4.0,
+        accepted: true,
+        reset: false,
+    };
+    assert_eq!(r.nis(), 2.25);
+}
