@@ -68,39 +68,8 @@ fn structured_predict_equals_the_textbook_one() {
     }
 }
 
-/// The filter's own dispatch from a measurement's kind to its compiled update equals the
+/// The sparse update, and the filter's `fuse` that reaches it through the kind's row, equal the
 /// textbook update with the kind's observation row, the baro's scale error included.
-#[test]
-fn filter_fuse_equals_the_textbook_update_for_every_kind() {
-    let (p, x) = (covariance(), State::new(100.0, -2.0, 0.3, 4.0));
-    for kind in [
-        SensorKind::Gps,
-        SensorKind::Baro,
-        SensorKind::Accel,
-        SensorKind::Climb,
-        SensorKind::Range,
-    ] {
-        let mut general = Gaussian { x, p };
-        let gi = general.update(97.5, &observation_row(kind, 0.02), 2.0, Some(3.0));
-        let mut f = AltitudeFilter::new(model(), x, p, 0.02, Some(3.0)).unwrap();
-        let m = Measurement {
-            kind,
-            z: 97.5,
-            r: 2.0,
-        };
-        let fi = f.fuse(&m).unwrap();
-        assert_eq!(fi.accepted, gi.accepted, "{kind:?}");
-        assert_relative_eq!(fi.nis, gi.nis, max_relative = 1e-14);
-        assert_relative_eq!(f.estimate().x, general.x, max_relative = 1e-14);
-        assert_relative_eq!(
-            f.estimate().p,
-            general.p,
-            max_relative = 1e-13,
-            epsilon = 1e-13
-        );
-    }
-}
-
 #[test]
 fn sparse_update_equals_the_textbook_one_for_every_sensor() {
     let p = covariance();
@@ -110,16 +79,22 @@ fn sparse_update_equals_the_textbook_one_for_every_sensor() {
         SensorKind::Baro,
         SensorKind::Accel,
         SensorKind::Climb,
+        SensorKind::Range,
     ] {
         for gate in [None, Some(3.0), Some(0.01)] {
             let mut general = Gaussian { x, p };
             let gi = general.update(97.5, &observation_row(kind, 0.02), 2.0, gate);
             let mut sparse = Estimate::new(x, p).unwrap();
             let si = update_sparse(&mut sparse, 97.5, sparse_row(kind, 0.02), 2.0, gate).unwrap();
-            assert_eq!(si.accepted, gi.accepted, "{kind:?} {gate:?}");
-            assert_relative_eq!(si.nis, gi.nis, max_relative = 1e-14);
-            assert_relative_eq!(sparse.x, general.x, max_relative = 1e-14);
-            assert_relative_eq!(sparse.p, general.p, max_relative = 1e-13, epsilon = 1e-13);
+            let mut f = AltitudeFilter::new(model(), x, p, 0.02, gate).unwrap();
+            let (z, r) = (97.5, 2.0);
+            let fi = f.fuse(&Measurement { kind, z, r }).unwrap();
+            for (inn, est) in [(si, &sparse), (fi, f.estimate())] {
+                assert_eq!(inn.accepted, gi.accepted, "{kind:?} {gate:?}");
+                assert_relative_eq!(inn.nis, gi.nis, max_relative = 1e-14);
+                assert_relative_eq!(est.x, general.x, max_relative = 1e-14);
+                assert_relative_eq!(est.p, general.p, max_relative = 1e-13, epsilon = 1e-13);
+            }
         }
     }
     let mut e = Estimate::new(x, p).unwrap();

@@ -68,9 +68,8 @@ fn state_at(log: &FlightLog, arming: bool, t0: f64, t1: f64) -> Option<(VehicleS
 /// evidence in words; `None` when the log has no state that decides.
 pub(super) fn autopilot_says(log: &FlightLog, t0: f64, t1: f64) -> Option<(bool, String)> {
     if let Some((s, how)) = state_at(log, false, t0, t1) {
-        let on_ground = s != VehicleState::InAir;
         return Some((
-            on_ground,
+            grounded(s),
             format!("the autopilot's land detector says {s} ({how})"),
         ));
     }

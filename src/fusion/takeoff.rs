@@ -194,19 +194,18 @@ fn window_end(log: &FlightLog, t_start: f64, t_full: f64, warnings: &mut Vec<Str
     let Some(c) = super::landed::lift_off(log, t_start, t_full) else {
         return t_full;
     };
-    let count = |ts: &mut dyn Iterator<Item = f64>, t1: f64| {
-        ts.filter(|&t| t >= t_start && t <= t1).count()
-    };
+    let within = |t: f64, t1: f64| t >= t_start && t <= t1;
     let baro = |t1: f64| {
         log.baro
             .first()
-            .map_or(0, |b| count(&mut b.samples.iter().map(|s| s.t), t1))
+            .map_or(0, |b| b.samples.iter().filter(|s| within(s.t, t1)).count())
     };
     let gps = |t1: f64| {
         log.gps
             .iter()
-            .map(|g| count(&mut g.samples.iter().filter(|s| s.fix_ok).map(|s| s.t), t1))
-            .sum::<usize>()
+            .flat_map(|g| &g.samples)
+            .filter(|s| s.fix_ok && within(s.t, t1))
+            .count()
     };
     let (nb, ng) = (baro(c.t), gps(c.t));
     let short = c.t - t_start < MIN_WINDOW_S

@@ -91,13 +91,12 @@ impl Sensor for Baro {
         // Ground effect: within seconds of each lift-off and touch-down of a log that starts on
         // the ground (a log that starts in the air has no ground to measure from): the
         // autopilot's own where its land detector is logged, else those the data show.
-        let comp_off = ground_effect_comp_off(log);
-        if comp_off && tk.on_ground && params.fusion.ground_effect_dead_zone > 0.0 {
+        let wanted = tk.on_ground && params.fusion.ground_effect_dead_zone > 0.0;
+        if wanted && ground_effect_comp_off(log) {
             out.warnings.push(format!(
                 "ground effect: no baro dead zone: the log's {GND_EFFECT_COMP} = 0, its autopilot applied none (ArduCopter sets EKF3's takeoff/touchdown expected only with it on), and its estimate, the reference, follows the baro through the propwash"
             ));
-        }
-        if !comp_off && tk.on_ground && params.fusion.ground_effect_dead_zone > 0.0 {
+        } else if wanted {
             let heights: Vec<(f64, f64)> = out.events[first..]
                 .iter()
                 .map(|e| (e.t, e.z - tk.plane.altitude))
