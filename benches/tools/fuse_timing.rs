@@ -48,20 +48,8 @@ fn main() {
     })
     .unwrap();
     let t2 = Instant::now();
-    let range = altfuse::plot::log_figures::full_range(&track);
-    let figures: Vec<_> = altfuse::plot::log_figures::LOG_FIGURES
-        .iter()
-        .map(|k| {
-            altfuse::plot::log_figures::build(
-                *k,
-                &log,
-                &track,
-                range,
-                1000,
-                params.fusion.gate_sigma,
-            )
-        })
-        .collect();
+    let figures =
+        altfuse::plot::log_figures::build_all(&log, &track, 1000, params.fusion.gate_sigma);
     let packed = altfuse::plot::packed::pack(&figures);
     let t3 = Instant::now();
     // This process's own peak RSS (Linux): the rusage a parent reads from Python includes

@@ -76,20 +76,8 @@ fn main() {
     let fuse_peak = phases[before..].iter().map(|p| p.2).max().unwrap_or(0);
     let kept = memprobe::current();
     phases.push(("fuse + smooth (FusedTrack)".to_owned(), kept, fuse_peak));
-    let range = altfuse::plot::log_figures::full_range(&track);
-    let figures: Vec<_> = altfuse::plot::log_figures::LOG_FIGURES
-        .iter()
-        .map(|k| {
-            altfuse::plot::log_figures::build(
-                *k,
-                &log,
-                &track,
-                range,
-                1000,
-                params.fusion.gate_sigma,
-            )
-        })
-        .collect();
+    let figures =
+        altfuse::plot::log_figures::build_all(&log, &track, 1000, params.fusion.gate_sigma);
     let packed = altfuse::plot::packed::pack(&figures);
     drop(figures);
     mark(&mut phases, "figures, packed");

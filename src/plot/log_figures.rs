@@ -55,6 +55,21 @@ pub fn full_range(track: &FusedTrack) -> (f64, f64) {
     }
 }
 
+/// Every figure of [`LOG_FIGURES`] over the whole track ([`full_range`]), each `columns` pixels
+/// wide: the page's first drawing of a fused log.
+pub fn build_all(
+    log: &FlightLog,
+    track: &FusedTrack,
+    columns: usize,
+    gate: Option<f64>,
+) -> Vec<Figure> {
+    let range = full_range(track);
+    LOG_FIGURES
+        .iter()
+        .map(|&kind| build(kind, log, track, range, columns, gate))
+        .collect()
+}
+
 /// Builds figure `kind` over the time window `x_range` for a plot `columns` pixels wide.
 /// `gate` is the innovation gate in standard deviations (drawn on the innovation figure).
 pub fn build(
