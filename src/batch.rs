@@ -261,7 +261,8 @@ fn rms_vs_reference(track: &FusedTrack) -> Option<f64> {
     let d: Vec<f64> = track
         .epochs
         .iter()
-        .filter_map(|e| e.h_ref.map(|r| e.h_smooth.unwrap_or(e.h) - r))
+        .zip(&track.h_ref)
+        .filter_map(|(e, r)| r.map(|r| e.h_best - r))
         .collect();
     if d.is_empty() {
         return None;

@@ -305,25 +305,27 @@ pub const FUSED_AGL_COLUMNS: [&str; 12] = {
 /// was fused: `track.summary.rangefinder`), one row per epoch, an empty cell where a value is
 /// `None`; numbers in their shortest round-trip form ([`push_number`]).
 pub fn write_fused_csv<W: std::io::Write>(track: &crate::fusion::FusedTrack, out: W) -> Result<()> {
+    let smoothed = |v: f64| track.smoothed.then_some(v);
+    let row = |k: usize, e: &crate::fusion::FusedEpoch| {
+        #[rustfmt::skip]
+        let values: [Option<f64>; FUSED_COLUMNS.len()] = [
+            Some(e.t), Some(e.h), Some(e.v), Some(e.a), Some(e.b), Some(e.p_hh),
+            smoothed(e.h_best), smoothed(e.p_hh_best), Some(e.h_rel), track.h_ref_at(k),
+        ];
+        values
+    };
     if track.summary.rangefinder.is_some() {
-        let rows = track.epochs.iter().map(|e| {
-            #[rustfmt::skip]
-            let values: [Option<f64>; FUSED_AGL_COLUMNS.len()] = [
-                Some(e.t), Some(e.h), Some(e.v), Some(e.a), Some(e.b), Some(e.p_hh),
-                e.h_smooth, e.p_hh_smooth, Some(e.h_rel), e.h_ref, e.h_agl, e.h_agl_sigma,
-            ];
+        let rows = track.epochs.iter().enumerate().map(|(k, e)| {
+            let mut values = [None; FUSED_AGL_COLUMNS.len()];
+            values[..FUSED_COLUMNS.len()].copy_from_slice(&row(k, e));
+            let agl = track.above_ground_at(k);
+            values[FUSED_COLUMNS.len()] = agl.map(|a| a.h);
+            values[FUSED_COLUMNS.len() + 1] = agl.map(|a| a.sigma);
             values
         });
         return write_rows(out, &FUSED_AGL_COLUMNS, rows);
     }
-    let rows = track.epochs.iter().map(|e| {
-        #[rustfmt::skip]
-        let values: [Option<f64>; FUSED_COLUMNS.len()] = [
-            Some(e.t), Some(e.h), Some(e.v), Some(e.a), Some(e.b), Some(e.p_hh),
-            e.h_smooth, e.p_hh_smooth, Some(e.h_rel), e.h_ref,
-        ];
-        values
-    });
+    let rows = track.epochs.iter().enumerate().map(|(k, e)| row(k, e));
     write_rows(out, &FUSED_COLUMNS, rows)
 }
 

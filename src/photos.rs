@@ -62,7 +62,7 @@
 //! ```
 
 use crate::error::{Error, Result};
-use crate::fusion::{FusedEpoch, FusedTrack};
+use crate::fusion::{AboveGround, FusedEpoch, FusedTrack};
 use crate::logs::{AltFrame, FlightLog, PhotoSample, PhotoStream};
 use serde::Serialize;
 use std::io::Write;
@@ -273,6 +273,7 @@ struct AtTrigger {
 
 fn at_trigger(
     epochs: &[FusedEpoch],
+    above_ground: &[Option<AboveGround>],
     resets: &[f64],
     terrain_restarts: &[f64],
     t: f64,
@@ -309,24 +310,25 @@ fn at_trigger(
         ));
     }
     let w = if gap > 0.0 { (t - e0.t) / gap } else { 0.0 };
-    let best = |e: &FusedEpoch| e.h_smooth.unwrap_or(e.h);
-    let var = |e: &FusedEpoch| e.p_hh_smooth.unwrap_or(e.p_hh);
     let lin = |a: f64, b: f64| (1.0 - w) * a + w * b;
     let curvature = e0.a.abs().max(e1.a.abs()) * gap * gap / 8.0;
     // The same bound for the height above ground: the larger variance of the two epochs plus
     // the interpolation error of the height's curvature.
     // Not across a restart of the terrain filter (a step in the ground between the epochs).
     let step = terrain_restarts.iter().any(|&r| r > e0.t && r <= e1.t);
-    let agl = match (e0.h_agl, e0.h_agl_sigma, e1.h_agl, e1.h_agl_sigma) {
-        (Some(a0), Some(s0), Some(a1), Some(s1)) if !step => {
-            Some((lin(a0, a1), (s0 * s0).max(s1 * s1) + curvature * curvature))
-        }
+    let agl_at = |k: usize| above_ground.get(k).copied().flatten();
+    let k1 = (k + 1).min(epochs.len() - 1);
+    let agl = match (agl_at(k), agl_at(k1)) {
+        (Some(a0), Some(a1)) if !step => Some((
+            lin(a0.h, a1.h),
+            a0.sigma.powi(2).max(a1.sigma.powi(2)) + curvature * curvature,
+        )),
         _ => None,
     };
     Ok(AtTrigger {
-        h: lin(best(e0), best(e1)),
+        h: lin(e0.h_best, e1.h_best),
         h_rel: lin(e0.h_rel, e1.h_rel),
-        var: var(e0).max(var(e1)) + curvature * curvature,
+        var: e0.p_hh_best.max(e1.p_hh_best) + curvature * curvature,
         agl,
         from_epoch: (t - e0.t).min(e1.t - t),
         gap,
@@ -410,7 +412,13 @@ pub fn photo_table(log: &FlightLog, track: &FusedTrack, opts: &PhotoOptions) -> 
             epoch_gap: None,
             note: None,
         };
-        match at_trigger(&track.epochs, &resets, terrain_restarts, t) {
+        match at_trigger(
+            &track.epochs,
+            &track.above_ground,
+            &resets,
+            terrain_restarts,
+            t,
+        ) {
             Ok(a) => {
                 if !(a.var.is_finite() && a.var >= 0.0 && a.h.is_finite() && a.h_rel.is_finite()) {
                     return Err(Error::NonFinite(format!(
@@ -603,26 +611,23 @@ mod tests {
             a,
             b: 0.0,
             p_hh: p,
-            h_smooth: Some(h),
-            p_hh_smooth: Some(p),
+            h_best: h,
+            p_hh_best: p,
             h_rel: h - 100.0,
-            h_ref: None,
-            h_agl: None,
-            h_agl_sigma: None,
         }
     }
 
     #[test]
     fn interpolation_is_linear_and_variance_the_larger_neighbour() {
         let e = [epoch(0.0, 100.0, 4.0, 0.0), epoch(0.5, 101.0, 1.0, 0.0)];
-        let a = at_trigger(&e, &[], &[], 0.125).unwrap();
+        let a = at_trigger(&e, &[], &[], &[], 0.125).unwrap();
         assert!((a.h - 100.25).abs() < 1e-12);
         assert!((a.h_rel - 0.25).abs() < 1e-12);
         assert_eq!(a.var, 4.0);
         assert!((a.from_epoch - 0.125).abs() < 1e-12);
         // Curvature: |a| = 2 m/s², Δ = 0.5 s → 2·0.25/8 = 0.0625 m.
         let e = [epoch(0.0, 100.0, 1.0, 2.0), epoch(0.5, 101.0, 1.0, -1.0)];
-        let a = at_trigger(&e, &[], &[], 0.25).unwrap();
+        let a = at_trigger(&e, &[], &[], &[], 0.25).unwrap();
         assert!((a.var - (1.0 + 0.0625 * 0.0625)).abs() < 1e-12);
     }
 
@@ -633,22 +638,25 @@ mod tests {
             epoch(0.5, 100.0, 1.0, 0.0),
             epoch(3.0, 100.0, 1.0, 0.0),
         ];
-        assert!(at_trigger(&e, &[], &[], -0.1)
+        assert!(at_trigger(&e, &[], &[], &[], -0.1)
             .unwrap_err()
             .0
             .contains("outside"));
-        assert!(at_trigger(&e, &[], &[], 3.1)
+        assert!(at_trigger(&e, &[], &[], &[], 3.1)
             .unwrap_err()
             .0
             .contains("outside"));
-        assert!(at_trigger(&e, &[], &[], 1.0).unwrap_err().0.contains("gap"));
-        assert!(at_trigger(&e, &[0.4], &[], 0.2)
+        assert!(at_trigger(&e, &[], &[], &[], 1.0)
+            .unwrap_err()
+            .0
+            .contains("gap"));
+        assert!(at_trigger(&e, &[], &[0.4], &[], 0.2)
             .unwrap_err()
             .0
             .contains("reset"));
         // The ends of the span are inside it.
-        assert!(at_trigger(&e, &[], &[], 0.0).is_ok());
-        assert!(at_trigger(&e, &[], &[], 3.0).is_ok());
+        assert!(at_trigger(&e, &[], &[], &[], 0.0).is_ok());
+        assert!(at_trigger(&e, &[], &[], &[], 3.0).is_ok());
     }
 
     #[test]

@@ -156,7 +156,7 @@ fn the_batch_over_tests_data_is_each_log_folder_fused_alone_in_path_order() {
         assert!(!row.sensors.is_empty(), "{name}");
         assert_eq!(
             row.rms_vs_ref_m.is_some(),
-            t.epochs.iter().any(|e| e.h_ref.is_some())
+            t.h_ref.iter().any(Option::is_some)
         );
         // The CSV exports do not say which firmware or vehicle they come from.
         assert_eq!((row.firmware.as_str(), row.vehicle.as_str()), ("", ""));

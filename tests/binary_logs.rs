@@ -193,12 +193,13 @@ fn fusing_a_binary_gives_the_track_of_its_csv_exports() {
                 "{folder}"
             );
             let mut max_dh = 0.0f64;
-            for (x, y) in tb.epochs.iter().zip(&tc.epochs) {
+            for (k, (x, y)) in tb.epochs.iter().zip(&tc.epochs).enumerate() {
                 assert!((x.t - y.t).abs() <= 1e-9, "{folder}: t {} vs {}", x.t, y.t);
                 max_dh = max_dh.max((x.h - y.h).abs());
-                assert_eq!(x.h_agl.is_some(), y.h_agl.is_some(), "{folder} at {}", x.t);
-                if let (Some(p), Some(q)) = (x.h_agl, y.h_agl) {
-                    max_dh = max_dh.max((p - q).abs());
+                let (p, q) = (tb.above_ground_at(k), tc.above_ground_at(k));
+                assert_eq!(p.is_some(), q.is_some(), "{folder} at {}", x.t);
+                if let (Some(p), Some(q)) = (p, q) {
+                    max_dh = max_dh.max((p.h - q.h).abs());
                 }
             }
             println!(

@@ -28,9 +28,10 @@ fn assert_finite(name: &str, track: &FusedTrack) {
     for e in &track.epochs {
         let vals = [e.t, e.h, e.v, e.a, e.b, e.p_hh, e.h_rel];
         assert!(vals.iter().all(|v| v.is_finite()), "{name}: {e:?}");
-        assert!(e.h_smooth.unwrap().is_finite() && e.p_hh_smooth.unwrap() >= 0.0);
-        assert!(e.h_ref.map_or(true, f64::is_finite));
+        assert!(e.h_best.is_finite() && e.p_hh_best >= 0.0);
     }
+    assert!(track.smoothed, "{name}");
+    assert!(track.h_ref.iter().flatten().all(|r| r.is_finite()));
     assert!(track.summary.log_likelihood.is_finite());
 }
 
@@ -39,7 +40,8 @@ fn rms_vs_reference(track: &FusedTrack) -> (f64, usize) {
     let d: Vec<f64> = track
         .epochs
         .iter()
-        .filter_map(|e| e.h_ref.map(|r| e.h_smooth.unwrap() - r))
+        .zip(&track.h_ref)
+        .filter_map(|(e, r)| r.map(|r| e.h_best - r))
         .collect();
     let m = d.iter().sum::<f64>() / d.len() as f64;
     let rms = (d.iter().map(|x| (x - m).powi(2)).sum::<f64>() / d.len() as f64).sqrt();
@@ -85,7 +87,8 @@ fn smoothed_altitude_follows_the_autopilot_estimate() {
         let offset = track
             .epochs
             .iter()
-            .filter_map(|e| e.h_ref.map(|r| e.h_smooth.unwrap() - r))
+            .zip(&track.h_ref)
+            .filter_map(|(e, r)| r.map(|r| e.h_best - r))
             .sum::<f64>()
             / n as f64;
         assert!(offset.abs() < 5.0, "{name}: datum offset {offset}");
@@ -183,7 +186,7 @@ fn same_flight_in_other_units_fuses_the_same() {
     for (a, b) in base.epochs.iter().zip(&other.epochs) {
         assert!((a.t - b.t).abs() < 1e-9);
         assert!((a.h - b.h).abs() < 1e-6, "{a:?} vs {b:?}");
-        assert!((a.h_smooth.unwrap() - b.h_smooth.unwrap()).abs() < 1e-6);
+        assert!((a.h_best - b.h_best).abs() < 1e-6);
         assert!((a.h_rel - b.h_rel).abs() < 1e-6);
     }
 }

@@ -169,8 +169,9 @@ fn one_reference_value_of_a_million_does_not_shift_the_reference() {
     let far_from_row_5 = |t: &FusedTrack| -> Vec<f64> {
         t.epochs
             .iter()
-            .filter(|e| e.t > 10.0)
-            .filter_map(|e| e.h_ref)
+            .zip(&t.h_ref)
+            .filter(|(e, _)| e.t > 10.0)
+            .filter_map(|(_, r)| *r)
             .collect()
     };
     let (a, b) = (far_from_row_5(&clean), far_from_row_5(&bad));

@@ -161,10 +161,7 @@ fn a_jerk_density_of_1e20_is_refused_with_its_physical_bound() {
     let p = Params::from_json(r#"{"filter": {"jerkPsd": 1e6}}"#).unwrap();
     let track = altfuse::fusion::fuse(&log, &p).unwrap();
     for e in &track.epochs {
-        assert!(
-            e.p_hh > 0.0 && e.p_hh_smooth.map_or(true, |v| v > 0.0),
-            "{e:?}"
-        );
+        assert!(e.p_hh > 0.0 && e.p_hh_best > 0.0, "{e:?}");
     }
 }
 

@@ -42,12 +42,9 @@ fn assert_spd(what: &str, t: &FusedTrack) {
     assert!(!t.epochs.is_empty(), "{what}: no epochs");
     for e in &t.epochs {
         assert!(e.p_hh.is_finite() && e.p_hh > 0.0, "{what}: {e:?}");
-        let s = e.p_hh_smooth.unwrap();
+        let s = e.p_hh_best;
         assert!(s.is_finite() && s > 0.0, "{what}: {e:?}");
-        assert!(
-            e.h.is_finite() && e.h_smooth.unwrap().is_finite(),
-            "{what}: {e:?}"
-        );
+        assert!(e.h.is_finite() && e.h_best.is_finite(), "{what}: {e:?}");
     }
 }
 

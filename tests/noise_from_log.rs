@@ -45,7 +45,8 @@ fn rms_vs_reference(track: &FusedTrack) -> Option<(f64, usize)> {
     let d: Vec<f64> = track
         .epochs
         .iter()
-        .filter_map(|e| e.h_ref.map(|r| e.h_smooth.unwrap() - r))
+        .zip(&track.h_ref)
+        .filter_map(|(e, r)| r.map(|r| e.h_best - r))
         .collect();
     if d.len() < 50 {
         return None;

@@ -248,7 +248,7 @@ fn real_log_with_a_cam_table() {
             .partition_point(|e| e.t < r.t)
             .min(track.epochs.len() - 1);
         let e = &track.epochs[k];
-        let at_epoch = e.h_smooth.unwrap() - e.h_ref.expect("POS.Alt on the epochs");
+        let at_epoch = e.h_best - track.h_ref_at(k).expect("POS.Alt on the epochs");
         assert!(
             ((h - alt) - at_epoch).abs() < 0.1,
             "photo {i} at {:.3} s: {:.3} m from CAM.Alt, the track {at_epoch:.3} m from POS.Alt at {:.3} s",

@@ -9,7 +9,7 @@
 mod common;
 
 use altfuse::atmosphere::G_N;
-use altfuse::fusion::{fuse, vertical_ranges, FusedTrack};
+use altfuse::fusion::{fuse, vertical_ranges, AboveGround, FusedTrack};
 use altfuse::logs::{
     read_logs, synth, AccelSample, AltFrame, AttitudeSample, AttitudeStream, ColumnMap, FlightLog,
     GpsSample, InputFile, RangeSample, RangeStream,
@@ -358,8 +358,8 @@ fn over_the_box(sigma: fn(f64) -> f64) -> (f64, f64, f64) {
     println!("{}", track.summary);
     let (mut inside, mut n, mut se, mut n_away) = (0usize, 0usize, 0.0, 0usize);
     let mut sigma_box = Vec::new();
-    for e in &track.epochs {
-        let (Some(a), Some(sd)) = (e.h_agl, e.h_agl_sigma) else {
+    for (e, agl) in track.epochs.iter().zip(&track.above_ground) {
+        let Some(AboveGround { h: a, sigma: sd }) = *agl else {
             continue;
         };
         let err = a - (s.agl)(e.t);
@@ -387,8 +387,9 @@ fn over_the_box(sigma: fn(f64) -> f64) -> (f64, f64, f64) {
     assert!(n > 7000, "{n} epochs with a height above ground");
     // Over the box the h_rel (height above take-off) is 5 m more than the truth: the terrain
     // state is what makes h_agl right.
-    let mid = track.epochs.iter().find(|e| e.t >= 75.0).unwrap();
-    assert!(((mid.h_agl.unwrap() - (s.agl)(mid.t)).abs()) < 1.0);
+    let k = track.epochs.partition_point(|e| e.t < 75.0);
+    let mid = &track.epochs[k];
+    assert!(((track.above_ground_at(k).unwrap().h - (s.agl)(mid.t)).abs()) < 1.0);
     assert!((mid.h_rel - (s.agl)(mid.t)).abs() > 4.0);
     let mean_sd = sigma_box.iter().sum::<f64>() / sigma_box.len() as f64;
     assert!(mean_sd > 0.01 && mean_sd < 0.5, "σ over the box {mean_sd}");
@@ -413,14 +414,18 @@ fn no_height_above_ground_before_the_first_range_and_a_growing_sigma_after_the_l
     p.fusion.height_ref = HeightRef::Gnss;
     let track = fuse(&s.log, &p).unwrap();
     let first = s.log.ranges[0].samples[0].t;
-    for e in &track.epochs {
-        assert_eq!(e.h_agl.is_some(), e.t >= first, "at {}", e.t);
+    assert_eq!(track.above_ground.len(), track.epochs.len());
+    for (k, e) in track.epochs.iter().enumerate() {
+        assert_eq!(
+            track.above_ground_at(k).is_some(),
+            e.t >= first,
+            "at {}",
+            e.t
+        );
     }
-    let at = |t: f64| track.epochs.iter().find(|e| e.t >= t).unwrap();
-    let (s50, s100) = (
-        at(50.0).h_agl_sigma.unwrap(),
-        at(100.0).h_agl_sigma.unwrap(),
-    );
+    let at = |t: f64| track.epochs.partition_point(|e| e.t < t);
+    let sigma_at = |t: f64| track.above_ground_at(at(t)).unwrap().sigma;
+    let (s50, s100) = (sigma_at(50.0), sigma_at(100.0));
     let q = track
         .summary
         .rangefinder
@@ -428,12 +433,13 @@ fn no_height_above_ground_before_the_first_range_and_a_growing_sigma_after_the_l
         .unwrap()
         .terrain_psd
         .unwrap();
-    let want = (s50 * s50 + q * (at(100.0).t - at(50.0).t)).sqrt();
+    let time = |t: f64| track.epochs[at(t)].t;
+    let want = (s50 * s50 + q * (time(100.0) - time(50.0))).sqrt();
     assert!((s100 - want).abs() < 1e-6 * want, "σ {s100} vs {want}");
     s.log.ranges.clear();
     let track: FusedTrack = fuse(&s.log, &p).unwrap();
     assert!(track.summary.rangefinder.is_none());
-    assert!(track.epochs.iter().all(|e| e.h_agl.is_none()));
+    assert!(track.above_ground.is_empty());
     let mut csv = Vec::new();
     altfuse::export::write_fused_csv(&track, &mut csv).unwrap();
     let text = String::from_utf8(csv).unwrap();
@@ -494,7 +500,8 @@ fn the_aero_logs_height_above_ground_follows_px4s_dist_bottom() {
     let d: Vec<f64> = track
         .epochs
         .iter()
-        .filter_map(|e| Some(e.h_agl? - db(e.t)?))
+        .zip(&track.above_ground)
+        .filter_map(|(e, agl)| Some(agl.as_ref()?.h - db(e.t)?))
         .collect();
     let rms = (d.iter().map(|x| x * x).sum::<f64>() / d.len() as f64).sqrt();
     let mean = d.iter().sum::<f64>() / d.len() as f64;
@@ -559,8 +566,9 @@ fn under_height_ref_range_the_height_above_take_off_follows_the_range() {
     );
     assert!(d.len() > 300, "{} samples", d.len());
     assert!(rms < 0.1, "RMS {rms} m");
-    for x in e {
-        assert_eq!(x.h_agl, Some(x.h_rel));
+    assert_eq!(track.above_ground.len(), e.len());
+    for (x, agl) in e.iter().zip(&track.above_ground) {
+        assert_eq!(agl.map(|a| a.h), Some(x.h_rel));
     }
     assert!(
         (0.8..=1.25).contains(&r.mean_nis),

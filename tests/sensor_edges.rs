@@ -113,7 +113,7 @@ fn a_baro_spike_is_gated_out() {
     assert!(baro.rejected >= 20, "{baro:?}");
     assert_eq!(track.summary.resets, 0);
     for e in track.epochs.iter().filter(|e| e.t > 39.0 && e.t < 44.0) {
-        let h = e.h_smooth.unwrap();
+        let h = e.h_best;
         assert!((h - 100.0).abs() < 1.0, "t {}: h {h}", e.t);
     }
 }

@@ -65,9 +65,14 @@
 //!
 //! ## Memory
 //!
-//! Per epoch the filter keeps the posterior mean and the upper triangle of its covariance and
-//! the time step (15 f64); the smoother rebuilds each prior from the previous posterior (the
-//! prediction is deterministic) instead of storing it.
+//! Per epoch the filter keeps the posterior mean and the upper triangle of its covariance (14
+//! f64, 112 B, with the time): the output row itself ([`FusedEpoch`], 72 B) holds the mean, P₀₀
+//! and, until the smoother has passed it, three more entries of P; the other six wait beside it
+//! in blocks (`pass::LogEpochs`). The smoother rebuilds each prior from the previous posterior
+//! (the prediction is deterministic) instead of storing it. The autopilot's estimate and the
+//! height above ground are columns of the track, not of the row, so a log without them pays
+//! nothing for them: a one-hour log's 360 000 epochs take 26 MB, and WebAssembly memory never
+//! shrinks.
 
 mod fit;
 pub mod ground;
@@ -100,7 +105,9 @@ use sensors::{prepare_found, Prepared};
 use serde::Serialize;
 use std::fmt;
 
-/// One output epoch: the filtered state, the smoothed altitude and the autopilot's estimate.
+/// One output epoch: the filtered state and the altitude the outputs use. The autopilot's
+/// estimate and the height above ground are columns of their own in [`FusedTrack`] (most logs
+/// have no rangefinder, and a one-hour log has 360 000 epochs).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(rename_all = "camelCase")]
 pub struct FusedEpoch {
@@ -116,24 +123,26 @@ pub struct FusedEpoch {
     pub b: f64,
     /// Filtered altitude variance P_hh (m²).
     pub p_hh: f64,
-    /// Smoothed altitude (m); `None` when smoothing is off.
-    pub h_smooth: Option<f64>,
-    /// Smoothed altitude variance (m²); `None` when smoothing is off.
-    pub p_hh_smooth: Option<f64>,
-    /// Height above the take-off plane (m): the smoothed altitude (filtered without smoothing)
-    /// minus H_b; for a log that starts in the air, minus the autopilot's origin where the log
-    /// gives one ([`TakeoffPlane::h_zero`]).
+    /// The altitude the outputs use (m): the smoothed one on a smoothed track
+    /// ([`FusedTrack::smoothed`]), else the filtered `h`.
+    pub h_best: f64,
+    /// Its variance (m²): the smoothed P_hh on a smoothed track, else `p_hh`.
+    pub p_hh_best: f64,
+    /// Height above the take-off plane (m): `h_best` minus H_b; for a log that starts in the
+    /// air, minus the autopilot's origin where the log gives one ([`TakeoffPlane::h_zero`]).
     pub h_rel: f64,
-    /// The autopilot's own altitude estimate at `t`, in the same frame (m); `None` where there
-    /// is none.
-    pub h_ref: Option<f64>,
+}
+
+/// The height above ground at one epoch.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AboveGround {
     /// Height above ground (m): the smoothed altitude minus the terrain filter's smoothed
     /// ground height ([`terrain`]); under `--height-ref range` the height above the take-off
-    /// plane (flat ground). `None` without a rangefinder, and before its first accepted sample.
-    pub h_agl: Option<f64>,
-    /// 1σ of `h_agl` (m): √P_gg of the terrain filter (the fused height's error is common to
-    /// the altitude and the ground height and cancels), √P_hh under `range`.
-    pub h_agl_sigma: Option<f64>,
+    /// plane (flat ground).
+    pub h: f64,
+    /// Its 1σ (m): √P_gg of the terrain filter (the fused height's error is common to the
+    /// altitude and the ground height and cancels), √P_hh under `range`.
+    pub sigma: f64,
 }
 
 /// One recorded measurement update.
@@ -302,6 +311,14 @@ impl fmt::Display for FusionSummary {
 pub struct FusedTrack {
     /// One row per epoch, in time order.
     pub epochs: Vec<FusedEpoch>,
+    /// Whether the epochs' `h_best` and `p_hh_best` are smoothed (`fusion.smooth`).
+    pub smoothed: bool,
+    /// The autopilot's own altitude estimate at each epoch, in the fused frame (m): one per
+    /// epoch, `None` where it has no sample near; empty when the log has none.
+    pub h_ref: Vec<Option<f64>>,
+    /// The height above ground at each epoch: one per epoch, `None` before the rangefinder's
+    /// first accepted sample; empty without a rangefinder.
+    pub above_ground: Vec<Option<AboveGround>>,
     /// Every measurement update, in order.
     pub innovations: Vec<InnovationRecord>,
     /// The sensors, indexed by [`InnovationRecord::sensor`] (same as `summary.sensors`).
@@ -310,6 +327,18 @@ pub struct FusedTrack {
     pub warnings: Vec<String>,
     /// Totals.
     pub summary: FusionSummary,
+}
+
+impl FusedTrack {
+    /// The autopilot's altitude at epoch `k` ([`FusedTrack::h_ref`]).
+    pub fn h_ref_at(&self, k: usize) -> Option<f64> {
+        self.h_ref.get(k).copied().flatten()
+    }
+
+    /// The height above ground at epoch `k` ([`FusedTrack::above_ground`]).
+    pub fn above_ground_at(&self, k: usize) -> Option<AboveGround> {
+        self.above_ground.get(k).copied().flatten()
+    }
 }
 
 /// Fuses every stream of `log` (see the module documentation) and smooths the result.
@@ -373,14 +402,14 @@ pub fn fuse_marked(
         smooth(&mut kept, &params.process_model()?)?;
     }
     mark("smoother");
-    let mut epochs = kept.into_rows(h_b);
-    let reference = reference_on(log, params, &mut epochs, takeoff.as_ref());
+    let epochs = kept.into_rows(h_b);
+    let (h_ref, reference) = reference_on(log, params, &epochs, takeoff.as_ref());
     mark("rows, the autopilot's estimate on them");
     let (resets, mean_height_nis) = nis_report(&mut sensors, &innovations);
     let mut warnings = log.warnings.clone();
     warnings.extend(prep_warnings);
     warnings.extend(restarts);
-    let rangefinder = above_ground(log, params, &mut epochs, &sensors, &mut warnings)?;
+    let (above_ground, rangefinder) = above_ground(log, params, &epochs, &sensors, &mut warnings)?;
     mark("NIS report, height above ground");
     let summary = FusionSummary {
         epochs: epochs.len(),
@@ -398,6 +427,9 @@ pub fn fuse_marked(
     };
     Ok(FusedTrack {
         epochs,
+        smoothed: params.fusion.smooth,
+        h_ref,
+        above_ground,
         innovations,
         sensors,
         warnings,
@@ -405,32 +437,38 @@ pub fn fuse_marked(
     })
 }
 
-/// Fills each epoch's height above ground from the rangefinder (module [`terrain`]) and
-/// returns its summary; `None` (and the columns empty) without a rangefinder sample accepted.
+/// Each epoch's height above ground from the rangefinder (module [`terrain`]), and its
+/// summary; the column empty and `None` without a rangefinder sample accepted.
 fn above_ground(
     log: &FlightLog,
     params: &Params,
-    epochs: &mut [FusedEpoch],
+    epochs: &[FusedEpoch],
     sensors: &[SensorSummary],
     warnings: &mut Vec<String>,
-) -> Result<Option<RangefinderSummary>> {
+) -> Result<AboveGroundColumn> {
+    let none = Ok((Vec::new(), None));
     let Some(set) = sensors::range::vertical_ranges(log) else {
-        return Ok(None);
+        return none;
     };
     if params.fusion.height_ref == crate::params::HeightRef::Range {
         // The range is the height: above the take-off plane is above the (flat) ground. Its
         // warnings are already in (the sensor's prepare).
         let Some(s) = sensors.iter().find(|s| s.kind == SensorKind::Range) else {
-            return Ok(None);
+            return none;
         };
         if s.accepted == 0 {
-            return Ok(None);
+            return none;
         }
-        for e in epochs.iter_mut() {
-            e.h_agl = Some(e.h_rel);
-            e.h_agl_sigma = Some(e.p_hh_smooth.unwrap_or(e.p_hh).max(0.0).sqrt());
-        }
-        return Ok(Some(RangefinderSummary {
+        let column = epochs
+            .iter()
+            .map(|e| {
+                Some(AboveGround {
+                    h: e.h_rel,
+                    sigma: e.p_hh_best.max(0.0).sqrt(),
+                })
+            })
+            .collect();
+        let summary = RangefinderSummary {
             name: set.name,
             fused_in: "height reference".into(),
             measurements: s.measurements,
@@ -447,21 +485,23 @@ fn above_ground(
             restarts: Vec::new(),
             terrain_psd: None,
             terrain_psd_source: None,
-        }));
+        };
+        return Ok((column, Some(summary)));
     }
     warnings.extend(set.warnings.iter().cloned());
     if set.samples.is_empty() {
-        return Ok(None);
+        return none;
     }
     let t = terrain::terrain(epochs, &set)?;
     if t.summary.accepted == 0 {
-        return Ok(None);
+        return none;
     }
-    for (e, a) in epochs.iter_mut().zip(t.agl) {
-        (e.h_agl, e.h_agl_sigma) = (a.map(|a| a.0), a.map(|a| a.1));
-    }
-    Ok(Some(t.summary))
+    Ok((t.agl, Some(t.summary)))
 }
+
+/// The height-above-ground column of [`FusedTrack::above_ground`] and the rangefinder's
+/// summary.
+type AboveGroundColumn = (Vec<Option<AboveGround>>, Option<RangefinderSummary>);
 
 /// The parameters a log is fused with: the height reference resolved (never `auto`), the noise
 /// estimated from the log when `fusion.noiseFromLog` is on ([`noise`]); and the log's

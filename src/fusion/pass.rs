@@ -18,7 +18,7 @@ use crate::params::Params;
 const UPPER: &[(usize, usize)] = crate::estimator::pass::UPPER.split_at(1).1;
 
 /// How many of [`UPPER`]'s entries an epoch's row holds until the smoother has passed it.
-const IN_ROW: usize = 6;
+const IN_ROW: usize = 3;
 
 /// The entries of [`UPPER`] kept beside the rows.
 const BESIDE: usize = 9 - IN_ROW;
@@ -31,13 +31,12 @@ const BLOCK: usize = 4096;
 /// P: every number once, in as little memory as the pass's output allows (the page's log worker
 /// holds a one-hour log's 360 000 epochs; WebAssembly memory never shrinks).
 ///
-/// * Until the smoother has passed an epoch, the six fields of its row that are only filled in
-///   after smoothing (`h_smooth`, `p_hh_smooth`, `h_rel`, `h_ref`, and `h_agl`, `h_agl_sigma`
-///   after the terrain filter) hold P₀₁, P₀₂, P₀₃, P₁₁, P₁₂ and P₁₃; the other three entries
-///   are kept beside the rows, in blocks of [`BLOCK`] epochs (blocks fit in the gaps the log's
-///   reading left, where one long vector would not). The smoother reads an epoch's posterior
-///   before it writes its smoothed values, as [`Epochs::smoothed`] allows;
-///   [`LogEpochs::into_rows`] sets all six fields.
+/// * Until the smoother has passed an epoch, the three fields of its row that are only filled in
+///   after smoothing (`h_best`, `p_hh_best`, `h_rel`) hold P₀₁, P₀₂ and P₀₃; the other six
+///   entries are kept beside the rows, in blocks of [`BLOCK`] epochs (blocks fit in the gaps
+///   the log's reading left, where one long vector would not). The smoother reads an epoch's
+///   posterior before it writes its smoothed values, as [`Epochs::smoothed`] allows;
+///   [`LogEpochs::into_rows`] sets all three fields.
 /// * The step into an epoch is the difference of its time and the previous one's (the
 ///   filter's own step, the same subtraction), so it is not stored; the few epochs that start a
 ///   segment are listed by index.
@@ -86,12 +85,9 @@ impl Epochs for LogEpochs {
             a: e.x[2],
             b: e.x[3],
             p_hh: e.p[(0, 0)],
-            h_smooth: Some(p[0]),
-            p_hh_smooth: Some(p[1]),
+            h_best: p[0],
+            p_hh_best: p[1],
             h_rel: p[2],
-            h_ref: Some(p[3]),
-            h_agl: Some(p[4]),
-            h_agl_sigma: Some(p[5]),
         });
         if k % BLOCK == 0 {
             self.rest.push(Vec::with_capacity(BLOCK));
@@ -119,15 +115,7 @@ impl Epochs for LogEpochs {
     }
     fn posterior(&self, k: usize) -> Estimate<NX> {
         let row = &self.rows[k];
-        let in_row = [
-            row.h_smooth,
-            row.p_hh_smooth,
-            Some(row.h_rel),
-            row.h_ref,
-            row.h_agl,
-            row.h_agl_sigma,
-        ]
-        .map(|v| v.unwrap_or(f64::NAN));
+        let in_row = [row.h_best, row.p_hh_best, row.h_rel];
         let beside = self.rest[k / BLOCK][k % BLOCK];
         let mut p = Mat4::zeros();
         p[(0, 0)] = row.p_hh;
@@ -141,26 +129,23 @@ impl Epochs for LogEpochs {
         }
     }
     fn smoothed(&mut self, k: usize, e: &Estimate<NX>) {
-        self.rows[k].h_smooth = Some(e.x[0]);
-        self.rows[k].p_hh_smooth = Some(e.p[(0, 0)]);
+        self.rows[k].h_best = e.x[0];
+        self.rows[k].p_hh_best = e.p[(0, 0)];
         self.smoothed_from = self.smoothed_from.min(k);
     }
 }
 
 impl LogEpochs {
     /// The output rows, with `h_rel` set against the take-off plane at `h_b` (and the fields
-    /// that held P's entries set: no smoothed values where the smoother has not run, no
-    /// reference altitude or height above ground yet).
+    /// that held P's entries set: the filtered values where the smoother has not run).
     pub fn into_rows(self, h_b: f64) -> Vec<FusedEpoch> {
         let (from, mut rows) = (self.smoothed_from, self.rows);
         drop(self.rest);
         for (k, r) in rows.iter_mut().enumerate() {
             if k < from {
-                r.h_smooth = None;
-                r.p_hh_smooth = None;
+                (r.h_best, r.p_hh_best) = (r.h, r.p_hh);
             }
-            (r.h_ref, r.h_agl, r.h_agl_sigma) = (None, None, None);
-            r.h_rel = r.h_smooth.unwrap_or(r.h) - h_b;
+            r.h_rel = r.h_best - h_b;
         }
         rows
     }

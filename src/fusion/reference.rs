@@ -10,31 +10,14 @@ use crate::stats::robust_mean;
 const REFERENCE_OFFSET_FLOOR_M: f64 = 2.0;
 
 /// The reference stream to compare with (MSL preferred when the GPS is MSL), resampled onto
-/// the times of `epochs` and put in the fused frame, into their `h_ref` (the fused altitude
-/// there is the smoothed one, else the filtered one). Returns its description; `None`, and
-/// every `h_ref` `None`, without a reference.
+/// the times of `epochs` and put in the fused frame (the fused altitude there is `h_best`):
+/// one value per epoch, and its description; the column empty and `None` without a reference.
 pub(super) fn reference_on(
     log: &FlightLog,
     params: &Params,
-    epochs: &mut [FusedEpoch],
+    epochs: &[FusedEpoch],
     takeoff: Option<&TakeoffPlane>,
-) -> Option<String> {
-    let how = resample(log, params, epochs, takeoff);
-    if how.is_none() {
-        for e in epochs.iter_mut() {
-            e.h_ref = None;
-        }
-    }
-    how
-}
-
-/// [`reference_on`], which leaves the `h_ref` as they are when it returns `None`.
-fn resample(
-    log: &FlightLog,
-    params: &Params,
-    epochs: &mut [FusedEpoch],
-    takeoff: Option<&TakeoffPlane>,
-) -> Option<String> {
+) -> (Vec<Option<f64>>, Option<String>) {
     let gps_msl = log.gps.first().is_some_and(|g| g.meta == AltFrame::Msl);
     // A height above ground (frame `Ground`, PX4 `dist_bottom`) is no altitude reference.
     let altitude = || {
@@ -44,24 +27,30 @@ fn resample(
     };
     let r = altitude()
         .find(|r| gps_msl && r.meta.frame == AltFrame::Msl && !r.samples.is_empty())
-        .or_else(|| altitude().find(|r| !r.samples.is_empty()))?;
+        .or_else(|| altitude().find(|r| !r.samples.is_empty()));
+    let Some(r) = r else {
+        return (Vec::new(), None);
+    };
     let max_gap = params.fusion.reference_max_gap;
     let s = &r.samples;
     let mut j = 0usize;
-    for e in epochs.iter_mut() {
-        let t = e.t;
-        while j + 1 < s.len() && s[j + 1].t <= t {
-            j += 1;
-        }
-        let a = s[j];
-        e.h_ref = if t == a.t {
-            Some(a.alt)
-        } else {
-            s.get(j + 1)
-                .filter(|b| !(t < a.t || b.t - a.t > max_gap))
-                .map(|b| a.alt + (t - a.t) / (b.t - a.t) * (b.alt - a.alt))
-        };
-    }
+    let mut h_ref: Vec<Option<f64>> = epochs
+        .iter()
+        .map(|e| {
+            let t = e.t;
+            while j + 1 < s.len() && s[j + 1].t <= t {
+                j += 1;
+            }
+            let a = s[j];
+            if t == a.t {
+                Some(a.alt)
+            } else {
+                s.get(j + 1)
+                    .filter(|b| !(t < a.t || b.t - a.t > max_gap))
+                    .map(|b| a.alt + (t - a.t) / (b.t - a.t) * (b.alt - a.alt))
+            }
+        })
+        .collect();
     let same_frame = gps_msl && r.meta.frame == AltFrame::Msl;
     let how = if same_frame {
         "MSL, as logged".to_owned()
@@ -78,25 +67,32 @@ fn resample(
             robust(
                 epochs
                     .iter()
-                    .filter(|e| e.t >= a && e.t <= b)
-                    .filter_map(|e| e.h_ref)
+                    .zip(&h_ref)
+                    .filter(|(e, _)| e.t >= a && e.t <= b)
+                    .filter_map(|(_, r)| *r)
                     .collect(),
             )
             .map(|m| (hb - m, "shifted to equal H_b over the take-off window"))
         });
-        let (offset, how) = match in_window {
-            Some(o) => o,
-            None => (
-                robust(
-                    epochs
-                        .iter()
-                        .filter_map(|e| e.h_ref.map(|v| e.h_smooth.unwrap_or(e.h) - v))
-                        .collect(),
-                )?,
-                "shifted to the fused altitude's mean over the overlap (no sample at take-off)",
-            ),
+        let overlap = || {
+            robust(
+                epochs
+                    .iter()
+                    .zip(&h_ref)
+                    .filter_map(|(e, r)| r.map(|v| e.h_best - v))
+                    .collect(),
+            )
+            .map(|o| {
+                (
+                    o,
+                    "shifted to the fused altitude's mean over the overlap (no sample at take-off)",
+                )
+            })
         };
-        for v in epochs.iter_mut().filter_map(|e| e.h_ref.as_mut()) {
+        let Some((offset, how)) = in_window.or_else(overlap) else {
+            return (Vec::new(), None);
+        };
+        for v in h_ref.iter_mut().flatten() {
             *v += offset;
         }
         format!(
@@ -104,5 +100,5 @@ fn resample(
             r.meta.frame, r.meta.name
         )
     };
-    Some(format!("{}: {how}", r.name))
+    (h_ref, Some(format!("{}: {how}", r.name)))
 }

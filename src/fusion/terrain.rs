@@ -37,7 +37,7 @@
 //! estimate with a σ that grows with the random walk.
 
 use super::sensors::range::RangeSet;
-use super::FusedEpoch;
+use super::{AboveGround, FusedEpoch};
 use crate::error::{Error, Result};
 use serde::Serialize;
 
@@ -92,7 +92,7 @@ pub struct RangefinderSummary {
 /// The terrain filter's output: per epoch the height above ground and its 1σ (None before the
 /// first accepted sample), and the summary.
 pub(super) struct Terrain {
-    pub agl: Vec<Option<(f64, f64)>>,
+    pub agl: Vec<Option<AboveGround>>,
     pub summary: RangefinderSummary,
 }
 
@@ -111,7 +111,7 @@ struct Node {
 /// The altitude `epochs` give at `t` (smoothed where present), linearly interpolated; `k` is a
 /// cursor moving forward; `None` outside their span.
 fn height_at(epochs: &[FusedEpoch], k: &mut usize, t: f64) -> Option<f64> {
-    let best = |e: &FusedEpoch| e.h_smooth.unwrap_or(e.h);
+    let best = |e: &FusedEpoch| e.h_best;
     let first = epochs.first()?;
     if t < first.t || t > epochs.last()?.t {
         return None;
@@ -358,15 +358,17 @@ pub(super) fn terrain(epochs: &[FusedEpoch], set: &RangeSet) -> Result<Terrain> 
     for n in &nodes {
         if let Some(k) = n.epoch {
             let e = &epochs[k];
-            let h = e.h_smooth.unwrap_or(e.h);
-            let (a, var) = (h - n.g, n.p);
+            let (a, var) = (e.h_best - n.g, n.p);
             if !(a.is_finite() && var.is_finite() && var >= 0.0) {
                 return Err(Error::NonFinite(format!(
                     "the height above ground at {:.3} s",
                     e.t
                 )));
             }
-            agl[k] = Some((a, var.sqrt()));
+            agl[k] = Some(AboveGround {
+                h: a,
+                sigma: var.sqrt(),
+            });
         }
     }
     Ok(Terrain {

@@ -126,7 +126,7 @@ fn errors(track: &FusedTrack, from: f64) -> (f64, f64, f64) {
     let (mut sf, mut ss, mut worst, mut n) = (0.0, 0.0, 0.0f64, 0.0);
     for e in track.epochs.iter().filter(|e| e.t >= from) {
         let h = truth(e.t).0;
-        let hs = e.h_smooth.unwrap();
+        let hs = e.h_best;
         sf += (e.h - h).powi(2);
         ss += (hs - h).powi(2);
         worst = worst.max((e.h - h).abs()).max((hs - h).abs());
@@ -202,7 +202,7 @@ fn sustained_rejection_resets_to_the_new_height() {
     assert!((last.h - (truth(last.t).0 + 50.0)).abs() < 3.0, "{last:?}");
     // The smoother does not smooth across the reset: just before it, the old level.
     let before = track.epochs.iter().rev().find(|e| e.t < 54.0).unwrap();
-    assert!((before.h_smooth.unwrap() - truth(before.t).0).abs() < 3.0);
+    assert!((before.h_best - truth(before.t).0).abs() < 3.0);
     // Without the reset rule the estimate is still held at the old level at 58 s.
     let mut p = log_params();
     p.fusion.reset_after = 1e9;
@@ -344,9 +344,10 @@ fn the_fused_smoothed_track_equals_the_textbook_rts_over_its_epochs() {
         track.summary.resets == 0,
         "a reset would split the smoothing"
     );
+    assert!(track.smoothed);
     for (a, b) in track.epochs.iter().zip(&oracle) {
-        assert_relative_eq!(a.h_smooth.unwrap(), b.x[0], max_relative = 1e-9);
-        assert_relative_eq!(a.p_hh_smooth.unwrap(), b.p[(0, 0)], max_relative = 1e-6);
+        assert_relative_eq!(a.h_best, b.x[0], max_relative = 1e-9);
+        assert_relative_eq!(a.p_hh_best, b.p[(0, 0)], max_relative = 1e-6);
     }
 }
 
@@ -387,6 +388,31 @@ fn csv_has_the_contract_columns() {
     let row = lines.next().unwrap();
     assert!(row.ends_with(','), "h_ref empty without a reference: {row}");
     assert_eq!(text.lines().count(), track.epochs.len() + 1);
+}
+
+#[test]
+fn a_fused_row_is_nine_numbers_and_the_optional_columns_are_the_tracks() {
+    // The page's memory budget for a one-hour log (360 000 rows): the row holds the filtered
+    // state, P₀₀, the best altitude, its variance and the height above take-off, nothing
+    // optional (the pass keeps three entries of P in the last three while it runs).
+    assert_eq!(std::mem::size_of::<FusedEpoch>(), 9 * 8);
+    let log = synthetic(20.0, |t| 3.0 * t, true);
+    let track = fuse(&log, &log_params()).unwrap();
+    assert!(track.smoothed && !track.epochs.is_empty());
+    assert!(track.h_ref.is_empty() && track.above_ground.is_empty());
+    let mut p = log_params();
+    p.fusion.smooth = false;
+    let filtered = fuse(&log, &p).unwrap();
+    assert!(!filtered.smoothed);
+    for e in &filtered.epochs {
+        assert_eq!((e.h_best, e.p_hh_best), (e.h, e.p_hh), "at {}", e.t);
+    }
+    // Smoothing changes the best altitude somewhere (it is not the filtered one relabelled).
+    assert!(track
+        .epochs
+        .iter()
+        .zip(&filtered.epochs)
+        .any(|(s, f)| (s.h_best - f.h).abs() > 1e-6));
 }
 
 #[test]

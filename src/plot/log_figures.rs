@@ -81,6 +81,7 @@ pub fn build(
     gate: Option<f64>,
 ) -> Figure {
     let e = &track.epochs;
+    let smoothed = |v: f64| track.smoothed.then_some(v);
     let n = e.len();
     // One split of the fused epochs into pixel columns, shared by the figure's fused series.
     let cols = Columns::new(n, |i: usize| e[i].t, x_range, columns);
@@ -130,7 +131,7 @@ pub fn build(
             });
             // The fused series in one pass over the epochs.
             let [filter, smoother, reference] =
-                cols.lines(|i| [Some(e[i].h), e[i].h_smooth, e[i].h_ref]);
+                cols.lines(|i| [Some(e[i].h), smoothed(e[i].h_best), track.h_ref_at(i)]);
             fig.push_lines(
                 [
                     ("filter", palette::ESTIMATE, 2.0, 1.0),
@@ -138,7 +139,7 @@ pub fn build(
                 ],
                 [filter, smoother],
             );
-            if e.iter().any(|x| x.h_ref.is_some()) {
+            if track.h_ref.iter().any(Option::is_some) {
                 fig.lines.push(Line::new(
                     "autopilot's estimate",
                     palette::TRUTH,
@@ -158,25 +159,25 @@ pub fn build(
                 1.0,
                 cols.line(|i| Some(e[i].h_rel)),
             ));
-            if e.iter().any(|x| x.h_agl.is_some()) {
+            if track.above_ground.iter().any(Option::is_some) {
                 // The terrain filter's height above ground (rangefinder), where it has one.
                 fig.lines.push(Line::new(
                     "above ground (rangefinder)",
                     palette::GPS2,
                     1.5,
                     0.9,
-                    cols.line(|i| e[i].h_agl),
+                    cols.line(|i| track.above_ground_at(i).map(|a| a.h)),
                 ));
             }
             if let Some(tp) = plane {
                 let hb = tp.h_zero;
-                if e.iter().any(|x| x.h_ref.is_some()) {
+                if track.h_ref.iter().any(Option::is_some) {
                     fig.lines.push(Line::new(
                         "autopilot's estimate",
                         palette::TRUTH,
                         1.5,
                         0.9,
-                        cols.line(|i| e[i].h_ref.map(|r| r - hb)),
+                        cols.line(|i| track.h_ref_at(i).map(|r| r - hb)),
                     ));
                 }
             }
@@ -240,8 +241,8 @@ pub fn values_at(track: &FusedTrack, i: usize) -> Vec<(String, Option<f64>, &'st
     vec![
         ("filter".into(), Some(e.h), "m"),
         ("2σ".into(), Some(2.0 * e.p_hh.sqrt()), "m"),
-        ("smoother".into(), e.h_smooth, "m"),
-        ("autopilot".into(), e.h_ref, "m"),
+        ("smoother".into(), track.smoothed.then_some(e.h_best), "m"),
+        ("autopilot".into(), track.h_ref_at(i), "m"),
         ("above take-off".into(), Some(e.h_rel), "m"),
     ]
 }

@@ -243,7 +243,7 @@ pub fn one_flight(log: FlightLog) -> FlightLog {
 
 /// Every number of a fused track is finite, and so is its CSV.
 pub fn check_track(track: &FusedTrack) {
-    for e in &track.epochs {
+    for (k, e) in track.epochs.iter().enumerate() {
         let vals = [
             Some(e.t),
             Some(e.h),
@@ -251,20 +251,29 @@ pub fn check_track(track: &FusedTrack) {
             Some(e.a),
             Some(e.b),
             Some(e.p_hh),
-            e.h_smooth,
-            e.p_hh_smooth,
+            Some(e.h_best),
+            Some(e.p_hh_best),
             Some(e.h_rel),
-            e.h_ref,
+            track.h_ref_at(k),
+            track.above_ground_at(k).map(|a| a.h),
+            track.above_ground_at(k).map(|a| a.sigma),
         ];
         for v in vals.into_iter().flatten() {
             assert_finite(&format!("fused epoch at t = {}", e.t), v);
         }
         assert!(
-            e.p_hh > 0.0 && e.p_hh_smooth.map_or(true, |v| v > 0.0),
-            "fused epoch at t = {}: a variance that is not positive (p_hh {}, p_hh_smooth {:?})",
+            e.p_hh > 0.0 && e.p_hh_best > 0.0,
+            "fused epoch at t = {}: a variance that is not positive (p_hh {}, p_hh_best {})",
             e.t,
             e.p_hh,
-            e.p_hh_smooth
+            e.p_hh_best
+        );
+    }
+    for c in [track.h_ref.len(), track.above_ground.len()] {
+        assert!(
+            c == 0 || c == track.epochs.len(),
+            "a column of {c} for {} epochs",
+            track.epochs.len()
         );
     }
     for r in &track.innovations {
