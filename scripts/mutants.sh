@@ -35,6 +35,8 @@ esac
 WRAP
 chmod +x "$work/cargo"
 cd "$work/src"
+# No debug info: the links of the seven test binaries are most of a mutant's build.
+export CARGO_PROFILE_DEV_DEBUG=0 CARGO_PROFILE_TEST_DEBUG=0
 CARGO="$work/cargo" CARGO_TARGET_DIR="$work/target" cargo-mutants mutants --no-shuffle -j 1 \
   --timeout 900 --build-timeout 1800 \
   -C --lib -C --test=noise_from_log -C --test=fusion_logs -C --test=sensor_edges -C --test=rangefinder -C --test=ground_start -C --test=fit \
