@@ -6,6 +6,9 @@
 //! [`OUTLIER_SIGMAS`] of those from the median is an outlier. Each caller gives a floor for that
 //! spread in its own unit (a stationary GPS or barometer varies a little even when the MAD of a
 //! quantised sensor is 0), so a constant series with one spike loses the spike and nothing else.
+//!
+//! And the lag-one autocorrelation of a sequence ([`Lag1`]), the whiteness check of a filter's
+//! innovations.
 
 /// How many robust standard deviations from the median make an outlier.
 pub const OUTLIER_SIGMAS: f64 = 5.0;
@@ -86,8 +89,112 @@ pub fn robust_mean(values: &[f64], floor: f64) -> Option<Robust> {
     })
 }
 
+/// The lag-one autocorrelation of a sequence, accumulated one value at a time (no buffer: a
+/// one-hour log has hundreds of thousands of innovations):
+/// `r₁ = Σ_{k≥1} (u_k − ū)(u_{k−1} − ū) / Σ_k (u_k − ū)²`, the standard (biased) estimator.
+/// For white noise r₁ is about 0, within ±2/√n; a sequence whose values are correlated over many
+/// samples gives r₁ near 1.
+///
+/// ```
+/// let mut r = altfuse::stats::Lag1::default();
+/// for u in [1.0, -1.0, 1.0, -1.0] {
+///     r.push(u);
+/// }
+/// // ū = 0, Σ u_k·u_{k−1} = −3, Σ u² = 4.
+/// assert_eq!(r.value(), Some(-0.75));
+/// ```
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Lag1 {
+    n: usize,
+    sum: f64,
+    sum_sq: f64,
+    /// Σ_{k≥1} u_k·u_{k−1}.
+    sum_lag: f64,
+    first: f64,
+    last: f64,
+}
+
+impl Lag1 {
+    /// Adds the next value (a non-finite one is left out).
+    pub fn push(&mut self, u: f64) {
+        if !u.is_finite() {
+            return;
+        }
+        if self.n == 0 {
+            self.first = u;
+        } else {
+            self.sum_lag += u * self.last;
+        }
+        self.n += 1;
+        self.sum += u;
+        self.sum_sq += u * u;
+        self.last = u;
+    }
+
+    /// The number of values pushed.
+    pub fn count(&self) -> usize {
+        self.n
+    }
+
+    /// r₁; `None` for fewer than three values or a constant sequence.
+    pub fn value(&self) -> Option<f64> {
+        if self.n < 3 {
+            return None;
+        }
+        let n = self.n as f64;
+        let mean = self.sum / n;
+        let var = self.sum_sq - n * mean * mean;
+        // Σ_{k≥1} (u_k − ū)(u_{k−1} − ū), expanded: the two partial sums leave out the last
+        // and the first value.
+        let cov = self.sum_lag - mean * ((self.sum - self.first) + (self.sum - self.last))
+            + (n - 1.0) * mean * mean;
+        (var > 1e-12 * self.sum_sq.max(f64::MIN_POSITIVE)).then(|| (cov / var).clamp(-1.0, 1.0))
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    use super::Lag1;
+
+    /// The streamed r₁ against the two-pass definition, on an AR(1) sequence (u_k = φ·u_{k−1} +
+    /// e_k, whose r₁ tends to φ) and on white noise (r₁ within 4/√n of 0), offset by 100 so that
+    /// the expanded sums must cancel a large mean.
+    #[test]
+    fn lag_one_autocorrelation_is_the_two_pass_value_and_finds_phi() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let normal = Normal::new(0.0, 1.0).unwrap();
+        for phi in [0.0, 0.5, 0.9] {
+            let mut u = Vec::new();
+            let mut x = 0.0;
+            for _ in 0..20_000 {
+                x = phi * x + normal.sample(&mut rng);
+                u.push(100.0 + x);
+            }
+            let mut r = Lag1::default();
+            u.iter().for_each(|&v| r.push(v));
+            let n = u.len() as f64;
+            let m = u.iter().sum::<f64>() / n;
+            let var: f64 = u.iter().map(|v| (v - m).powi(2)).sum();
+            let cov: f64 = u.windows(2).map(|w| (w[0] - m) * (w[1] - m)).sum();
+            let got = r.value().unwrap();
+            assert!(
+                (got - cov / var).abs() < 1e-9,
+                "φ {phi}: {got} vs {}",
+                cov / var
+            );
+            assert!((got - phi).abs() < 4.0 / n.sqrt(), "φ {phi}: r₁ {got}");
+        }
+        let mut r = Lag1::default();
+        [1.0, 1.0, 1.0, f64::NAN].iter().for_each(|&v| r.push(v));
+        assert_eq!(
+            (r.count(), r.value()),
+            (3, None),
+            "a constant sequence has no r₁"
+        );
+    }
+
     use super::*;
 
     #[test]

@@ -59,8 +59,8 @@ fn rms_vs_reference(track: &FusedTrack) -> Option<(f64, usize)> {
 #[test]
 fn every_fused_sensor_has_a_mean_nis_near_one_with_the_noise_from_the_log() {
     let mut bad = Vec::new();
-    println!("| log | sensor | kind | accepted | mean NIS |");
-    println!("|---|---|---|---|---|");
+    println!("| log | sensor | kind | accepted | mean NIS | lag-1 |");
+    println!("|---|---|---|---|---|---|");
     for (name, log) in every_log() {
         let track = fuse(&log, &Params::default()).unwrap();
         assert!(
@@ -69,8 +69,12 @@ fn every_fused_sensor_has_a_mean_nis_near_one_with_the_noise_from_the_log() {
         );
         for s in track.summary.sensors.iter().filter(|s| s.accepted > 0) {
             println!(
-                "| {name} | {} | {:?} | {} | {:.3} |",
-                s.name, s.kind, s.accepted, s.mean_nis
+                "| {name} | {} | {:?} | {} | {:.3} | {} |",
+                s.name,
+                s.kind,
+                s.accepted,
+                s.mean_nis,
+                s.innovation_lag1.map_or("".into(), |r| format!("{r:+.2}"))
             );
             if !(0.5..=2.0).contains(&s.mean_nis) {
                 bad.push(format!("{name} {}: {:.3}", s.name, s.mean_nis));

@@ -190,6 +190,55 @@ fn survey_sigma_is_consistent_when_the_gps_error_is_white() {
     );
 }
 
+/// The innovations say which survey's σ can be trusted: with the correlated GPS error the GPS
+/// innovations' lag-one autocorrelation is high and the track warns that σ understates the
+/// error; with the white error it is near 0 (the filter's model) and there is no warning. The
+/// baro's error is white in both (its drift is the bias state's random walk).
+#[test]
+fn correlated_gps_innovations_are_flagged_white_ones_are_not() {
+    let mut params = Params::default();
+    params.fusion.height_ref = altfuse::params::HeightRef::Gnss;
+    let lag = |t: &FusedTrack, kind: altfuse::model::SensorKind| {
+        let s = t
+            .sensors
+            .iter()
+            .find(|s| s.kind == kind)
+            .expect("the sensor");
+        (s.innovation_lag1.expect("a lag-one value"), s.accepted)
+    };
+    let flagged = |t: &FusedTrack| {
+        t.warnings
+            .iter()
+            .filter(|w| w.contains("innovations are correlated"))
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    let (real, _) = track_and_table(&survey_files(survey::GpsError::Realistic), &params);
+    let (white, _) = track_and_table(&survey_files(survey::GpsError::White), &params);
+    let (rg, n) = lag(&real, altfuse::model::SensorKind::Gps);
+    let (wg, wn) = lag(&white, altfuse::model::SensorKind::Gps);
+    let (wb, bn) = lag(&white, altfuse::model::SensorKind::Baro);
+    println!("survey GPS lag-1: correlated {rg:.3} (n {n}), white {wg:.3} (n {wn}); baro {wb:.3}");
+    assert!(rg > 0.5, "correlated GPS: lag-1 {rg}");
+    // White: a small multiple of 1/√n (0.022 here) from 0, far below the warning's threshold
+    // (the GPS's is not quite 0: R = (1.5·vAcc)², EKF2's scale, is not the generator's σ).
+    let quiet = altfuse::fusion::CORRELATED_LAG1 / 4.0;
+    assert!(wg.abs() < quiet, "white GPS: lag-1 {wg} over {wn}");
+    assert!(wb.abs() < quiet, "white baro: lag-1 {wb} over {bn}");
+    let w = flagged(&real);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].starts_with("GPS: ") && w[0].contains("understates"),
+        "{}",
+        w[0]
+    );
+    assert!(flagged(&white).is_empty(), "{:?}", flagged(&white));
+    assert!(real
+        .summary
+        .to_string()
+        .contains(&format!("lag-1 {rg:+.2}")));
+}
+
 /// The ArduCopter 3.6.4 log's CSV export, with the CAM table `make_cam.py` made from its own
 /// POS, GPS and AHR2 rows (3.6 columns: no `I`, `Img`).
 fn copter364() -> Vec<(String, Vec<u8>)> {

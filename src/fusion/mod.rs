@@ -193,7 +193,18 @@ pub struct SensorSummary {
     pub dropped: usize,
     /// Mean NIS of the accepted measurements (χ²(1) mean is 1 for a consistent filter).
     pub mean_nis: f64,
+    /// Lag-one autocorrelation of the normalised innovations y/√s of the accepted measurements,
+    /// in their order ([`crate::stats::Lag1`]): about 0 when the sensor's errors are white, as
+    /// the filter assumes; near 1 when they are correlated over many samples, and then the σ the
+    /// filter gives is too small ([`CORRELATED_LAG1`]). `None` with fewer than three.
+    pub innovation_lag1: Option<f64>,
 }
+
+/// The lag-one autocorrelation of a height sensor's innovations above which the track warns
+/// that its errors are correlated and the fused σ understates the error (when it is also
+/// beyond chance: 4/√n). White innovations give about ±2/√n; a GPS whose error wanders over
+/// tens of seconds gives 0.8–1.0 at 5–10 Hz (the shared logs under `gnss`).
+pub const CORRELATED_LAG1: f64 = 0.5;
 
 /// Totals of a fusion run.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -236,7 +247,7 @@ impl fmt::Display for FusionSummary {
         for s in &self.sensors {
             writeln!(
                 f,
-                "  {:<6} {:<28} {:>7} used {:>7} accepted {:>6} rejected {:>4} resets {:>6} dropped  mean NIS {:.3}",
+                "  {:<6} {:<28} {:>7} used {:>7} accepted {:>6} rejected {:>4} resets {:>6} dropped  mean NIS {:.3}{}",
                 format!("{:?}", s.kind).to_lowercase(),
                 s.name,
                 s.measurements,
@@ -244,7 +255,9 @@ impl fmt::Display for FusionSummary {
                 s.rejected,
                 s.resets,
                 s.dropped,
-                s.mean_nis
+                s.mean_nis,
+                s.innovation_lag1
+                    .map_or(String::new(), |r| format!("  lag-1 {r:+.2}"))
             )?;
         }
         if let Some(p) = &self.takeoff {
@@ -409,6 +422,7 @@ pub fn fuse_marked(
     let mut warnings = log.warnings.clone();
     warnings.extend(prep_warnings);
     warnings.extend(restarts);
+    warnings.extend(correlated_innovations(&sensors));
     let (above_ground, rangefinder) = above_ground(log, params, &epochs, &sensors, &mut warnings)?;
     mark("NIS report, height above ground");
     let summary = FusionSummary {
@@ -586,6 +600,7 @@ fn ground_effect_report(
 /// over every such height measurement.
 fn nis_report(sensors: &mut [SensorSummary], innovations: &[InnovationRecord]) -> (usize, f64) {
     let mut nis_sum = vec![0.0; sensors.len()];
+    let mut lag = vec![crate::stats::Lag1::default(); sensors.len()];
     let mut resets = 0;
     for inn in innovations {
         let s = &mut sensors[inn.sensor];
@@ -598,15 +613,17 @@ fn nis_report(sensors: &mut [SensorSummary], innovations: &[InnovationRecord]) -
             s.accepted += 1;
             if !inn.reset {
                 nis_sum[inn.sensor] += inn.nis();
+                lag[inn.sensor].push(inn.y / inn.s.sqrt());
             }
         } else {
             s.rejected += 1;
         }
     }
     let (mut height_sum, mut height_count) = (0.0, 0usize);
-    for (s, sum) in sensors.iter_mut().zip(&nis_sum) {
+    for ((s, sum), lag) in sensors.iter_mut().zip(&nis_sum).zip(&lag) {
         let used = s.accepted.saturating_sub(s.resets);
         s.mean_nis = if used > 0 { sum / used as f64 } else { 0.0 };
+        s.innovation_lag1 = lag.value();
         if matches!(
             s.kind,
             SensorKind::Gps | SensorKind::Baro | SensorKind::Range
@@ -621,6 +638,31 @@ fn nis_report(sensors: &mut [SensorSummary], innovations: &[InnovationRecord]) -
         0.0
     };
     (resets, mean)
+}
+
+/// A warning for each height sensor whose innovations are correlated ([`CORRELATED_LAG1`]).
+fn correlated_innovations(sensors: &[SensorSummary]) -> Vec<String> {
+    sensors
+        .iter()
+        .filter(|s| {
+            matches!(
+                s.kind,
+                SensorKind::Gps | SensorKind::Baro | SensorKind::Range
+            )
+        })
+        .filter_map(|s| {
+            let n = s.accepted.saturating_sub(s.resets);
+            let r = s.innovation_lag1?;
+            (r > CORRELATED_LAG1 && r > 4.0 / (n as f64).sqrt()).then(|| {
+                format!(
+                    "{}: its innovations are correlated (lag-one autocorrelation {r:.2} over {n} \
+                     measurements; about 0 if its errors were white, as the filter assumes): the \
+                     σ of the fused height, and of each photo, understates its error",
+                    s.name
+                )
+            })
+        })
+        .collect()
 }
 
 /// Turns "nothing to fuse" into an input error naming the files that were read, so the user

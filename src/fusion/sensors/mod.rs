@@ -126,6 +126,7 @@ impl Prepared {
             resets: 0,
             dropped: 0,
             mean_nis: 0.0,
+            innovation_lag1: None,
         });
         Ok(id)
     }
