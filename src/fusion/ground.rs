@@ -508,6 +508,17 @@ mod tests {
             .map(|t| (t, 3.0 * ((t - 150.0).clamp(0.0, 1.0))))
             .collect();
         assert_eq!(ground_effect_windows(&step, &climbing).len(), 1);
+        // The GPS must agree in both ways: a GPS that goes 3 m the other way, or the same way
+        // by only 0.3 m (under half of CROSSING_CLIMB_M), makes it no lift-off either.
+        let gps_step = |dz: f64| -> Vec<(f64, f64)> {
+            (0..1500)
+                .map(|k| k as f64 * 0.2)
+                .map(|t| (t, dz * ((t - 150.0).clamp(0.0, 1.0))))
+                .collect()
+        };
+        assert!(ground_effect_windows(&step, &gps_step(-3.0)).is_empty());
+        assert!(ground_effect_windows(&step, &gps_step(0.3)).is_empty());
+        assert_eq!(ground_effect_windows(&step, &gps_step(0.7)).len(), 1);
     }
 
     /// The autopilot's windows are in the air only: 5 s after a lift-off, 5 s before a
