@@ -94,6 +94,19 @@ pub(crate) struct FlightArgs {
     /// content).
     #[arg(required = true)]
     pub(crate) files: Vec<PathBuf>,
+    /// How it is fused.
+    #[command(flatten)]
+    pub(crate) fusion: FusionArgs,
+    /// Which flight (1, 2, …) when the log holds several (gaps over 10 min, or logs one after
+    /// another); default: the longest.
+    #[arg(long)]
+    pub(crate) flight: Option<usize>,
+}
+
+/// How a flight is fused: the arguments `fuse`, `photos` and `batch` share (a batch fuses
+/// every flight alike).
+#[derive(clap::Args)]
+pub(crate) struct FusionArgs {
     /// Parameter JSON (missing fields take defaults; see the `fusion` section).
     #[arg(long)]
     pub(crate) params: Option<PathBuf>,
@@ -104,10 +117,6 @@ pub(crate) struct FlightArgs {
     /// p_hh_smooth empty).
     #[arg(long)]
     pub(crate) no_smooth: bool,
-    /// Which flight (1, 2, …) when the log holds several (gaps over 10 min, or logs one after
-    /// another); default: the longest.
-    #[arg(long)]
-    pub(crate) flight: Option<usize>,
     /// The height reference: auto (the log's parameters say; baro without them), baro (GPS
     /// height not fused), gnss (GPS height fused, baro bias estimated), range (the downward
     /// rangefinder over flat ground; GPS height not fused).
@@ -144,15 +153,9 @@ pub(crate) struct BatchArgs {
     /// Folders (a folder of CSV exports is one flight; searched recursively) and log files.
     #[arg(required = true)]
     pub(crate) paths: Vec<PathBuf>,
-    /// Parameter JSON for every flight (missing fields take defaults).
-    #[arg(long)]
-    pub(crate) params: Option<PathBuf>,
-    /// Column override `column=role[:unit]` for every flight (repeatable).
-    #[arg(long = "map")]
-    pub(crate) map: Vec<String>,
-    /// Skip the RTS smoother.
-    #[arg(long)]
-    pub(crate) no_smooth: bool,
+    /// How every flight is fused.
+    #[command(flatten)]
+    pub(crate) fusion: FusionArgs,
     /// Where to write the summary CSV (default stdout).
     #[arg(long)]
     pub(crate) out: Option<PathBuf>,
@@ -162,9 +165,6 @@ pub(crate) struct BatchArgs {
     /// Worker threads (default: one per core).
     #[arg(long)]
     pub(crate) threads: Option<usize>,
-    /// The height reference for every flight (see `altfuse fuse --help`).
-    #[arg(long, value_parser = HEIGHT_REFS)]
-    pub(crate) height_ref: Option<String>,
 }
 
 /// The values of `--height-ref`.

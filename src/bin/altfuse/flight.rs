@@ -1,6 +1,6 @@
 //! The commands over flight logs: `fuse` and `photos` (one flight), `batch` (many).
 
-use crate::args::{BatchArgs, FlightArgs, PhotosArgs};
+use crate::args::{BatchArgs, FlightArgs, FusionArgs, PhotosArgs};
 use crate::console::Console;
 use crate::io::{check_distinct, check_inputs, load_params, open_log, Input, Output};
 use altfuse::error::{Error, Result};
@@ -9,13 +9,28 @@ use altfuse::params::Params;
 use altfuse::{export, fusion, photos};
 use std::path::Path;
 
-/// Sets `fusion.heightRef` from `--height-ref`, when given.
-fn set_height_ref(p: &mut Params, name: Option<&str>) -> Result<()> {
-    if let Some(name) = name {
-        p.fusion.height_ref = serde_json::from_value(serde_json::Value::String(name.to_owned()))
+impl FusionArgs {
+    /// The parameters of `--params` (see [`load_params`]) with `--no-smooth` and
+    /// `--height-ref` applied.
+    fn read_params(&self, input: Option<&Input>) -> Result<Params> {
+        let mut p = load_params(input)?;
+        if self.no_smooth {
+            p.fusion.smooth = false;
+        }
+        // Sets `fusion.heightRef` from `--height-ref`, when given.
+        if let Some(name) = &self.height_ref {
+            p.fusion.height_ref = serde_json::from_value(serde_json::Value::String(
+                name.to_owned(),
+            ))
             .map_err(|e| Error::input("--height-ref", None, None, format!("{name}: {e}")))?;
+        }
+        Ok(p)
     }
-    Ok(())
+
+    /// The column overrides of `--map`.
+    fn column_map(&self) -> Result<ColumnMap> {
+        ColumnMap::parse(&self.map.join(","))
+    }
 }
 
 /// A flight log read for `fuse` and `photos`, with its parameters.
@@ -35,13 +50,10 @@ fn load_flight(
 ) -> Result<Loaded> {
     let FlightArgs {
         files,
-        params,
-        map,
-        no_smooth,
+        fusion,
         flight,
-        height_ref,
     } = args;
-    let params = params.as_deref().map(Input::check).transpose()?;
+    let params = fusion.params.as_deref().map(Input::check).transpose()?;
     let mut inputs = check_inputs(files)?;
     let all: Vec<Input> = inputs.iter().cloned().chain(params.clone()).collect();
     if params.is_some() && all.iter().filter(|i| matches!(i, Input::Stdin)).count() > 1 {
@@ -55,13 +67,9 @@ fn load_flight(
     for (flag, out) in outputs {
         out.check_not_input(flag, &all)?;
     }
-    let mut p = load_params(params.as_ref())?;
-    if *no_smooth {
-        p.fusion.smooth = false;
-    }
-    set_height_ref(&mut p, height_ref.as_deref())?;
+    let p = fusion.read_params(params.as_ref())?;
     p.validate()?;
-    let map = ColumnMap::parse(&map.join(","))?;
+    let map = fusion.column_map()?;
     let names: Vec<String> = inputs
         .iter()
         .zip(files)
@@ -222,15 +230,15 @@ pub(crate) fn photos_command(con: &mut Console, args: PhotosArgs) -> Result<()> 
 /// `altfuse batch`: every flight under `paths` through [`altfuse::batch::run_batch`], the summary
 /// CSV to `out`; a flight that fails is a row with its error, never the end of the batch.
 pub(crate) fn batch_command(con: &mut Console, args: BatchArgs) -> Result<()> {
-    let params = args.params.as_deref().map(Input::check).transpose()?;
-    let mut p = load_params(params.as_ref())?;
-    if args.no_smooth {
-        p.fusion.smooth = false;
-    }
-    set_height_ref(&mut p, args.height_ref.as_deref())?;
+    let params = args
+        .fusion
+        .params
+        .as_deref()
+        .map(Input::check)
+        .transpose()?;
     let opts = altfuse::batch::BatchOptions {
-        params: p,
-        map: ColumnMap::parse(&args.map.join(","))?,
+        params: args.fusion.read_params(params.as_ref())?,
+        map: args.fusion.column_map()?,
         out_dir: args.out_dir,
         threads: args.threads,
     };
