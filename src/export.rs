@@ -434,6 +434,64 @@ mod finite {
         }
     }
 
+    /// `Serializer` methods for values that hold no float, so nothing to check:
+    /// `method(argument types)`.
+    macro_rules! no_float {
+        ($($method:ident($($arg:ty),*)),* $(,)?) => {$(
+            fn $method(self, $(_: $arg),*) -> Result<(), Found> {
+                Ok(())
+            }
+        )*};
+    }
+
+    /// `Serializer` methods that start a compound value (its elements numbered from 0):
+    /// `method(argument types)`.
+    macro_rules! opens {
+        ($($method:ident($($arg:ty),*)),* $(,)?) => {$(
+            fn $method(self, $(_: $arg),*) -> Result<Self, Found> {
+                Ok(self.open())
+            }
+        )*};
+    }
+
+    /// The compound serializers of numbered elements (sequences, tuples): each element checked
+    /// under its index, `[i]`. One `Trait::method` each.
+    macro_rules! numbered {
+        ($($trait:ident::$method:ident),* $(,)?) => {$(
+            impl ser::$trait for &mut Checker {
+                type Ok = ();
+                type Error = Found;
+                fn $method<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Found> {
+                    self.element(v)
+                }
+                fn end(self) -> Result<(), Found> {
+                    self.close()
+                }
+            }
+        )*};
+    }
+
+    /// The compound serializers of named fields (structs, struct variants): each field checked
+    /// under its name.
+    macro_rules! named {
+        ($($trait:ident),* $(,)?) => {$(
+            impl ser::$trait for &mut Checker {
+                type Ok = ();
+                type Error = Found;
+                fn serialize_field<T: Serialize + ?Sized>(
+                    &mut self,
+                    key: &'static str,
+                    v: &T,
+                ) -> Result<(), Found> {
+                    self.field(key.to_string(), v)
+                }
+                fn end(self) -> Result<(), Found> {
+                    self.close()
+                }
+            }
+        )*};
+    }
+
     impl ser::Serializer for &mut Checker {
         type Ok = ();
         type Error = Found;
@@ -445,67 +503,32 @@ mod finite {
         type SerializeStruct = Self;
         type SerializeStructVariant = Self;
 
-        fn serialize_bool(self, _: bool) -> Result<(), Found> {
-            Ok(())
-        }
-        fn serialize_i8(self, _: i8) -> Result<(), Found> {
-            Ok(())
-        }
-        fn serialize_i16(self, _: i16) -> Result<(), Found> {
-            Ok(())
-        }
-        fn serialize_i32(self, _: i32) -> Result<(), Found> {
-            Ok(())
-        }
-        fn serialize_i64(self, _: i64) -> Result<(), Found> {
-            Ok(())
-        }
-        fn serialize_u8(self, _: u8) -> Result<(), Found> {
-            Ok(())
-        }
-        fn serialize_u16(self, _: u16) -> Result<(), Found> {
-            Ok(())
-        }
-        fn serialize_u32(self, _: u32) -> Result<(), Found> {
-            Ok(())
-        }
-        fn serialize_u64(self, _: u64) -> Result<(), Found> {
-            Ok(())
-        }
+        no_float!(
+            serialize_bool(bool),
+            serialize_i8(i8),
+            serialize_i16(i16),
+            serialize_i32(i32),
+            serialize_i64(i64),
+            serialize_u8(u8),
+            serialize_u16(u16),
+            serialize_u32(u32),
+            serialize_u64(u64),
+            serialize_char(char),
+            serialize_str(&str),
+            serialize_bytes(&[u8]),
+            serialize_unit_struct(&'static str),
+            serialize_none(),
+            serialize_unit(),
+            serialize_unit_variant(&'static str, u32, &'static str),
+        );
         fn serialize_f32(self, v: f32) -> Result<(), Found> {
             self.float(f64::from(v))
         }
         fn serialize_f64(self, v: f64) -> Result<(), Found> {
             self.float(v)
         }
-        fn serialize_char(self, _: char) -> Result<(), Found> {
-            Ok(())
-        }
-        fn serialize_str(self, _: &str) -> Result<(), Found> {
-            Ok(())
-        }
-        fn serialize_bytes(self, _: &[u8]) -> Result<(), Found> {
-            Ok(())
-        }
-        fn serialize_none(self) -> Result<(), Found> {
-            Ok(())
-        }
         fn serialize_some<T: Serialize + ?Sized>(self, v: &T) -> Result<(), Found> {
             v.serialize(self)
-        }
-        fn serialize_unit(self) -> Result<(), Found> {
-            Ok(())
-        }
-        fn serialize_unit_struct(self, _: &'static str) -> Result<(), Found> {
-            Ok(())
-        }
-        fn serialize_unit_variant(
-            self,
-            _: &'static str,
-            _: u32,
-            _: &'static str,
-        ) -> Result<(), Found> {
-            Ok(())
         }
         fn serialize_newtype_struct<T: Serialize + ?Sized>(
             self,
@@ -523,81 +546,24 @@ mod finite {
         ) -> Result<(), Found> {
             self.field(variant.to_string(), v)
         }
-        fn serialize_seq(self, _: Option<usize>) -> Result<Self, Found> {
-            Ok(self.open())
-        }
-        fn serialize_tuple(self, _: usize) -> Result<Self, Found> {
-            Ok(self.open())
-        }
-        fn serialize_tuple_struct(self, _: &'static str, _: usize) -> Result<Self, Found> {
-            Ok(self.open())
-        }
-        fn serialize_tuple_variant(
-            self,
-            _: &'static str,
-            _: u32,
-            _: &'static str,
-            _: usize,
-        ) -> Result<Self, Found> {
-            Ok(self.open())
-        }
-        fn serialize_map(self, _: Option<usize>) -> Result<Self, Found> {
-            Ok(self.open())
-        }
-        fn serialize_struct(self, _: &'static str, _: usize) -> Result<Self, Found> {
-            Ok(self.open())
-        }
-        fn serialize_struct_variant(
-            self,
-            _: &'static str,
-            _: u32,
-            _: &'static str,
-            _: usize,
-        ) -> Result<Self, Found> {
-            Ok(self.open())
-        }
+        opens!(
+            serialize_seq(Option<usize>),
+            serialize_tuple(usize),
+            serialize_tuple_struct(&'static str, usize),
+            serialize_tuple_variant(&'static str, u32, &'static str, usize),
+            serialize_map(Option<usize>),
+            serialize_struct(&'static str, usize),
+            serialize_struct_variant(&'static str, u32, &'static str, usize),
+        );
     }
 
-    impl ser::SerializeSeq for &mut Checker {
-        type Ok = ();
-        type Error = Found;
-        fn serialize_element<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Found> {
-            self.element(v)
-        }
-        fn end(self) -> Result<(), Found> {
-            self.close()
-        }
-    }
-    impl ser::SerializeTuple for &mut Checker {
-        type Ok = ();
-        type Error = Found;
-        fn serialize_element<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Found> {
-            self.element(v)
-        }
-        fn end(self) -> Result<(), Found> {
-            self.close()
-        }
-    }
-    impl ser::SerializeTupleStruct for &mut Checker {
-        type Ok = ();
-        type Error = Found;
-        fn serialize_field<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Found> {
-            self.element(v)
-        }
-        fn end(self) -> Result<(), Found> {
-            self.close()
-        }
-    }
-    impl ser::SerializeTupleVariant for &mut Checker {
-        type Ok = ();
-        type Error = Found;
-        fn serialize_field<T: Serialize + ?Sized>(&mut self, v: &T) -> Result<(), Found> {
-            self.element(v)
-        }
-        fn end(self) -> Result<(), Found> {
-            self.close()
-        }
-    }
+    numbered!(
+        SerializeSeq::serialize_element,
+        SerializeTuple::serialize_element,
+        SerializeTupleStruct::serialize_field,
+        SerializeTupleVariant::serialize_field,
+    );
+
     impl ser::SerializeMap for &mut Checker {
         type Ok = ();
         type Error = Found;
@@ -616,34 +582,8 @@ mod finite {
             self.close()
         }
     }
-    impl ser::SerializeStruct for &mut Checker {
-        type Ok = ();
-        type Error = Found;
-        fn serialize_field<T: Serialize + ?Sized>(
-            &mut self,
-            key: &'static str,
-            v: &T,
-        ) -> Result<(), Found> {
-            self.field(key.to_string(), v)
-        }
-        fn end(self) -> Result<(), Found> {
-            self.close()
-        }
-    }
-    impl ser::SerializeStructVariant for &mut Checker {
-        type Ok = ();
-        type Error = Found;
-        fn serialize_field<T: Serialize + ?Sized>(
-            &mut self,
-            key: &'static str,
-            v: &T,
-        ) -> Result<(), Found> {
-            self.field(key.to_string(), v)
-        }
-        fn end(self) -> Result<(), Found> {
-            self.close()
-        }
-    }
+
+    named!(SerializeStruct, SerializeStructVariant);
 }
 
 #[cfg(test)]
@@ -868,5 +808,55 @@ mod tests {
         let map: std::collections::BTreeMap<&str, f64> = [("rms", f64::NAN)].into();
         assert_eq!(first_non_finite(&map).as_deref(), Some("rms"));
         assert_eq!(first_non_finite(&serde_json::json!({"a": [1.0]})), None);
+    }
+
+    /// The walk reaches a non-finite number through every kind of serde value: a tuple struct,
+    /// the four kinds of enum variant, an `f32`; and passes over the values that hold no float.
+    #[test]
+    fn every_kind_of_serde_value_is_walked() {
+        #[derive(serde::Serialize)]
+        struct Pair(f64, f32);
+        #[derive(serde::Serialize)]
+        struct Marker;
+        #[derive(serde::Serialize)]
+        enum Shape {
+            Unit,
+            Newtype(f64),
+            Tuple(u8, f64),
+            Struct { flag: bool, x: f64 },
+        }
+        #[derive(serde::Serialize)]
+        struct All {
+            plain: (char, &'static str, i64, u64, bool, (), Option<u8>),
+            marker: Marker,
+            pair: Pair,
+            shapes: Vec<Shape>,
+        }
+        let all = |pair: Pair, newtype: f64, tuple: f64, x: f64| All {
+            plain: ('a', "b", -1, 1, true, (), Some(2)),
+            marker: Marker,
+            pair,
+            shapes: vec![
+                Shape::Unit,
+                Shape::Newtype(newtype),
+                Shape::Tuple(1, tuple),
+                Shape::Struct { flag: true, x },
+            ],
+        };
+        let nan = f64::NAN;
+        assert_eq!(first_non_finite(&all(Pair(1.0, 2.0), 1.0, 2.0, 3.0)), None);
+        let found = |a: All| first_non_finite(&a);
+        assert_eq!(
+            found(all(Pair(nan, 2.0), 1.0, 2.0, 3.0)).as_deref(),
+            Some("pair[0]")
+        );
+        let inf32 = Pair(1.0, f32::INFINITY);
+        assert_eq!(found(all(inf32, 1.0, 2.0, 3.0)).as_deref(), Some("pair[1]"));
+        let newtype = found(all(Pair(1.0, 2.0), nan, 2.0, 3.0));
+        assert_eq!(newtype.as_deref(), Some("shapes[1].Newtype"));
+        let tuple = found(all(Pair(1.0, 2.0), 1.0, nan, 3.0));
+        assert_eq!(tuple.as_deref(), Some("shapes[2][1]"));
+        let x = found(all(Pair(1.0, 2.0), 1.0, 2.0, -f64::INFINITY));
+        assert_eq!(x.as_deref(), Some("shapes[3].x"));
     }
 }
