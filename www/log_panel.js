@@ -224,7 +224,7 @@ export function createLogPanel(spec, { wasmModule, controls, hooks }) {
       delete r.figures;
       controls.clearErrors();
       const s = r.summary;
-      const sensors = r.sensors.map((x) => `${x.name}: ${x.accepted}/${x.measurements} used${x.rejected ? `, ${x.rejected} gated` : ''}, NIS ${fmt(x.meanNis)}${x.innovationLag1 == null ? '' : `, lag-1 ${fmt(x.innovationLag1)}`}`).join(' · ');
+      const sensors = r.sensors.map((x) => `${x.name}: ${x.accepted}/${x.measurements} used${x.rejected ? `, ${x.rejected} gated` : ''}${x.accepted ? `, NIS ${fmt(x.meanNis)}` : ''}${x.innovationLag1 == null ? '' : `, lag-1 ${x.innovationLag1.toFixed(2)}`}`).join(' · ');
       const noise = s.noise.length
         ? s.noise.map((n) => `${n.parameter} ${fmt(n.value)} ${n.unit} (${n.source})`).join(' · ')
         : 'the sliders\' values';
