@@ -382,8 +382,8 @@ pub(super) fn match_innovations(
     ];
     let initial: Vec<f64> = all.iter().map(|m| m.get(p)).collect();
     let mut used = [0usize; 5];
-    // The range's step damping (below): the exponent on its k, and its last direction.
-    let (mut range_step, mut range_up) = (1.0_f64, None::<bool>);
+    // Each value's step damping (below): the exponent on its k, and its last direction.
+    let mut damping = [(1.0_f64, None::<bool>); 5];
     for _ in 0..MATCHING_PASSES {
         let pass = super::pass::innovations_pass(prep, p)?;
         // Per channel: Σ R over its events, and Σ (y² − s) and the count over its accepted
@@ -432,20 +432,22 @@ pub(super) fn match_innovations(
             if !k.is_finite() {
                 continue;
             }
-            // The range as the height reference: its R sets how closely the filter follows it,
-            // so HP⁻Hᵀ shrinks as R grows and the full step can overshoot (a 2-cycle k 1 ↔ 5.7
-            // on the aero log, NIS 2.44 ↔ 0.70). Each time the step changes direction, the
-            // step in ln k is halved.
-            let k = if what == Matched::Range {
-                let up = k > 1.0;
-                if range_up.is_some_and(|u| u != up) {
-                    range_step *= 0.5;
-                }
-                range_up = Some(up);
-                k.powf(range_step)
-            } else {
-                k
+            // A sensor's R sets how closely the filter follows it, so HP⁻Hᵀ shrinks as R
+            // grows and the full step can overshoot: the range as the height reference ran a
+            // 2-cycle k 1 ↔ 5.7 on the aero log (NIS 2.44 ↔ 0.70), the baro and the
+            // accelerometer smaller ones (NIS 0.986 ↔ 1.014, 0.912 ↔ 1.096). Each time a value's
+            // step changes direction, its step in ln k is halved: once the fixed point is
+            // bracketed, a bisection on ln k.
+            let Some(i) = all.iter().position(|m| *m == what) else {
+                continue;
             };
+            let (step, last_up) = &mut damping[i];
+            let up = k > 1.0;
+            if last_up.is_some_and(|u| u != up) {
+                *step *= 0.5;
+            }
+            *last_up = Some(up);
+            let k = k.powf(*step);
             let floor = match what {
                 Matched::Baro => BARO_SIGMA_FLOOR_M * BARO_SIGMA_FLOOR_M,
                 Matched::Accel => 1e-6,
@@ -458,9 +460,7 @@ pub(super) fn match_innovations(
                 changed = true;
             }
             what.set(p, v);
-            if let Some(i) = all.iter().position(|m| *m == what) {
-                used[i] = d_n[ch];
-            }
+            used[i] = d_n[ch];
         }
         mark("noise matching pass");
         if !changed {
