@@ -10,7 +10,7 @@
 #   without cargo (the queue for the lock is the cost, not the 5 s of tests).
 # Tests: the lib's, tests/noise_from_log.rs, tests/fusion_logs.rs, tests/sensor_edges.rs,
 # tests/rangefinder.rs, tests/ground_start.rs (the rangefinder, terrain and in-air start modules'),
-# tests/fit.rs (the noise fit's).
+# tests/fit.rs (the noise fit's), tests/photos.rs (the photo heights, the innovations' whiteness warning).
 set -euo pipefail
 out=${1:?usage: scripts/mutants.sh OUT_DIR [cargo-mutants options]}
 shift
@@ -39,5 +39,5 @@ cd "$work/src"
 export CARGO_PROFILE_DEV_DEBUG=0 CARGO_PROFILE_TEST_DEBUG=0
 CARGO="$work/cargo" CARGO_TARGET_DIR="$work/target" cargo-mutants mutants --no-shuffle -j 1 \
   --timeout 900 --build-timeout 1800 \
-  -C --lib -C --test=noise_from_log -C --test=fusion_logs -C --test=sensor_edges -C --test=rangefinder -C --test=ground_start -C --test=fit \
+  -C --lib -C --test=noise_from_log -C --test=fusion_logs -C --test=sensor_edges -C --test=rangefinder -C --test=ground_start -C --test=fit -C --test=photos \
   -o "$out" "$@"

@@ -443,3 +443,73 @@ fn the_fusions_pass_writes_the_innovations_where_the_measurements_were() {
     );
     assert_eq!(pass.epochs.len(), borrowed.epochs.len());
 }
+
+#[test]
+fn a_height_sensor_with_correlated_innovations_is_a_warning_and_only_then() {
+    let sensor = |name: &str, kind: SensorKind, lag: Option<f64>, n: usize| SensorSummary {
+        name: name.into(),
+        kind,
+        measurements: n,
+        accepted: n,
+        rejected: 0,
+        resets: 0,
+        dropped: 0,
+        mean_nis: 1.0,
+        innovation_lag1: lag,
+    };
+    let warned = |s: Vec<SensorSummary>| correlated_innovations(&s);
+    // Above 0.5 and beyond chance (4/√100 = 0.4): warned, naming the sensor and its value.
+    let w = warned(vec![sensor("GPS", SensorKind::Gps, Some(0.9), 100)]);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].starts_with("GPS: ") && w[0].contains("0.90 over 100"),
+        "{w:?}"
+    );
+    for kind in [SensorKind::Baro, SensorKind::Range] {
+        assert_eq!(warned(vec![sensor("H", kind, Some(0.6), 100)]).len(), 1);
+    }
+    // Below the threshold; within chance (4/√30 = 0.73 > 0.6); not a height sensor; no value.
+    assert!(warned(vec![sensor("GPS", SensorKind::Gps, Some(0.45), 10_000)]).is_empty());
+    assert!(warned(vec![sensor("GPS", SensorKind::Gps, Some(0.6), 30)]).is_empty());
+    assert!(warned(vec![sensor("IMU", SensorKind::Accel, Some(0.95), 10_000)]).is_empty());
+    assert!(warned(vec![sensor("GPS", SensorKind::Gps, None, 2)]).is_empty());
+    // The count is the accepted measurements that were not resets.
+    let mut s = sensor("GPS", SensorKind::Gps, Some(0.6), 100);
+    s.resets = 75; // 25 left: 4/√25 = 0.8 > 0.6
+    assert!(warned(vec![s]).is_empty());
+}
+
+#[test]
+fn the_summary_reports_each_sensors_lag_one_autocorrelation() {
+    // The records of one sensor alternating ±1 (r₁ = −(n−1)/n), and another's all alike.
+    let mut sensors = vec![
+        SensorSummary {
+            name: "GPS".into(),
+            kind: SensorKind::Gps,
+            measurements: 0,
+            accepted: 0,
+            rejected: 0,
+            resets: 0,
+            dropped: 0,
+            mean_nis: 0.0,
+            innovation_lag1: None,
+        };
+        2
+    ];
+    sensors[1].kind = SensorKind::Baro;
+    let inn: Vec<InnovationRecord> = (0..8)
+        .map(|k| InnovationRecord {
+            t: k as f64,
+            sensor: k % 2,
+            y: if k % 4 < 2 { 2.0 } else { -2.0 },
+            s: 4.0,
+            accepted: true,
+            reset: false,
+        })
+        .collect();
+    nis_report(&mut sensors, &inn);
+    // Sensor 0 sees 1, −1, 1, −1: mean 0, Σ u_k·u_{k−1} = −3, Σ u² = 4.
+    assert_eq!(sensors[0].innovation_lag1, Some(-0.75));
+    assert_eq!(sensors[1].innovation_lag1, Some(-0.75));
+    assert_eq!(sensors[0].mean_nis, 1.0);
+}
