@@ -316,6 +316,10 @@ const MATCHING_PASSES: usize = 5;
 const MIN_INNOVATIONS: usize = 30;
 /// Largest change of a variance in one matching pass (factor either way).
 const MAX_STEP: f64 = 30.0;
+/// The matching stops when no variance moves by more than this fraction in a pass: 1 % of R
+/// moves a mean NIS by under 1 %, a fifth of its own spread (√(2/n) ≈ 0.045 over 1 000
+/// innovations).
+const SETTLED: f64 = 0.01;
 
 /// The part of `params` covariance matching sets for a kind of measurement.
 #[derive(Clone, Copy, PartialEq)]
@@ -456,7 +460,7 @@ pub(super) fn match_innovations(
                 Matched::Range => 1.0,
             };
             let v = (what.get(p) * k).max(floor);
-            if (v / what.get(p) - 1.0).abs() > 1e-3 {
+            if (v / what.get(p) - 1.0).abs() > SETTLED {
                 changed = true;
             }
             what.set(p, v);
