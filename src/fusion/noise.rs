@@ -486,3 +486,101 @@ pub(super) fn match_innovations(
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::logs::{synth, GpsSample};
+    use rand::SeedableRng;
+    use rand_distr::{Distribution, Normal};
+
+    fn normal(seed: u64, sigma: f64) -> impl FnMut() -> f64 {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
+        let d = Normal::new(0.0, sigma).unwrap();
+        move || d.sample(&mut rng)
+    }
+
+    /// The second differences see the white part only: σ 0.3 m on a ramp with an offset gives
+    /// 0.3 m (4 000 samples: the MAD's spread is about 2 %).
+    #[test]
+    fn the_white_sigma_of_a_noisy_ramp_is_its_noise() {
+        let mut e = normal(1, 0.3);
+        let z: Vec<f64> = (0..4000).map(|k| 50.0 + 0.2 * k as f64 + e()).collect();
+        let s = white_sigma(&z).unwrap();
+        assert!((s - 0.3).abs() < 0.03, "σ {s}");
+    }
+
+    /// ½(Δa)² between successive samples: an alternating ±1 gives ½·2² = 2 each; too few
+    /// samples, none.
+    #[test]
+    fn the_successive_variance_is_half_the_mean_squared_step() {
+        let s: Vec<(f64, f64)> = (0..20)
+            .map(|k| (k as f64, if k % 2 == 0 { 1.0 } else { -1.0 }))
+            .collect();
+        assert_eq!(successive_variance(&s), Some(2.0));
+        assert_eq!(successive_variance(&s[..MIN_SAMPLES - 1]), None);
+    }
+
+    /// A random-walk acceleration of density q = 0.05 m²/s⁵ at 50 Hz for 1 000 s, with white
+    /// noise of σ 0.2 m/s² on top, gives back q (the window pairs' spread: about 3 %); a 5 s
+    /// gap with a 5 m/s² step across it is not a window pair; a series of a few windows gives
+    /// none.
+    #[test]
+    fn the_jerk_density_of_a_random_walk_is_its_q() {
+        let (q, dt) = (0.05_f64, 0.02_f64);
+        let mut walk = normal(2, (q * dt).sqrt());
+        let mut white = normal(3, 0.2);
+        let mut a = 0.0;
+        let mut s = Vec::new();
+        for k in 0..50_000 {
+            a += walk();
+            let t = k as f64 * dt;
+            // The gap: 500–505 s, and the level 5 m/s² higher after it.
+            if (500.0..505.0).contains(&t) {
+                continue;
+            }
+            let step = if t >= 505.0 { 5.0 } else { 0.0 };
+            s.push((t, a + step + white()));
+        }
+        let (got, pairs) = jerk_density(&s).unwrap();
+        assert!((got / q - 1.0).abs() < 0.12, "q {got} from {pairs} pairs");
+        assert!(pairs > 1900 && pairs < 2000, "{pairs} pairs");
+        let short: Vec<(f64, f64)> = s.iter().take(200).copied().collect();
+        assert_eq!(jerk_density(&short), None, "4 s: 7 pairs");
+    }
+
+    /// A receiver that reports its vertical accuracy keeps the autopilots' rule, R =
+    /// (1.5·max(vAcc, 0.5 m))² (PX4 EKF2 EKF2_GPS_P_NOISE 0.5 m, its 1.5 gate scale): the scale
+    /// 1.5² and the floor, no white-part variance; one that does not gets the white part.
+    #[test]
+    fn a_gps_with_reported_accuracy_keeps_the_autopilots_rule() {
+        let fixes = |vacc: Option<f64>| {
+            let mut e = normal(4, 1.0);
+            (0..600)
+                .map(|k| GpsSample {
+                    t: k as f64 * 0.2,
+                    alt: 100.0 + e(),
+                    vacc,
+                    fix_ok: true,
+                })
+                .collect::<Vec<_>>()
+        };
+        let named = |out: &[NoiseValue], name: &str| out.iter().any(|o| o.parameter == name);
+        let mut log = synth::flight();
+        log.gps.push(synth::gps(fixes(Some(1.2))));
+        let (p, out) = from_log(&log, &Params::default(), None);
+        assert_eq!(p.fusion.gps_accuracy_scale, 2.25);
+        assert!((p.fusion.gps_var_floor - 0.5625).abs() < 1e-12);
+        assert!(named(&out, "fusion.gpsAccuracyScale") && !named(&out, "filter.gpsVar[0]"));
+        let mut log = synth::flight();
+        log.gps.push(synth::gps(fixes(None)));
+        let (p, out) = from_log(&log, &Params::default(), None);
+        assert!(named(&out, "filter.gpsVar[0]") && !named(&out, "fusion.gpsAccuracyScale"));
+        // The white scatter, σ 1 m (above the floor's 0.75 m): about 1 m².
+        assert!(
+            (p.filter.gps_var[0] - 1.0).abs() < 0.15,
+            "{}",
+            p.filter.gps_var[0]
+        );
+    }
+}

@@ -118,6 +118,17 @@ mod tests {
         assert!(m.evaluations <= 500);
     }
 
+    /// The expansion lets the simplex grow: from 1 000 step-lengths away a 1-D quadratic is
+    /// reached in a few dozen evaluations (each expansion doubles the step), where reflections
+    /// of a fixed size alone would need about a thousand.
+    #[test]
+    fn expansion_crosses_a_long_way_in_few_evaluations() {
+        let f = |x: &[f64]| (x[0] - 1000.3).powi(2);
+        let m = nelder_mead(&f, &[0.0], 1.0, 200, 1e-12);
+        assert!(m.converged && (m.x[0] - 1000.3).abs() < 1e-3, "{m:?}");
+        assert!(m.evaluations < 200, "{m:?}");
+    }
+
     #[test]
     fn the_cap_stops_it_and_it_says_so() {
         // Rosenbrock from (−1.2, 1) needs well over 20 evaluations.

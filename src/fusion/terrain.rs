@@ -394,3 +394,34 @@ pub(super) fn terrain(epochs: &[FusedEpoch], set: &RangeSet) -> Result<Terrain> 
         },
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn epoch(t: f64, h: f64) -> FusedEpoch {
+        FusedEpoch {
+            t,
+            h,
+            v: 0.0,
+            a: 0.0,
+            b: 0.0,
+            p_hh: 1.0,
+            h_best: h,
+            p_hh_best: 1.0,
+            h_rel: h,
+        }
+    }
+
+    /// The altitude between two epochs is their linear interpolation; outside the span, none.
+    #[test]
+    fn the_height_between_epochs_is_linear() {
+        let e = [epoch(0.0, 0.0), epoch(2.0, 10.0), epoch(3.0, 4.0)];
+        let mut k = 0;
+        assert_eq!(height_at(&e, &mut k, 0.5), Some(2.5));
+        assert_eq!(height_at(&e, &mut k, 2.0), Some(10.0));
+        assert_eq!(height_at(&e, &mut k, 2.75), Some(5.5));
+        assert_eq!(height_at(&e, &mut k, 3.5), None);
+        assert_eq!(height_at(&e, &mut 0, -0.1), None);
+    }
+}
