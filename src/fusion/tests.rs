@@ -513,3 +513,47 @@ fn the_summary_reports_each_sensors_lag_one_autocorrelation() {
     assert_eq!(sensors[1].innovation_lag1, Some(-0.75));
     assert_eq!(sensors[0].mean_nis, 1.0);
 }
+
+#[test]
+fn a_gps_without_reported_accuracy_is_matched_on_its_innovations_beside_a_baro() {
+    // Its R starts from its white scatter and covariance matching scales it; a GPS that
+    // reports vAcc keeps the autopilots' rule instead. The baro's and the IMU's events carry
+    // their own `aux` (0 and the block size): only this GPS's events say whether it reports.
+    let mut log = synthetic(120.0, |_| 0.0, true);
+    for s in &mut log.gps[0].samples {
+        s.vacc = None;
+    }
+    let mut p = Params::default();
+    p.fusion.height_ref = crate::params::HeightRef::Gnss;
+    let track = fuse(&log, &p).unwrap();
+    let gps = track
+        .summary
+        .noise
+        .iter()
+        .find(|n| n.parameter == "filter.gpsVar[0]")
+        .expect("the GPS variance from the log");
+    assert!(gps.source.contains("covariance matching"), "{}", gps.source);
+    // The report's factor is the value over the start, the white scatter σ̂² (σ 1 m here,
+    // above the floor): both numbers are in the text.
+    let number_after = |key: &str| -> f64 {
+        let rest = &gps.source[gps.source.find(key).expect(key) + key.len()..];
+        let end = rest
+            .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+            .unwrap();
+        rest[..end].parse().unwrap()
+    };
+    let (sigma, k) = (number_after("σ "), number_after("×"));
+    assert!(sigma > 0.75, "{}", gps.source);
+    assert!(
+        (k - gps.value / (sigma * sigma)).abs() < 0.01 * k,
+        "{}",
+        gps.source
+    );
+    let log = synthetic(120.0, |_| 0.0, true);
+    let track = fuse(&log, &p).unwrap();
+    assert!(track
+        .summary
+        .noise
+        .iter()
+        .all(|n| n.parameter != "filter.gpsVar[0]"));
+}
