@@ -139,5 +139,9 @@ mod tests {
         assert!(m.evaluations >= 20 && m.evaluations <= 24, "{m:?}");
         let m = nelder_mead(&f, &[-1.2, 1.0], 0.5, 5_000, 1e-12);
         assert!(m.converged && (m.x[0] - 1.0).abs() < 1e-3, "{m:?}");
+        // The standard simplex (reflection 1, expansion 2, contraction ½, shrink ½) takes a
+        // couple of hundred evaluations on Rosenbrock from the standard start (about 180 here);
+        // one that keeps a contraction point worse than what it replaces needs over 300.
+        assert!(m.evaluations < 250, "{m:?}");
     }
 }

@@ -557,3 +557,68 @@ fn a_gps_without_reported_accuracy_is_matched_on_its_innovations_beside_a_baro()
         .iter()
         .all(|n| n.parameter != "filter.gpsVar[0]"));
 }
+
+#[test]
+fn the_autopilots_estimate_is_interpolated_onto_the_epochs_within_its_span() {
+    // An MSL reference (as the GPS: no shift) every 1 s from 5 s, climbing 2 m/s: between two
+    // samples it is their line, exactly; before its first sample and across a gap longer than
+    // fusion.referenceMaxGap, none.
+    let mut log = synthetic(30.0, |_| 0.0, true);
+    let line = |t: f64| 100.0 + 2.0 * t;
+    let samples = (5..=25)
+        .filter(|&k| !(15..20).contains(&k))
+        .map(|k| crate::logs::ReferenceSample {
+            t: f64::from(k),
+            alt: line(f64::from(k)),
+        })
+        .collect();
+    log.reference.push(crate::logs::Stream {
+        name: "POS".into(),
+        sources: Vec::new(),
+        meta: crate::logs::Datum {
+            frame: AltFrame::Msl,
+            name: String::new(),
+            origin_msl: None,
+        },
+        samples,
+    });
+    let mut p = log_params();
+    p.fusion.reference_max_gap = 2.0;
+    let track = fuse(&log, &p).unwrap();
+    assert_eq!(track.h_ref.len(), track.epochs.len());
+    let mut inside = 0;
+    for (e, r) in track.epochs.iter().zip(&track.h_ref) {
+        let want = (e.t >= 5.0 && e.t <= 25.0 && !(e.t > 14.0 && e.t < 20.0)).then(|| line(e.t));
+        match (r, want) {
+            (Some(r), Some(w)) => {
+                assert!((r - w).abs() < 1e-9, "at {}: {r} vs {w}", e.t);
+                inside += 1;
+            }
+            (None, None) => {}
+            _ => panic!("at {}: {r:?} vs {want:?}", e.t),
+        }
+    }
+    assert!(inside > 500, "{inside} epochs with the reference");
+}
+
+#[test]
+fn the_log_likelihood_sums_the_accepted_measurements_only() {
+    // A GPS fault gates some fixes out (and resets the filter): ℓ = −½ Σ (ln 2πs + y²/s) over
+    // the accepted records that are not resets, recomputed from the records themselves.
+    let log = synthetic(
+        80.0,
+        |t| if (30.0..34.0).contains(&t) { 40.0 } else { 0.0 },
+        true,
+    );
+    let track = fuse(&log, &log_params()).unwrap();
+    let rejected = track.innovations.iter().filter(|r| !r.accepted).count();
+    assert!(rejected > 5, "{rejected} gated out");
+    let ll: f64 = track
+        .innovations
+        .iter()
+        .filter(|r| r.accepted && !r.reset)
+        .map(|r| -0.5 * ((2.0 * std::f64::consts::PI * r.s).ln() + r.nis()))
+        .sum();
+    let got = track.summary.log_likelihood;
+    assert!((got - ll).abs() < 1e-6 * ll.abs(), "{got} vs {ll}");
+}
