@@ -450,3 +450,30 @@ impl<'a> Runner<'a> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The step into an epoch is its time minus the previous one's, so a pass whose steps are
+    /// those differences lists no odd step (the memory of a one-hour log: nothing per epoch
+    /// beyond the row and its six entries of P), and `step` gives each back.
+    #[test]
+    fn steps_that_are_time_differences_are_not_stored() {
+        let e = initial_estimate(100.0, 0.0, &Params::default()).unwrap();
+        let times = [0.0, 0.02, 0.05, 0.1, 0.1, 0.37];
+        let mut kept = LogEpochs::with_capacity(times.len());
+        for (k, &t) in times.iter().enumerate() {
+            let dt = if k == 0 { 0.0 } else { t - times[k - 1] };
+            kept.keep(t, dt, k == 0, &e);
+        }
+        assert!(kept.odd_steps.is_empty(), "{:?}", kept.odd_steps);
+        for k in 1..times.len() {
+            assert_eq!(kept.step(k), (times[k], times[k] - times[k - 1], false));
+        }
+        // A step that is not the difference is kept and given back.
+        kept.keep(0.5, 0.1, false, &e);
+        assert_eq!(kept.odd_steps, vec![(6, 0.1)]);
+        assert_eq!(kept.step(6), (0.5, 0.1, false));
+    }
+}
