@@ -358,6 +358,51 @@ pub(super) fn find(log: &FlightLog, params: &Params) -> Option<Found> {
 
 #[cfg(test)]
 mod tests {
+
+    /// Home from ArduPilot-style estimates: the median of MSL − relative at the same times
+    /// (within 0.2 s) over the window only; a relative origin reset after the window does not
+    /// move it; an estimate whose times are never within 0.2 s of the other's gives none.
+    #[test]
+    fn the_autopilots_origin_is_msl_minus_relative_over_the_window() {
+        let stream = |name: &str, frame: AltFrame, f: &dyn Fn(f64) -> f64, step: f64, dt: f64| {
+            crate::logs::Stream {
+                name: name.into(),
+                sources: Vec::new(),
+                meta: crate::logs::Datum {
+                    frame,
+                    name: String::new(),
+                    origin_msl: None,
+                },
+                samples: (0..(30.0 / step) as usize)
+                    .map(|k| {
+                        let t = k as f64 * step + dt;
+                        crate::logs::ReferenceSample { t, alt: f(t) }
+                    })
+                    .collect(),
+            }
+        };
+        let h = |t: f64| 3.0 * t.sin();
+        let reset = move |t: f64| if t > 10.0 { h(t) - 20.0 } else { h(t) };
+        let mut log = crate::logs::synth::flight();
+        log.reference
+            .push(stream("POS", AltFrame::Msl, &|t| 150.0 + h(t), 0.2, 0.0));
+        log.reference
+            .push(stream("CTUN", AltFrame::Relative, &reset, 0.2, 0.0));
+        let (o, from) = autopilot_origin(&log, 0.0, 10.0).unwrap();
+        assert!((o - 150.0).abs() < 1e-9, "{o} from {from}");
+        assert!(from.starts_with("POS − CTUN"), "{from}");
+        // Once a second each: the relative estimate 0.1 s late is paired, 0.5 s late is not.
+        let pair = |late: f64| {
+            let mut log = crate::logs::synth::flight();
+            log.reference
+                .push(stream("POS", AltFrame::Msl, &|t| 150.0 + h(t), 1.0, 0.0));
+            log.reference
+                .push(stream("CTUN", AltFrame::Relative, &h, 1.0, late));
+            autopilot_origin(&log, 0.0, 10.0)
+        };
+        assert!(pair(0.1).is_some());
+        assert_eq!(pair(0.5), None, "0.5 s apart at best");
+    }
     use super::*;
     use crate::logs::{synth, AltFrame, GpsSample};
     use approx::assert_relative_eq;
