@@ -200,6 +200,23 @@ pub struct SensorSummary {
     pub innovation_lag1: Option<f64>,
 }
 
+impl SensorSummary {
+    /// A sensor named `name` with nothing counted yet.
+    pub fn new(name: &str, kind: SensorKind) -> SensorSummary {
+        SensorSummary {
+            name: name.to_owned(),
+            kind,
+            measurements: 0,
+            accepted: 0,
+            rejected: 0,
+            resets: 0,
+            dropped: 0,
+            mean_nis: 0.0,
+            innovation_lag1: None,
+        }
+    }
+}
+
 /// The lag-one autocorrelation of a height sensor's innovations above which the track warns
 /// that its errors are correlated and the fused σ understates the error (when it is also
 /// beyond chance: 4/√n). White innovations give about ±2/√n; a GPS whose error wanders over

@@ -447,15 +447,11 @@ fn the_fusions_pass_writes_the_innovations_where_the_measurements_were() {
 #[test]
 fn a_height_sensor_with_correlated_innovations_is_a_warning_and_only_then() {
     let sensor = |name: &str, kind: SensorKind, lag: Option<f64>, n: usize| SensorSummary {
-        name: name.into(),
-        kind,
         measurements: n,
         accepted: n,
-        rejected: 0,
-        resets: 0,
-        dropped: 0,
         mean_nis: 1.0,
         innovation_lag1: lag,
+        ..SensorSummary::new(name, kind)
     };
     let warned = |s: Vec<SensorSummary>| correlated_innovations(&s);
     // Above 0.5 and beyond chance (4/√100 = 0.4): warned, naming the sensor and its value.
@@ -483,20 +479,9 @@ fn a_height_sensor_with_correlated_innovations_is_a_warning_and_only_then() {
 fn the_summary_reports_each_sensors_lag_one_autocorrelation() {
     // The records of one sensor alternating ±1 (r₁ = −(n−1)/n), and another's all alike.
     let mut sensors = vec![
-        SensorSummary {
-            name: "GPS".into(),
-            kind: SensorKind::Gps,
-            measurements: 0,
-            accepted: 0,
-            rejected: 0,
-            resets: 0,
-            dropped: 0,
-            mean_nis: 0.0,
-            innovation_lag1: None,
-        };
-        2
+        SensorSummary::new("GPS", SensorKind::Gps),
+        SensorSummary::new("BARO", SensorKind::Baro),
     ];
-    sensors[1].kind = SensorKind::Baro;
     let inn: Vec<InnovationRecord> = (0..8)
         .map(|k| InnovationRecord {
             t: k as f64,

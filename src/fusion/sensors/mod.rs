@@ -117,17 +117,7 @@ impl Prepared {
         let id = u16::try_from(self.channels.len())
             .map_err(|_| Error::param("flight log", self.channels.len(), "has too many sensors"))?;
         self.channels.push(Channel { sensor, index });
-        self.sensors.push(SensorSummary {
-            name: name.to_owned(),
-            kind: sensor.kind(),
-            measurements: 0,
-            accepted: 0,
-            rejected: 0,
-            resets: 0,
-            dropped: 0,
-            mean_nis: 0.0,
-            innovation_lag1: None,
-        });
+        self.sensors.push(SensorSummary::new(name, sensor.kind()));
         Ok(id)
     }
 
