@@ -258,12 +258,7 @@ fn mean_nis(track: &FusedTrack, kind: SensorKind) -> Option<f64> {
 /// RMS of the smoothed altitude against the autopilot's estimate with their mean difference
 /// removed (see [`FlightSummary::rms_vs_ref_m`]); two passes, for accuracy.
 fn rms_vs_reference(track: &FusedTrack) -> Option<f64> {
-    let d: Vec<f64> = track
-        .epochs
-        .iter()
-        .zip(&track.h_ref)
-        .filter_map(|(e, r)| r.map(|r| e.h_best - r))
-        .collect();
+    let d: Vec<f64> = track.minus_reference().collect();
     if d.is_empty() {
         return None;
     }

@@ -37,12 +37,7 @@ fn assert_finite(name: &str, track: &FusedTrack) {
 
 /// RMS of smoothed − reference after removing their mean difference, and the count.
 fn rms_vs_reference(track: &FusedTrack) -> (f64, usize) {
-    let d: Vec<f64> = track
-        .epochs
-        .iter()
-        .zip(&track.h_ref)
-        .filter_map(|(e, r)| r.map(|r| e.h_best - r))
-        .collect();
+    let d: Vec<f64> = track.minus_reference().collect();
     let m = d.iter().sum::<f64>() / d.len() as f64;
     let rms = (d.iter().map(|x| (x - m).powi(2)).sum::<f64>() / d.len() as f64).sqrt();
     (rms, d.len())
@@ -84,13 +79,7 @@ fn smoothed_altitude_follows_the_autopilot_estimate() {
         assert!(n > 400, "{name}: only {n} epochs with a reference");
         assert!(rms < bound, "{name}: RMS {rms:.3} m ≥ {bound} m");
         // The frame is the GPS frame: the reference is within metres of the fused altitude.
-        let offset = track
-            .epochs
-            .iter()
-            .zip(&track.h_ref)
-            .filter_map(|(e, r)| r.map(|r| e.h_best - r))
-            .sum::<f64>()
-            / n as f64;
+        let offset = track.minus_reference().sum::<f64>() / n as f64;
         assert!(offset.abs() < 5.0, "{name}: datum offset {offset}");
     }
 }

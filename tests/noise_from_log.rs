@@ -42,12 +42,7 @@ fn every_log() -> Vec<(String, FlightLog)> {
 
 /// RMS of smoothed − reference after removing their mean difference, and the count.
 fn rms_vs_reference(track: &FusedTrack) -> Option<(f64, usize)> {
-    let d: Vec<f64> = track
-        .epochs
-        .iter()
-        .zip(&track.h_ref)
-        .filter_map(|(e, r)| r.map(|r| e.h_best - r))
-        .collect();
+    let d: Vec<f64> = track.minus_reference().collect();
     if d.len() < 50 {
         return None;
     }

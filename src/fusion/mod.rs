@@ -365,6 +365,14 @@ impl FusedTrack {
         self.h_ref.get(k).copied().flatten()
     }
 
+    /// The best altitude minus the autopilot's estimate, at each epoch that has one, in order.
+    pub fn minus_reference(&self) -> impl Iterator<Item = f64> + '_ {
+        self.epochs
+            .iter()
+            .zip(&self.h_ref)
+            .filter_map(|(e, r)| r.map(|r| e.h_best - r))
+    }
+
     /// The height above ground at epoch `k` ([`FusedTrack::above_ground`]).
     pub fn above_ground_at(&self, k: usize) -> Option<AboveGround> {
         self.above_ground.get(k).copied().flatten()

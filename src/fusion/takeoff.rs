@@ -365,25 +365,17 @@ mod tests {
     #[test]
     fn the_autopilots_origin_is_msl_minus_relative_over_the_window() {
         let stream = |name: &str, frame: AltFrame, f: &dyn Fn(f64) -> f64, step: f64, dt: f64| {
-            crate::logs::Stream {
-                name: name.into(),
-                sources: Vec::new(),
-                meta: crate::logs::Datum {
-                    frame,
-                    name: String::new(),
-                    origin_msl: None,
-                },
-                samples: (0..(30.0 / step) as usize)
-                    .map(|k| {
-                        let t = k as f64 * step + dt;
-                        crate::logs::ReferenceSample { t, alt: f(t) }
-                    })
-                    .collect(),
-            }
+            let samples = (0..(30.0 / step) as usize)
+                .map(|k| {
+                    let t = k as f64 * step + dt;
+                    crate::logs::ReferenceSample { t, alt: f(t) }
+                })
+                .collect();
+            synth::reference(name, frame, samples)
         };
         let h = |t: f64| 3.0 * t.sin();
         let reset = move |t: f64| if t > 10.0 { h(t) - 20.0 } else { h(t) };
-        let mut log = crate::logs::synth::flight();
+        let mut log = synth::flight();
         log.reference
             .push(stream("POS", AltFrame::Msl, &|t| 150.0 + h(t), 0.2, 0.0));
         log.reference
@@ -393,7 +385,7 @@ mod tests {
         assert!(from.starts_with("POS − CTUN"), "{from}");
         // Once a second each: the relative estimate 0.1 s late is paired, 0.5 s late is not.
         let pair = |late: f64| {
-            let mut log = crate::logs::synth::flight();
+            let mut log = synth::flight();
             log.reference
                 .push(stream("POS", AltFrame::Msl, &|t| 150.0 + h(t), 1.0, 0.0));
             log.reference

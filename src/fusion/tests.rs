@@ -557,16 +557,8 @@ fn the_autopilots_estimate_is_interpolated_onto_the_epochs_within_its_span() {
             alt: line(f64::from(k)),
         })
         .collect();
-    log.reference.push(crate::logs::Stream {
-        name: "POS".into(),
-        sources: Vec::new(),
-        meta: crate::logs::Datum {
-            frame: AltFrame::Msl,
-            name: String::new(),
-            origin_msl: None,
-        },
-        samples,
-    });
+    log.reference
+        .push(synth::reference("POS", AltFrame::Msl, samples));
     let mut p = log_params();
     p.fusion.reference_max_gap = 2.0;
     let track = fuse(&log, &p).unwrap();

@@ -21,7 +21,7 @@
 
 use super::{
     AccelAxes, AccelSample, AccelStream, AltFrame, BaroSample, BaroStream, Clock, Datum, FlightLog,
-    GpsSample, GpsStream,
+    GpsSample, GpsStream, ReferenceSample, ReferenceStream,
 };
 
 /// An empty log on the boot clock with times from 0 s.
@@ -45,12 +45,28 @@ pub fn baro(frame: AltFrame, samples: Vec<BaroSample>) -> BaroStream {
     BaroStream {
         name: "BARO".into(),
         sources: Vec::new(),
-        meta: Datum {
-            frame,
-            name: String::new(),
-            origin_msl: None,
-        },
+        meta: bare_datum(frame),
         samples,
+    }
+}
+
+/// An autopilot estimate `name` whose altitudes are in `frame` (a datum with no name and no
+/// origin).
+pub fn reference(name: &str, frame: AltFrame, samples: Vec<ReferenceSample>) -> ReferenceStream {
+    ReferenceStream {
+        name: name.into(),
+        sources: Vec::new(),
+        meta: bare_datum(frame),
+        samples,
+    }
+}
+
+/// A datum in `frame` with no name and no origin.
+fn bare_datum(frame: AltFrame) -> Datum {
+    Datum {
+        frame,
+        name: String::new(),
+        origin_msl: None,
     }
 }
 
