@@ -2,7 +2,7 @@
 """Checks the synthetic ULog (benches/tools/synth_ulog.rs) with pyulog, PX4's own reader: the
 file parses without corruption, each topic has the count its rate and the duration give, the
 info and parameters are there, and the values agree with the flight written here again,
-independently of the Rust code (benches/tools/flight.rs): the autopilot's height is the true
+independently of the Rust code (src/logs/synthetic/flight.rs): the autopilot's height is the true
 height to float precision, the GPS altitude is the truth plus noise of 1 m standard deviation,
 the baro pressure is the ISA pressure of the baro altitude, the level specific force is −g.
 Usage: check_synth_ulog.py FILE.ulg SECONDS   (exits 1 on the first failed check)"""

@@ -2,14 +2,11 @@
 //! vehicle_air_data, 5 Hz vehicle_gps_position) into a folder, for the benchmarks:
 //! `cargo run --release --example synth_log -- OUT_DIR [SECONDS]`. Deterministic (fixed seed).
 //!
-//! The flight is [`flight::Flight`], the one `synth_ulog` writes as a `.ulg`.
+//! The flight is `altfuse::logs::synthetic::Flight`, the one `synth_ulog` writes as a `.ulg`.
 #![allow(clippy::unwrap_used, clippy::expect_used, missing_docs)]
 
-#[path = "flight.rs"]
-mod flight;
-
+use altfuse::logs::synthetic::Flight;
 use altfuse::sensors::Noise;
-use flight::Flight;
 use std::fmt::Write as _;
 use std::io::Write;
 

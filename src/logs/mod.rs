@@ -52,6 +52,7 @@ mod mavlink;
 mod px4;
 #[doc(hidden)]
 pub mod synth;
+pub mod synthetic;
 mod table;
 mod toolkit;
 mod types;

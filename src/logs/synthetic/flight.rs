@@ -1,12 +1,10 @@
-//! The synthetic flight the benchmark logs record (shared by `synth_log`, the CSV export, and
-//! `synth_ulog`, the `.ulg`): climb to 60 m over two minutes, a slow 20 m oscillation, descend
+//! The synthetic flight (shared by the `.ulg` of [`super::ulog`] and the benchmarks' CSV export,
+//! `benches/tools/synth_log.rs`): climb to 60 m over two minutes, a slow 20 m oscillation, descend
 //! over the last two minutes; the take-off point 250 m above mean sea level under a reference
 //! plane of 293.15 K and 990 hPa. Each sensor reading is the truth plus noise drawn from the
 //! [`Noise`] the caller passes (deterministic for a fixed seed and stream).
-#![allow(dead_code)]
-
-use altfuse::atmosphere::ReferencePlane;
-use altfuse::sensors::Noise;
+use crate::atmosphere::ReferencePlane;
+use crate::sensors::Noise;
 
 /// The flight: its duration and where it happens.
 pub struct Flight {
@@ -62,10 +60,8 @@ impl Flight {
     /// and the pressure (Pa) the reference plane gives at that altitude.
     pub fn baro(&self, t: f64, noise: &mut Noise) -> (f64, f64) {
         let h = self.height(t) + noise.gaussian(0.25) + 2.0 * (t / 600.0).sin();
-        let p = self
-            .plane
-            .pressure_at(h)
-            .expect("the reference plane is valid");
+        // The plane is a valid standard atmosphere: NaN is never written.
+        let p = self.plane.pressure_at(h).unwrap_or(f64::NAN);
         (h, p)
     }
 

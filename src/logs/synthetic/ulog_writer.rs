@@ -1,10 +1,8 @@
 //! A small PX4 ULog writer (<https://docs.px4.io/main/en/dev_log/ulog_file_format.html>), for
-//! the benchmark logs: the 16-byte header (`ULog` magic, version 1, start time), the flag bits,
+//! the synthetic flight: the 16-byte header (`ULog` magic, version 1, start time), the flag bits,
 //! then records of `u16` payload size, `u8` type and payload, little-endian as PX4 writes them.
 //! Definitions (`F` formats, `I` info, `P` parameters) come before the first `A` subscription;
 //! data (`D`), logged strings (`L`) and sync records (`S`) follow, as PX4's logger orders them.
-#![allow(dead_code)]
-
 use std::io::{self, Write};
 
 /// One field of a format: its ULog type (`uint64_t`, `float`, `uint8_t[3]`, …) and name.
