@@ -24,8 +24,11 @@
 //! offset and length.
 
 mod dataflash;
+mod float;
 mod tlog;
 mod ulog;
+
+pub(crate) use float::f32_as_written;
 
 use super::BinaryKind;
 use crate::error::{Error, Result};
@@ -105,12 +108,38 @@ impl MemTable {
 
     /// Starts a row at byte offset `at` (every column NaN until set).
     fn push_row(&mut self, at: u64) {
+        self.begin_row(at);
+        self.end_row();
+    }
+
+    /// Starts a row at byte offset `at` whose cells [`MemTable::push_cell`] gives, column by
+    /// column in any order, until [`MemTable::end_row`]. (A row of a few dozen cells, a million
+    /// times: writing NaN to each and then the value cost a fifth of reading a ULog.)
+    fn begin_row(&mut self, at: u64) {
         if self.lines.len() == self.lines.capacity() {
             self.make_room(at);
         }
         self.lines.push(at);
+    }
+
+    /// The cell of column `col` in the row begun (once: a second value for it is ignored).
+    fn push_cell(&mut self, col: usize, value: f64) {
+        let rows = self.lines.len();
+        if let Some(c) = self.values.get_mut(col) {
+            if c.len() < rows {
+                c.push(value);
+            }
+        }
+    }
+
+    /// Ends the row begun: NaN in every numeric column not given, empty text in every text
+    /// column.
+    fn end_row(&mut self) {
+        let rows = self.lines.len();
         for v in &mut self.values {
-            v.push(f64::NAN);
+            if v.len() < rows {
+                v.push(f64::NAN);
+            }
         }
         for (t, _) in self
             .text
@@ -472,129 +501,9 @@ pub(crate) fn firmware_from_text(log: &mut BinLog, text: &str) {
     }
 }
 
-/// An `f32` as the f64 its shortest decimal is (what a CSV export that prints the float32
-/// holds: `ulog2csv` writes `str(numpy.float32)`), so both paths give the same numbers.
-///
-/// The shortest decimal is Ryū's (`ryu`, already behind `serde_json`); it is read back by
-/// Clinger's fast path when that is exact (at most 9 digits, so the digits are an exact f64,
-/// times or over an exact power of ten up to 1e22: one correctly rounded operation), else by
-/// the standard library's parser. A log holds millions of floats: this was 40 % of reading one
-/// through `format!` and `str::parse`.
-pub(crate) fn f32_as_written(x: f32) -> f64 {
-    if !x.is_finite() || x == 0.0 {
-        return f64::from(x);
-    }
-    let mut buf = ryu::Buffer::new();
-    let s = buf.format_finite(x);
-    decimal_fast_path(s.as_bytes())
-        .or_else(|| s.parse::<f64>().ok())
-        .unwrap_or(f64::from(x))
-}
-
-/// `[-]digits[.digits][e[-]digits]` as the nearest f64, when Clinger's fast path is exact
-/// (fewer than 16 digits, a decimal exponent within ±22); `None` otherwise.
-fn decimal_fast_path(s: &[u8]) -> Option<f64> {
-    const POW10: [f64; 23] = [
-        1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15, 1e16,
-        1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
-    ];
-    let (neg, mut s) = match s.split_first() {
-        Some((b'-', rest)) => (true, rest),
-        _ => (false, s),
-    };
-    let (mut m, mut digits, mut exp) = (0u64, 0u32, 0i32);
-    let mut seen_point = false;
-    while let Some((&c, rest)) = s.split_first() {
-        match c {
-            b'0'..=b'9' => {
-                m = m * 10 + u64::from(c - b'0');
-                digits += 1;
-                if digits > 15 {
-                    return None;
-                }
-                if seen_point {
-                    exp -= 1;
-                }
-            }
-            b'.' if !seen_point => seen_point = true,
-            b'e' | b'E' => {
-                let e: i32 = std::str::from_utf8(rest).ok()?.parse().ok()?;
-                exp = exp.checked_add(e)?;
-                s = &[];
-                break;
-            }
-            _ => return None,
-        }
-        s = rest;
-    }
-    if digits == 0 || !s.is_empty() {
-        return None;
-    }
-    let p = *POW10.get(exp.unsigned_abs() as usize)?;
-    let v = if exp >= 0 { m as f64 * p } else { m as f64 / p };
-    Some(if neg { -v } else { v })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn floats_widen_as_written() {
-        assert_eq!(f32_as_written(1002.97), 1002.97);
-        assert_eq!(f32_as_written(0.1), 0.1);
-        assert_eq!(f32_as_written(-9.80665), -9.80665);
-        assert_eq!(f32_as_written(1e-30), 1e-30);
-        assert!(f32_as_written(f32::NAN).is_nan());
-    }
-
-    /// The significant digits of a decimal (no sign, point, exponent or leading zeros).
-    fn digits(s: &str) -> String {
-        let mantissa = s.split(['e', 'E']).next().unwrap_or_default();
-        let d: String = mantissa.chars().filter(char::is_ascii_digit).collect();
-        d.trim_start_matches('0').trim_end_matches('0').to_owned()
-    }
-
-    #[test]
-    fn floats_widen_as_numpy_writes_them() {
-        // numpy 2.4's `str(numpy.float32(x))` (what ulog2csv writes) of an exact tie between two
-        // 8-digit decimals: the even one. The standard library's formatter writes 5.9726563.
-        // 5.97265625 exactly, halfway between 5.9726562 and 5.9726563.
-        assert_eq!(f32_as_written(f32::from_bits(0x40BF_2000)), 5.972_656_2);
-        // Every 997th bit pattern (all exponents, both signs, subnormals included), then the
-        // ends, against the standard library's shortest decimal (Grisu, Dragon fallback) read
-        // back by its parser: equal, except at an exact tie of two shortest decimals, which
-        // numpy (Dragon4) and Ryū break to even and the standard library does not.
-        let (mut n, mut ties) = (0, 0);
-        for bits in (0..u32::MAX)
-            .step_by(997)
-            .chain([1, 0x007F_FFFF, 0x0080_0000, 0x7F7F_FFFF])
-        {
-            let x = f32::from_bits(bits);
-            if !x.is_finite() || x == 0.0 {
-                continue;
-            }
-            n += 1;
-            let std = format!("{x:e}");
-            let fast = f32_as_written(x);
-            if fast.to_bits() == std.parse::<f64>().map(f64::to_bits).unwrap_or(0) {
-                continue;
-            }
-            let ryu = ryu::Buffer::new().format_finite(x).to_owned();
-            let (a, b) = (digits(&ryu), digits(&std));
-            let last = |d: &str| d.bytes().last().map_or(0, |c| c - b'0');
-            let (la, lb) = (last(&a), last(&b));
-            assert!(
-                a.len() == b.len()
-                    && a[..a.len() - 1] == b[..b.len() - 1]
-                    && la.abs_diff(lb) == 1
-                    && la % 2 == 0,
-                "{x:e}: {ryu} vs {std}"
-            );
-            ties += 1;
-        }
-        assert!(n > 4_000_000 && ties < n / 100, "{n} values, {ties} ties");
-    }
 
     #[test]
     fn sniffs_by_content() {

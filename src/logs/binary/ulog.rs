@@ -27,7 +27,6 @@ use px4_ulog::stream_parser::model::{
 use px4_ulog::stream_parser::LogParser;
 use std::cell::RefCell;
 use std::collections::BTreeMap;
-use std::collections::HashMap;
 
 /// The first bytes of every ULog file (the version byte follows).
 pub(super) const MAGIC: &[u8] = b"ULog\x01\x12\x35";
@@ -100,11 +99,12 @@ struct State {
     by_name: BTreeMap<(String, u8), usize>,
     /// Per table, the headers of the fields not kept ([`kept`]), added after the others.
     bare: Vec<Vec<String>>,
-    subs: HashMap<u16, Sub>,
+    /// By message id (a record's id indexes it: no hashing per record).
+    subs: Vec<Option<Sub>>,
     /// Topic, instance and count of subscriptions whose id was later given to another topic.
     retired: Vec<(String, u8, usize)>,
-    /// The size of each data record id the parser accepted.
-    sizes: HashMap<u16, usize>,
+    /// The size of each data record id the parser accepted, by id.
+    sizes: Vec<Option<usize>>,
     parameters: BTreeMap<String, f64>,
     info: BTreeMap<String, String>,
     /// The logged strings (`L` records) as a table `logged_messages_0`: `timestamp`,
@@ -133,14 +133,16 @@ impl State {
     fn data(&mut self, file: &str, m: &DataMessage) {
         let topic = m.flattened_format.message_name();
         let multi = m.multi_id.value();
-        if self.sizes.get(&m.msg_id) != Some(&m.data.len()) {
-            self.sizes.insert(m.msg_id, m.data.len());
+        let id = usize::from(m.msg_id);
+        if self.sizes.len() <= id {
+            self.sizes.resize(id + 1, None);
+            self.subs.resize_with(id + 1, || None);
         }
+        self.sizes[id] = Some(m.data.len());
         // Once per message id (again if the id is subscribed anew to another topic): its
         // table and the plan of its fields, so that each record costs one look-up.
-        let fresh = self
-            .subs
-            .get(&m.msg_id)
+        let fresh = self.subs[id]
+            .as_ref()
             .is_none_or(|s| s.topic != topic || s.multi != multi);
         if fresh {
             let table = tabled(topic).then(|| {
@@ -183,20 +185,17 @@ impl State {
             });
             // The counts are by topic instance: an id given anew to another topic leaves its
             // earlier records counted under their own.
-            if let Some(old) = self.subs.remove(&m.msg_id) {
+            let old = self.subs[id].replace(Sub {
+                topic: topic.to_owned(),
+                multi,
+                count: 0,
+                table,
+            });
+            if let Some(old) = old {
                 self.retired.push((old.topic, old.multi, old.count));
             }
-            self.subs.insert(
-                m.msg_id,
-                Sub {
-                    topic: topic.to_owned(),
-                    multi,
-                    count: 0,
-                    table,
-                },
-            );
         }
-        let Some(sub) = self.subs.get_mut(&m.msg_id) else {
+        let Some(sub) = self.subs[id].as_mut() else {
             return;
         };
         sub.count += 1;
@@ -206,18 +205,23 @@ impl State {
         let Some(t) = self.tables.get_mut(*ti) else {
             return;
         };
-        t.push_row(self.at);
+        t.begin_row(self.at);
         for p in plan {
             if let Some(v) = m.data.get(p.offset..).and_then(|b| value(&p.ty, b)) {
-                t.set(p.col, v);
+                t.push_cell(p.col, v);
             }
         }
+        t.end_row();
     }
 
     /// Records per `topic_multiid`, over every subscription.
     fn counts(&self) -> BTreeMap<String, usize> {
         let mut counts = BTreeMap::new();
-        let subs = self.subs.values().map(|s| (&s.topic, s.multi, s.count));
+        let subs = self
+            .subs
+            .iter()
+            .flatten()
+            .map(|s| (&s.topic, s.multi, s.count));
         let retired = self.retired.iter().map(|(t, m, c)| (t, *m, *c));
         for (topic, multi, count) in subs.chain(retired) {
             *counts.entry(format!("{topic}_{multi}")).or_default() += count;
@@ -346,7 +350,7 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
                     match ty {
                         b'D' if size >= 2 && src.available() >= 5 => {
                             let id = u16::from_le_bytes([h[3], h[4]]);
-                            sizes.get(&id) == Some(&size)
+                            sizes.get(usize::from(id)) == Some(&Some(size))
                         }
                         b'S' => size == 8 && h.get(3..11) == Some(&SYNC[..]),
                         _ => false,
