@@ -35,6 +35,10 @@ await cdp.send('Target.setAutoAttach', { autoAttach: true, waitForDebuggerOnStar
 await page.waitForTimeout(500);
 
 await page.click('#tab-log');
+// The page warms its log worker's code up at start (log_worker.js, warmUp): a user opens a file
+// dialog after the page is up, not within its first second, so the file is given after that.
+await page.waitForFunction(() => window.altfuse.logWarmUpMs || window.altfuse.logWarmUpError, null, { timeout: 60000 });
+const warmUp = await page.evaluate(() => window.altfuse.logWarmUpMs ?? window.altfuse.logWarmUpError);
 const before = await page.evaluate(() => window.altfuse.redraws);
 let peakHeap = 0;
 let sampling = true;
@@ -77,8 +81,8 @@ await browser.close();
 srv.close();
 if (errors.length) throw new Error(`page errors: ${errors.join('; ')}`);
 const bytes = fs.statSync(file).size;
-const out = { label, file, bytes, wallMs, ...load, totalMs: load.handOffMs + load.readParseFuseDrawMs, workerJsHeapPeakBytes: peakHeap, wasmMemorySeenBytes: memorySeen, wasmMemoryFusePhases: fusePhases, canvases: drawn, report };
+const out = { label, file, bytes, wallMs, warmUpMs: warmUp, ...load, totalMs: load.handOffMs + load.readParseFuseDrawMs, workerJsHeapPeakBytes: peakHeap, wasmMemorySeenBytes: memorySeen, wasmMemoryFusePhases: fusePhases, canvases: drawn, report };
 out.memoryRatio = (out.wasmMemoryBytes + peakHeap) / bytes;
 if (outPath) fs.writeFileSync(outPath, JSON.stringify(out, null, 2));
-console.log(`${label}: ${(bytes / 1e6).toFixed(1)} MB, file → drawn plots ${out.totalMs.toFixed(0)} ms (hand-off ${load.handOffMs.toFixed(0)}, fuse ${load.fuseMs?.toFixed(0)}, draw ${load.drawMs?.toFixed(0)}; node wall ${wallMs} ms); worker wasm memory ${(out.wasmMemoryBytes / 1e6).toFixed(0)} MB (as the replies came: ${memorySeen.map((m) => (m / 1e6).toFixed(0)).join(' → ')} MB) + JS heap peak ${(peakHeap / 1e6).toFixed(1)} MB = ${out.memoryRatio.toFixed(2)}× the file`);
+console.log(`${label}: ${(bytes / 1e6).toFixed(1)} MB (page warm-up ${typeof warmUp === 'number' ? warmUp.toFixed(0) + ' ms' : warmUp}), file → drawn plots ${out.totalMs.toFixed(0)} ms (hand-off ${load.handOffMs.toFixed(0)}, fuse ${load.fuseMs?.toFixed(0)}, draw ${load.drawMs?.toFixed(0)}; node wall ${wallMs} ms); worker wasm memory ${(out.wasmMemoryBytes / 1e6).toFixed(0)} MB (as the replies came: ${memorySeen.map((m) => (m / 1e6).toFixed(0)).join(' → ')} MB) + JS heap peak ${(peakHeap / 1e6).toFixed(1)} MB = ${out.memoryRatio.toFixed(2)}× the file`);
 if (fusePhases.length) console.log(`  wasm memory in the fuse: ${fusePhases.map(([n, b]) => `${n} ${(b / 1e6).toFixed(0)}`).join(' → ')} MB`);

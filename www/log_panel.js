@@ -326,6 +326,11 @@ export function createLogPanel(spec, { wasmModule, controls, hooks }) {
   // Two log workers from the start: one holds the loaded log, the other reads the next one.
   logWorker = spawnWorker();
   spareWorker = spawnWorker();
+  // The worker holding no log yet warms the module's code up (log_worker.js, warmUp); the first
+  // log dropped goes to the spare, so it never waits for this.
+  ask(logWorker, 'warmUp')
+    .then((ms) => hooks.record({ logWarmUpMs: ms }))
+    .catch((e) => hooks.record({ logWarmUpError: e.message }));
 
   return {
     // Both workers have started (their scripts fetched).

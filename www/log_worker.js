@@ -3,7 +3,7 @@
 // figures this worker returns; cancelling a read terminates the worker.
 //
 // The first message is {op: 'init', module}: the WebAssembly module the page compiled, so the
-// worker fetches nothing. Then {id, op, ...args}; out: {id, ok: true, value, memory} |
+// worker fetches nothing; then, for one of the page's two workers, {op: 'warmUp'}. Then {id, op, ...args}; out: {id, ok: true, value, memory} |
 // {id, ok: false, error} and, while reading, {id, progress: {phase, done, total}}.
 import init, { LogSession } from './pkg/altfuse.js';
 
@@ -38,6 +38,11 @@ const chunks = (files) => {
 
 const ops = {
   init() { return null; },
+  // Reads and fuses a short synthetic .ulg and forgets it (LogSession.warmUp), once, while the
+  // page is idle: the browser then has the reader and the fusion compiled for speed before the
+  // first real log (otherwise that log is read in the baseline compiler's code, about twice as
+  // slowly). The compiled code is the module's, shared by every worker.
+  warmUp() { return LogSession.warmUp(30, [800, 800, 800]); },
   clear() { if (session) session.free(); session = null; sessionFiles = []; return null; },
   async load(id, { files, map }) {
     const total = files.reduce((n, f) => n + f.size, 0);

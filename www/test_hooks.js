@@ -3,8 +3,8 @@
 // nothing on the page reads it back.
 //
 // window.altfuse: {ready, redraws, errors, lastRedrawMs, lastSummary, lastLog, lastLoad, lastFit,
-// lastPhotos, lastMc, mcDone, mcStartedAt, logMemoryBytes, wasmMemoryBytes(), params(), idle(),
-// figureKinds}; lastLog.params is what the log was last fused with.
+// lastPhotos, lastMc, mcDone, mcStartedAt, logMemoryBytes, logWarmUpMs (or logWarmUpError),
+// wasmMemoryBytes(), params(), idle(), figureKinds}; lastLog.params is what the log was last fused with.
 export function createHooks() {
   const api = { ready: false, redraws: 0, errors: 0, lastRedrawMs: null };
   window.altfuse = api;

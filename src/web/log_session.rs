@@ -204,7 +204,44 @@ impl LogSession {
     /// reduced to `widths` pixel columns (for [`LogView::draw`]). On error the last good track
     /// stays.
     pub fn fuse(&mut self, params: JsValue, widths: Vec<usize>) -> Result<JsValue, JsValue> {
-        let p = params_from(params)?;
+        self.fuse_with(params_from(params)?, &widths)
+    }
+
+    /// Reads and fuses `seconds` of the synthetic flight ([`crate::logs::synthetic`]) as a
+    /// dropped `.ulg` is read and fused: streamed in chunks, fused with the default settings,
+    /// its photo table and figures (reduced to `widths` columns) built; then forgets it, and
+    /// returns the milliseconds it took. The page's log worker calls it once at start-up, off
+    /// the main thread: a browser compiles a WebAssembly function with its optimising compiler
+    /// only after the function has run a while, and only for its next call, so the first log
+    /// read used to run in the baseline compiler's code (its read about twice as long as the
+    /// next one). The compiled code belongs to the module, which every worker shares.
+    #[wasm_bindgen(js_name = warmUp)]
+    pub fn warm_up(seconds: f64, widths: Vec<usize>) -> Result<f64, JsValue> {
+        let t0 = now_ms();
+        let mut bytes = Vec::new();
+        crate::logs::synthetic::ulog::write(&mut bytes, seconds.clamp(1.0, 600.0))
+            .map_err(js_err)?;
+        let len = bytes.len() as u64;
+        let mut bytes = Some(bytes);
+        let mut open = |_: usize| {
+            Ok::<_, Error>(crate::logs::LogStream {
+                reader: Box::new(std::io::Cursor::new(bytes.take().unwrap_or_default())),
+                len,
+            })
+        };
+        let log = crate::logs::read_logs_streaming(
+            &["warm-up.ulg"],
+            &mut open,
+            &crate::logs::ColumnMap::new(),
+            &|_| {},
+        )?;
+        let mut session = LogSession::new();
+        session.log = Some(crate::logs::select_flight(log, None)?);
+        session.fuse_with(Params::default(), &widths)?;
+        Ok(now_ms() - t0)
+    }
+
+    fn fuse_with(&mut self, p: Params, widths: &[usize]) -> Result<JsValue, JsValue> {
         let log = self
             .log
             .as_ref()
@@ -218,7 +255,7 @@ impl LogSession {
         self.photos = super::photos::table(log, &track);
         self.track = Some(track);
         self.params = p;
-        let figures = figures_packed(&self.build_figures(&widths)?)?;
+        let figures = figures_packed(&self.build_figures(widths)?)?;
         let t2 = now_ms();
         let track = self.track.as_ref().ok_or_else(|| js_err("no track"))?;
         let full = crate::plot::log_figures::full_range(track);

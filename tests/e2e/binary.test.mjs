@@ -42,6 +42,20 @@ for (const [file, format, params] of CASES) {
   });
 }
 
+// The page reads and fuses a short synthetic .ulg in a worker at start (log_worker.js, warmUp) so
+// that the first real log runs in optimised code: it must finish, without an error, and leave the
+// page as it was (no log loaded, nothing drawn in the log panel's status).
+test('the log worker warms up at start without an error and loads nothing', async () => {
+  const { page, errors } = await openPage(browser, srv.url);
+  await page.waitForFunction(() => window.altfuse.logWarmUpMs !== undefined || window.altfuse.logWarmUpError !== undefined, null, { timeout: 60000 });
+  const { ms, error, lastLoad } = await page.evaluate(() => ({ ms: window.altfuse.logWarmUpMs, error: window.altfuse.logWarmUpError, lastLoad: window.altfuse.lastLoad }));
+  assert.equal(error, undefined, `warm-up failed: ${error}`);
+  assert.ok(Number.isFinite(ms) && ms > 0, `warm-up time ${ms}`);
+  assert.equal(lastLoad, undefined, 'the warm-up is not a load');
+  assert.doesNotMatch(await page.$eval('#log-status', (e) => e.textContent), /warm-up|epochs/);
+  assert.deepEqual(errors, []);
+});
+
 // The aero ULog has a downward rangefinder: the status names it (its NIS and noise source), and
 // the height reference `range` fuses it as the height.
 test('the rangefinder of the aero ULog is fused, and the range height reference is offered', async () => {
