@@ -215,7 +215,8 @@ mod tests {
         assert_eq!(shortest_scaled(1e13), None);
     }
 
-    /// [`scaled_search_gives_ryus_decimal`] on every f32 (run by hand: about 5 minutes).
+    /// [`scaled_search_gives_ryus_decimal`] on every f32 (run by hand, with `--release`: the
+    /// test profile leaves Ryū unoptimised).
     #[test]
     #[ignore]
     fn scaled_search_gives_ryus_decimal_everywhere() {
