@@ -32,8 +32,8 @@ const POW10: [f64; 23] = [
     1e17, 1e18, 1e19, 1e20, 1e21, 1e22,
 ];
 
-/// `c`·10⁻ᵏ as the nearest f64 (`c` < 2⁵³ and |k| ≤ 22: one correctly rounded operation on
-/// exact operands).
+/// `c`·10⁻ᵏ as the nearest f64 when `c` is an exact integer below 2⁵³ (|k| ≤ 22: one correctly
+/// rounded operation on exact operands).
 fn scaled(c: f64, k: i32) -> f64 {
     let p = POW10[k.unsigned_abs() as usize];
     if k >= 0 {
@@ -89,11 +89,8 @@ fn shortest_scaled(x: f32) -> Option<f64> {
         if k.unsigned_abs() > 22 {
             return None;
         }
-        let y = if k >= 0 {
-            w * POW10[k as usize]
-        } else {
-            w / POW10[k.unsigned_abs() as usize]
-        };
+        // |x|·10ᵏ, one correctly rounded operation as a grid point's value is.
+        let y = scaled(w, -k);
         let f = y.floor();
         if f >= 9.0e15 {
             return None;
@@ -169,8 +166,10 @@ fn decimal_fast_path(s: &[u8]) -> Option<f64> {
     if digits == 0 || !s.is_empty() {
         return None;
     }
-    let p = *POW10.get(exp.unsigned_abs() as usize)?;
-    let v = if exp >= 0 { m as f64 * p } else { m as f64 / p };
+    if exp.unsigned_abs() as usize >= POW10.len() {
+        return None;
+    }
+    let v = scaled(m as f64, -exp);
     Some(if neg { -v } else { v })
 }
 

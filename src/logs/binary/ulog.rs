@@ -83,6 +83,8 @@ struct Sub {
     multi: u8,
     /// Its data records so far.
     count: usize,
+    /// The payload length of its last data record (what a resync looks for).
+    size: usize,
     /// Its table (an index into `State::tables`) and how its fields fill it; `None` for a topic
     /// that is only counted.
     table: Option<(usize, Vec<Plan>)>,
@@ -103,8 +105,6 @@ struct State {
     subs: Vec<Option<Sub>>,
     /// Topic, instance and count of subscriptions whose id was later given to another topic.
     retired: Vec<(String, u8, usize)>,
-    /// The size of each data record id the parser accepted, by id.
-    sizes: Vec<Option<usize>>,
     parameters: BTreeMap<String, f64>,
     info: BTreeMap<String, String>,
     /// The logged strings (`L` records) as a table `logged_messages_0`: `timestamp`,
@@ -134,11 +134,9 @@ impl State {
         let topic = m.flattened_format.message_name();
         let multi = m.multi_id.value();
         let id = usize::from(m.msg_id);
-        if self.sizes.len() <= id {
-            self.sizes.resize(id + 1, None);
+        if self.subs.len() <= id {
             self.subs.resize_with(id + 1, || None);
         }
-        self.sizes[id] = Some(m.data.len());
         // Once per message id (again if the id is subscribed anew to another topic): its
         // table and the plan of its fields, so that each record costs one look-up.
         let fresh = self.subs[id]
@@ -189,6 +187,7 @@ impl State {
                 topic: topic.to_owned(),
                 multi,
                 count: 0,
+                size: 0,
                 table,
             });
             if let Some(old) = old {
@@ -199,6 +198,7 @@ impl State {
             return;
         };
         sub.count += 1;
+        sub.size = m.data.len();
         let Some((ti, plan)) = &sub.table else {
             return;
         };
@@ -346,11 +346,13 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
             let ty = h[2];
             let plausible = TYPES.contains(&ty)
                 && (!resync || {
-                    let sizes = &state.borrow().sizes;
+                    let subs = &state.borrow().subs;
                     match ty {
                         b'D' if size >= 2 && src.available() >= 5 => {
                             let id = u16::from_le_bytes([h[3], h[4]]);
-                            sizes.get(usize::from(id)) == Some(&Some(size))
+                            subs.get(usize::from(id))
+                                .and_then(Option::as_ref)
+                                .is_some_and(|s| s.size == size)
                         }
                         b'S' => size == 8 && h.get(3..11) == Some(&SYNC[..]),
                         _ => false,
