@@ -159,6 +159,123 @@ fn the_dead_zone_holds_the_height_through_propwash_at_take_off() {
     );
 }
 
+/// The autopilot's height in a relative frame with no origin logged is its height above its
+/// origin as it stands: 30 m over a still window says the log starts in the air (a steady
+/// hover, which the speeds and the acceleration cannot tell from standing); 0.2 m says ground.
+#[test]
+fn a_relative_autopilot_height_without_an_origin_tells_a_hover_from_standing() {
+    let with_reference = |h: f64| {
+        let mut log = take_off(60.0, |_| 0.0);
+        let samples = (0..100)
+            .map(|k| crate::logs::ReferenceSample {
+                t: f64::from(k) * 0.1,
+                alt: h,
+            })
+            .collect();
+        log.reference
+            .push(synth::reference("POS", AltFrame::Relative, samples));
+        log
+    };
+    let p = params(0.0);
+    let hover = super::ground::detect(&with_reference(30.0), &p, 0.0, 10.0);
+    assert!(
+        !hover.on_ground
+            && hover
+                .evidence
+                .contains("height above its origin is +30.0 m"),
+        "{hover:?}"
+    );
+    let standing = super::ground::detect(&with_reference(0.2), &p, 0.0, 10.0);
+    assert!(standing.on_ground, "{standing:?}");
+}
+
+/// A log that starts in the air has no take-off window for the accelerometer's offset: the
+/// whole log's mean vertical acceleration stands in for it (the vehicle hovers at the start and
+/// at the end, so its mean acceleration is nil), with the attitude to take it from and within
+/// a calibrated IMU's 0.4 m/s². An IMU reading 0.2 m/s² high gets about +0.2 removed; without
+/// the attitude, none.
+#[test]
+fn in_the_air_the_accelerometer_offset_is_the_whole_logs_mean() {
+    let mut log = take_off(60.0, |_| 0.0);
+    for s in &mut log.accel[0].samples {
+        s.body[2] -= 0.2;
+    }
+    log.reference.push(synth::reference(
+        "POS",
+        AltFrame::Relative,
+        (0..600)
+            .map(|k| crate::logs::ReferenceSample {
+                t: f64::from(k) * 0.1,
+                alt: 30.0,
+            })
+            .collect(),
+    ));
+    let offset = |log: &FlightLog| -> String {
+        let track = fuse(log, &params(0.0)).unwrap();
+        assert!(
+            !track.summary.takeoff.unwrap().on_ground,
+            "{:?}",
+            track.summary.start
+        );
+        track
+            .warnings
+            .iter()
+            .find(|w| w.contains("starts in the air") && w.contains("offset"))
+            .cloned()
+            .unwrap_or_default()
+    };
+    let without = offset(&log);
+    assert!(without.contains("none removed"), "{without}");
+    log.attitude = Some(crate::logs::AttitudeStream {
+        name: "ATT".into(),
+        sources: Vec::new(),
+        meta: (),
+        samples: (0..600)
+            .map(|k| crate::logs::AttitudeSample {
+                t: f64::from(k) * 0.1,
+                roll: 0.0,
+                pitch: 0.0,
+            })
+            .collect(),
+    });
+    let with = offset(&log);
+    let m: f64 = with
+        .split("offset ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(f64::NAN);
+    assert!(
+        with.contains("removed (no take-off window)") && (m - 0.2).abs() < 0.03,
+        "{with}"
+    );
+}
+
+/// Propwash deeper than the dead zone: the baro reads 6 m low, PX4's 4 m dead zone takes 4 m
+/// off each of those innovations, and the 2 m left still pull the height down, as a 2 m dip
+/// does with no dead zone: the filtered height is below the truth over the dip (by more than a
+/// quarter of a metre on average), never above it by more than the noise.
+#[test]
+fn propwash_beyond_the_dead_zone_still_pulls_the_height_down() {
+    let deep = |t: f64| 3.0 * propwash(t);
+    let on = fuse(&take_off(60.0, deep), &params(4.0)).unwrap();
+    let (a, b) = (LIFT_OFF + 0.5, LIFT_OFF + 3.0);
+    let h0 = on.summary.takeoff.unwrap().h_zero;
+    let errors: Vec<f64> = on
+        .epochs
+        .iter()
+        .filter(|e| e.t >= a && e.t <= b)
+        .map(|e| e.h - h0 - (truth(e.t).0 - GROUND))
+        .collect();
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    let highest = errors.iter().copied().fold(f64::MIN, f64::max);
+    println!("6 m of propwash, 4 m dead zone: mean error {mean:.3} m, highest {highest:.3} m");
+    assert!(
+        mean < -0.25 && highest < 0.3,
+        "mean {mean} m, highest {highest} m"
+    );
+}
+
 /// The same log without propwash, cut to start at 40 s: a flight segment holding 20 m, above
 /// the zone, with no lift-off or touch-down in it. (With no autopilot in the log, a steady hover
 /// cannot be told from standing: it is taken as on the ground, with its plane at 20 m.) The dead

@@ -438,6 +438,44 @@ mod tests {
         }
     }
 
+    /// A take-off at 500 m MSL (GPS every `gps_dt` s and a pressure every `baro_dt` s over
+    /// 10 s) whose autopilot logs its lift-off at `lift` s, climbing at 3 m/s from there.
+    fn lifting_off(lift: f64, baro_dt: f64, gps_dt: f64) -> FlightLog {
+        use crate::atmosphere::pressure;
+        use crate::logs::{StateChange, VehicleState};
+        let climb = |t: f64| 500.0 + 3.0 * (t - lift).max(0.0);
+        let mut log = log_at(500.0);
+        log.gps[0].samples = (0..(10.0 / gps_dt) as usize)
+            .map(|k| GpsSample {
+                t: k as f64 * gps_dt,
+                alt: climb(k as f64 * gps_dt),
+                vacc: None,
+                fix_ok: true,
+            })
+            .collect();
+        log.baro[0].samples = (0..(10.0 / baro_dt) as usize)
+            .map(|k| BaroSample {
+                t: k as f64 * baro_dt,
+                pressure_pa: Some(pressure(climb(k as f64 * baro_dt)).unwrap()),
+                alt_m: None,
+                temp_c: None,
+            })
+            .collect();
+        log.states = vec![
+            StateChange {
+                t: 0.0,
+                state: VehicleState::Armed,
+                source: "EV".into(),
+            },
+            StateChange {
+                t: lift,
+                state: VehicleState::InAir,
+                source: "EV".into(),
+            },
+        ];
+        log
+    }
+
     /// A take-off at 500 m MSL whose autopilot logs NOT_LANDED at 3.0 s, 3 s into the 5 s
     /// window, and then climbs at 3 m/s: over the full window the GPS mean is biased by the
     /// 11 flight fixes of 0–6 m (mean 3 m, 26 fixes: +1.27 m), the pressure mean likewise.
@@ -445,32 +483,9 @@ mod tests {
     /// lift-off 0.5 s in leaves too little, and the full window is kept with a warning.
     #[test]
     fn the_window_ends_at_the_autopilots_lift_off() {
-        use crate::atmosphere::{altitude_from_pressure, pressure};
-        use crate::logs::{StateChange, VehicleState};
+        use crate::atmosphere::altitude_from_pressure;
         let ground = 500.0;
-        let climb = |t: f64, lift: f64| ground + 3.0 * (t - lift).max(0.0);
-        let flight = |lift: f64| {
-            let mut log = log_at(ground);
-            for s in &mut log.gps[0].samples {
-                s.alt = climb(s.t, lift);
-            }
-            for s in &mut log.baro[0].samples {
-                s.pressure_pa = Some(pressure(climb(s.t, lift)).unwrap());
-            }
-            log.states = vec![
-                StateChange {
-                    t: 0.0,
-                    state: VehicleState::Armed,
-                    source: "EV".into(),
-                },
-                StateChange {
-                    t: lift,
-                    state: VehicleState::InAir,
-                    source: "EV".into(),
-                },
-            ];
-            log
-        };
+        let flight = |lift: f64| lifting_off(lift, 0.1, 0.2);
         let p = Params::default();
         let mut no_states = flight(3.0);
         no_states.states.clear();
@@ -507,5 +522,28 @@ mod tests {
             "{:?}",
             short.warnings
         );
+    }
+
+    /// Each rule of a window too short to end at the lift-off, alone: 0.8 s with samples
+    /// enough (50 Hz baro, 10 Hz GPS: 41 and 9 before the lift-off); 3 s with 7 baro samples
+    /// (2 Hz), fewer than 10, however many come after the lift-off. Both keep the full window.
+    #[test]
+    fn a_lift_off_too_soon_or_with_too_few_samples_keeps_the_full_window() {
+        let p = Params::default();
+        for (log, why) in [
+            (lifting_off(0.8, 0.02, 0.1), "0.8 s"),
+            (lifting_off(3.0, 0.5, 0.2), "7 baro samples"),
+        ] {
+            let f = find(&log, &p).unwrap();
+            assert_relative_eq!(f.plane.t_end, 5.0, epsilon = 1e-9);
+            assert!(
+                f.warnings.iter().any(|w| w.contains("keeps its 0.0–5.0 s")),
+                "{why}: {:?}",
+                f.warnings
+            );
+        }
+        // The same sampling with the lift-off later does end the window there.
+        let f = find(&lifting_off(3.0, 0.02, 0.1), &p).unwrap();
+        assert_relative_eq!(f.plane.t_end, 3.0, epsilon = 1e-9);
     }
 }

@@ -578,6 +578,52 @@ fn the_autopilots_estimate_is_interpolated_onto_the_epochs_within_its_span() {
     assert!(inside > 500, "{inside} epochs with the reference");
 }
 
+/// A reference in a relative frame is shifted to equal H_b over the take-off window: a stream
+/// that reads 0.5 m up to just after the window's end (standing: within the start detection's
+/// ±5 m) and 50.5 m from then on lies at H_b there and H_b + 50 m after (from the window's values alone, not
+/// the flight's).
+#[test]
+fn a_relative_reference_is_shifted_by_its_values_in_the_takeoff_window() {
+    let mut log = synthetic(30.0, |_| 0.0, true);
+    let p = log_params();
+    let tk = fuse(&log, &p).unwrap().summary.takeoff.unwrap();
+    assert!(tk.on_ground && tk.t_end < 25.0, "{tk:?}");
+    let samples = (0..300)
+        .map(|k| {
+            let t = f64::from(k) * 0.1;
+            crate::logs::ReferenceSample {
+                t,
+                alt: if t <= tk.t_end + 0.2 { 0.5 } else { 50.5 },
+            }
+        })
+        .collect();
+    log.reference
+        .push(synth::reference("POS", AltFrame::Relative, samples));
+    let track = fuse(&log, &p).unwrap();
+    assert!(track.summary.takeoff.unwrap().on_ground);
+    let hb = tk.plane.altitude;
+    let (mut window, mut after) = (0, 0);
+    for (e, r) in track.epochs.iter().zip(&track.h_ref) {
+        let Some(r) = r else { continue };
+        if e.t >= tk.t_start && e.t + 0.1 <= tk.t_end {
+            assert!((r - hb).abs() < 1e-6, "at {}: {r} vs H_b {hb}", e.t);
+            window += 1;
+        } else if e.t >= tk.t_end + 0.4 {
+            assert!(
+                (r - hb - 50.0).abs() < 1e-6,
+                "at {}: {r} vs {}",
+                e.t,
+                hb + 50.0
+            );
+            after += 1;
+        }
+    }
+    assert!(
+        window > 10 && after > 10,
+        "{window} in the window, {after} after"
+    );
+}
+
 #[test]
 fn the_log_likelihood_sums_the_accepted_measurements_only() {
     // A GPS fault gates some fixes out (and resets the filter): ℓ = −½ Σ (ln 2πs + y²/s) over
