@@ -19,6 +19,9 @@ work=$(mktemp -d /tmp/altfuse-mutants.XXXXXX)
 trap 'rm -rf "$work"' EXIT
 mkdir -p "$work/src"
 git archive HEAD | tar -x -C "$work/src"
+# The tests link the rlib; the native cdylib (for wasm-pack) would be linked again for every mutant.
+sed -i 's/^crate-type = \["cdylib", "rlib"\]$/crate-type = ["rlib"]/' "$work/src/Cargo.toml"
+grep -q '^crate-type = \["rlib"\]$' "$work/src/Cargo.toml"
 cat > "$work/cargo" <<'WRAP'
 #!/bin/bash
 REAL=${REAL_CARGO:-$HOME/.cargo/bin/cargo}
@@ -29,7 +32,15 @@ case " $* " in
     [ $rc -eq 0 ] && sed -n -e 's/^ *Executable .*(\(.*\))$/\1/p' -e 's/^ *Executable `\(.*\)`$/\1/p' .build.err > .test-bins
     exit $rc ;;
   *" test "*)
-    if [ -s .test-bins ]; then rc=0; while read -r b; do "$b" || rc=$?; done < .test-bins; exit $rc; fi
+    # The lib's tests first, then the smaller binaries, the noise fit's last; the first failure
+    # ends the run (a caught mutant needs no more). Five slow lib tests are left out: they test
+    # number formatting, float widening and the log head scan, none of which calls src/fusion.
+    if [ -s .test-bins ]; then
+      for b in $(grep '/altfuse-' .test-bins) $(grep -v -e '/altfuse-' -e '/fit-' .test-bins) $(grep '/fit-' .test-bins); do
+        "$b" -q --skip logs::binary::float --skip logs::tests::the_head_scan --skip export::tests::the_simulation_csv --skip export::tests::run_sized --skip export::tests::every_finite || exit $?
+      done
+      exit 0
+    fi
     exec flock /tmp/cargo.lock "$REAL" "$@" ;;
   *) exec flock /tmp/cargo.lock "$REAL" "$@" ;;
 esac
