@@ -24,20 +24,30 @@ sed -i 's/^crate-type = \["cdylib", "rlib"\]$/crate-type = ["rlib"]/' "$work/src
 grep -q '^crate-type = \["rlib"\]$' "$work/src/Cargo.toml"
 cat > "$work/cargo" <<'WRAP'
 #!/bin/bash
+# The build phase builds the lib's tests only; the test phase runs them, and only when they
+# pass builds and runs the integration tests: most mutants fail the lib's tests, and then the
+# rlib's build and seven links are saved. The first failure ends a run (a caught mutant needs no
+# more). Five slow lib tests are left out: they test number formatting, float widening and the
+# log head scan, none of which calls src/fusion.
 REAL=${REAL_CARGO:-$HOME/.cargo/bin/cargo}
+SKIP="--skip logs::binary::float --skip logs::tests::the_head_scan --skip export::tests::the_simulation_csv --skip export::tests::run_sized --skip export::tests::every_finite"
+bins() { sed -n -e 's/^ *Executable .*(\(.*\))$/\1/p' -e 's/^ *Executable `\(.*\)`$/\1/p' "$1"; }
 case " $* " in
   *" --no-run "*)
-    rm -f .test-bins
-    flock /tmp/cargo.lock "$REAL" "$@" 2>.build.err; rc=$?; cat .build.err >&2
-    [ $rc -eq 0 ] && sed -n -e 's/^ *Executable .*(\(.*\))$/\1/p' -e 's/^ *Executable `\(.*\)`$/\1/p' .build.err > .test-bins
+    rm -f .lib-bin
+    printf '%s\n' "$@" > .full-args
+    lib=(); for a in "$@"; do case $a in --test=*) ;; *) lib+=("$a") ;; esac; done
+    flock /tmp/cargo.lock "$REAL" "${lib[@]}" 2>.build.err; rc=$?; cat .build.err >&2
+    [ $rc -eq 0 ] && bins .build.err > .lib-bin
     exit $rc ;;
   *" test "*)
-    # The lib's tests first, then the smaller binaries, the noise fit's last; the first failure
-    # ends the run (a caught mutant needs no more). Five slow lib tests are left out: they test
-    # number formatting, float widening and the log head scan, none of which calls src/fusion.
-    if [ -s .test-bins ]; then
-      for b in $(grep '/altfuse-' .test-bins) $(grep -v -e '/altfuse-' -e '/fit-' .test-bins) $(grep '/fit-' .test-bins); do
-        "$b" -q --skip logs::binary::float --skip logs::tests::the_head_scan --skip export::tests::the_simulation_csv --skip export::tests::run_sized --skip export::tests::every_finite || exit $?
+    if [ -s .lib-bin ]; then
+      "$(cat .lib-bin)" -q $SKIP || exit $?
+      mapfile -t full < .full-args
+      flock /tmp/cargo.lock "$REAL" "${full[@]}" 2>.build.err || { cat .build.err >&2; exit 101; }
+      # The smaller binaries first, the noise fit's last.
+      for b in $(bins .build.err | grep -v -e '/altfuse-' -e '/fit-') $(bins .build.err | grep '/fit-'); do
+        "$b" -q || exit $?
       done
       exit 0
     fi
