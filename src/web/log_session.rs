@@ -60,7 +60,11 @@ impl JsFile<'_> {
             &JsValue::from(offset),
             &JsValue::from(length as f64),
         )?;
-        Ok(js_sys::Uint8Array::new(&value))
+        // The callback's own array, not `new Uint8Array(value)`: that would copy the chunk once
+        // more before `copy_to` copies it into the wasm memory.
+        value
+            .dyn_into::<js_sys::Uint8Array>()
+            .map_err(|_| JsValue::from_str("the file reader returned no Uint8Array"))
     }
 }
 

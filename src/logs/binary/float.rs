@@ -5,14 +5,14 @@
 ///
 /// The shortest decimal is the one Ryū writes (numpy's Dragon4 writes the same): the decimal
 /// with the fewest significant digits that reads back as `x`, the nearest to `x` of those. A log
-/// holds millions of floats, so it is found in f64 arithmetic ([`shortest_scaled`]) for the
+/// holds millions of floats, so it is found in integer arithmetic ([`shortest_exact`]) for the
 /// magnitudes a sensor logs, and only the rest go through Ryū's digits read back
 /// ([`via_ryu`]).
 pub(crate) fn f32_as_written(x: f32) -> f64 {
     if !x.is_finite() || x == 0.0 {
         return f64::from(x);
     }
-    shortest_scaled(x).unwrap_or_else(|| via_ryu(x))
+    shortest_exact(x).unwrap_or_else(|| via_ryu(x))
 }
 
 /// Ryū's shortest decimal of `x`, read back by Clinger's fast path when that is exact (at most
@@ -43,92 +43,149 @@ fn scaled(c: f64, k: i32) -> f64 {
     }
 }
 
-/// Whether the decimal `c`·10⁻ᵏ reads back as `v` (= |x|, x an f32): `Some(Some(its f64))` or
-/// `Some(None)`; `None` when its f64 is a rounded value that falls exactly halfway between two
-/// f32, where rounding twice (decimal → f64 → f32) could differ from rounding once.
-fn reads_back(c: f64, k: i32, v: f32) -> Option<Option<f64>> {
-    let d = scaled(c, k);
-    // An f32 halfway point, in f64: the 29 bits below the f32's last bit are 1 then 28 zeros.
-    // It is the decimal itself when the scaling was exact: an integer below 2⁵³ (k ≤ 0), or
-    // c/10ᵏ with 5ᵏ dividing c (a binary fraction of fewer bits than c).
-    if d.to_bits() & 0x1FFF_FFFF == 0x1000_0000 {
-        let exact = if k <= 0 {
-            d < 9.0e15
-        } else {
-            5u64.checked_pow(k.unsigned_abs())
-                .is_some_and(|p| (c as u64) % p == 0)
-        };
-        if !exact {
-            return None;
-        }
-    }
-    Some((d as f32 == v).then_some(d))
-}
+/// 5ᵏ for the grids [`shortest_exact`] searches with a factor 5ᵏ (k ≤ 13: 5¹³·2²⁷ < 2⁵⁸).
+const POW5: [u64; 14] = [
+    1,
+    5,
+    25,
+    125,
+    625,
+    3125,
+    15_625,
+    78_125,
+    390_625,
+    1_953_125,
+    9_765_625,
+    48_828_125,
+    244_140_625,
+    1_220_703_125,
+];
 
-/// The f64 of `x`'s shortest decimal, for 1e-12 ≤ |x| < 1e12; `None` outside, or in the rare
-/// case this arithmetic cannot decide (a near tie between two candidates, a halfway point).
+/// The f64 of `x`'s shortest decimal, found in exact integer arithmetic, for 2⁻¹⁹ ≤ |x| < 2²⁵
+/// (about 1.9e-6 to 3.4e7: the magnitudes a sensor logs); `None` outside.
 ///
-/// The decimals of a grid 10⁻ᵏ are the integers `c` times 10⁻ᵏ; each grid holds the coarser
-/// ones, so if a grid has a decimal that reads back as `x` (one inside `x`'s rounding
-/// interval), every finer one does. The shortest decimal lies on the coarsest such grid, and
-/// is the nearer of the two grid points around `x`, ⌊y⌋ and ⌊y⌋ + 1 with y = |x|·10ᵏ (or the
-/// other, when the nearer is outside the interval: the interval is lopsided at a power of
-/// two). The search starts at a grid finer than the interval is long (a sure hit; finer still
-/// if not), then coarsens while a grid still hits.
-fn shortest_scaled(x: f32) -> Option<f64> {
-    let v = x.abs();
-    let w = f64::from(v);
-    if !(1e-12..1e12).contains(&w) {
+/// With x = m·2ᵉ (m the 24-bit significand), x's rounding interval is (4m − 2, 4m + 2)·2ᵉ⁻²
+/// (4m − 1 below a power of two, where the f32 below is nearer), its ends included when m is
+/// even (they round to it). Scaled by 10ᵏ and brought over a common denominator, the interval
+/// and x are integers over an integer M: a power of two for k ≥ 0, 10⁻ᵏ·2²⁻ᵉ for k < 0. The
+/// grid 10⁻ᵏ has a decimal in the interval when an integer c lies between its ends; each grid
+/// holds the coarser ones, so the shortest decimal is on the coarsest grid that has one, and is
+/// the one of ⌊y⌋, ⌊y⌋ + 1 (y = |x|·10ᵏ) nearer to y inside the interval, the even one at an
+/// exact tie (as Ryū and numpy break it). The search starts at a grid finer than the interval
+/// is long (a sure hit), then coarsens while a grid still has a decimal.
+fn shortest_exact(x: f32) -> Option<f64> {
+    let bits = x.to_bits() & 0x7FFF_FFFF;
+    let biased = (bits >> 23) as i32;
+    // x ≥ 2²⁵ (e ≥ 2) is left out: its interval is no longer a fraction over a power of two.
+    if !(108..=151).contains(&biased) {
         return None;
     }
-    // x's ulp is 2^q; its rounding interval is at least ¾ of it long, so a grid 10⁻ᵏ with
-    // 10⁻ᵏ ≤ ¾·2^q hits: k ≥ 0.125 − q·log10(2).
-    let q = ((v.to_bits() >> 23) & 0xFF) as i32 - 150;
-    let mut k = (0.125 - f64::from(q) * std::f64::consts::LOG10_2).ceil() as i32;
-    let hit = |k: i32| -> Option<Option<f64>> {
-        if k.unsigned_abs() > 22 {
-            return None;
-        }
-        // |x|·10ᵏ, one correctly rounded operation as a grid point's value is.
-        let y = scaled(w, -k);
-        let f = y.floor();
-        if f >= 9.0e15 {
-            return None;
-        }
-        let below = y - f;
-        let (near, far) = if below < 0.5 {
-            (f, f + 1.0)
+    let fraction = bits & 0x7F_FFFF;
+    let m = u64::from(fraction | 0x80_0000);
+    let e = biased - 150;
+    let inclusive = m % 2 == 0;
+    let low = 4 * m - if fraction == 0 { 1 } else { 2 };
+    let (mid, high) = (4 * m, 4 * m + 2);
+    // The interval and x are these numerators over 2^u.
+    let u = (2 - e) as u32;
+    // `Some(Some(c))`: the decimal c·10⁻ᵏ nearest x in the interval; `Some(None)`: none on this
+    // grid; `None`: a grid outside the exact arithmetic.
+    let hit = |k: i32| -> Option<Option<u64>> {
+        // Numerators times `p`, over `den`: k ≥ 0 multiplies them by 5ᵏ and divides `2^u` by
+        // 2ᵏ; k < 0 multiplies the denominator by 10⁻ᵏ.
+        let (p, den) = if k >= 0 {
+            let p = *POW5.get(k as usize)?;
+            let shift = u.checked_sub(k as u32).filter(|&s| s > 0)?;
+            (p, Den::Shift(shift))
         } else {
-            (f + 1.0, f)
-        };
-        if let Some(d) = reads_back(near, k, v)? {
-            // Both read back and y is too near their midpoint to say which is nearer: y is off
-            // by at most 2⁻⁵³ of itself (one rounding), 1e-15 of it leaves a margin of 9.
-            if (below - 0.5).abs() <= y * 1e-15 && reads_back(far, k, v)?.is_some() {
-                // An exact tie (y is exact when 10ᵏ has at most 12 factors of 5: with x's 24
-                // bits that is under 2⁵³) goes to the even one, as Ryū and numpy break it.
-                if (0..=12).contains(&k) && below == 0.5 {
-                    let even = if f % 2.0 == 0.0 { f } else { f + 1.0 };
-                    return Some(Some(scaled(even, k)));
-                }
-                return None;
+            let ten = *POW10_INT.get(k.unsigned_abs() as usize)?;
+            // A denominator beyond 2⁶⁴ is beyond every numerator (< 2²⁷): no multiple fits.
+            match ten.checked_mul(1 << u) {
+                Some(d) => (1, Den::Div(d)),
+                None => return Some(None),
             }
-            return Some(Some(d));
+        };
+        let (lo, hi, y) = (low * p, high * p, mid * p);
+        let first = if inclusive {
+            den.quot(lo) + u64::from(den.rem(lo) != 0)
+        } else {
+            den.quot(lo) + 1
+        };
+        let last = if inclusive {
+            den.quot(hi)
+        } else {
+            den.quot(hi - 1)
+        };
+        if first > last {
+            return Some(None);
         }
-        reads_back(far, k, v)
+        let (f, r) = (den.quot(y), den.rem(y));
+        // One of ⌊y⌋, ⌊y⌋ + 1 is inside: the interval holds y and an integer.
+        let inside = |c: u64| (first..=last).contains(&c);
+        let (near, far) = match r.cmp(&(den.value() - r)) {
+            std::cmp::Ordering::Less => (f, f + 1),
+            std::cmp::Ordering::Greater => (f + 1, f),
+            std::cmp::Ordering::Equal if f % 2 == 0 => (f, f + 1),
+            std::cmp::Ordering::Equal => (f + 1, f),
+        };
+        Some(Some(if inside(near) { near } else { far }))
     };
+    // x's ulp is 2ᵉ; its rounding interval is at least ¾ of it long, so a grid 10⁻ᵏ with
+    // 10⁻ᵏ ≤ ¾·2ᵉ has a decimal in it: k ≥ 0.125 − e·log10(2).
+    let mut k = (0.125 - f64::from(e) * std::f64::consts::LOG10_2).ceil() as i32;
     let mut best = loop {
         match hit(k)? {
-            Some(d) => break d,
-            None if k < 22 => k += 1,
-            None => return None,
+            Some(c) => break c,
+            None => k += 1,
         }
     };
-    while let Some(d) = hit(k - 1)? {
-        best = d;
+    while let Some(c) = hit(k - 1)? {
+        best = c;
         k -= 1;
     }
-    Some(if x < 0.0 { -best } else { best })
+    // c < 2²⁸ here, so c·10⁻ᵏ is one correctly rounded operation on exact operands.
+    let v = scaled(best as f64, k);
+    Some(if x < 0.0 { -v } else { v })
+}
+
+/// 10ʲ as integers, for the coarse grids (10ʲ apart) of [`shortest_exact`].
+const POW10_INT: [u64; 20] = {
+    let mut t = [1u64; 20];
+    let mut j = 1;
+    while j < 20 {
+        t[j] = t[j - 1] * 10;
+        j += 1;
+    }
+    t
+};
+
+/// The common denominator of [`shortest_exact`]'s numerators: a power of two (a shift) or any
+/// integer.
+#[derive(Clone, Copy)]
+enum Den {
+    Shift(u32),
+    Div(u64),
+}
+
+impl Den {
+    fn quot(self, n: u64) -> u64 {
+        match self {
+            Den::Shift(s) => n >> s,
+            Den::Div(d) => n / d,
+        }
+    }
+    fn rem(self, n: u64) -> u64 {
+        match self {
+            Den::Shift(s) => n & ((1 << s) - 1),
+            Den::Div(d) => n % d,
+        }
+    }
+    fn value(self) -> u64 {
+        match self {
+            Den::Shift(s) => 1 << s,
+            Den::Div(d) => d,
+        }
+    }
 }
 
 /// `[-]digits[.digits][e[-]digits]` as the nearest f64, when Clinger's fast path is exact
@@ -177,25 +234,22 @@ fn decimal_fast_path(s: &[u8]) -> Option<f64> {
 mod tests {
     use super::*;
 
-    /// The f64 arithmetic gives Ryū's decimal, on every 97th bit pattern of the magnitudes it
-    /// takes (both signs, every exponent from 1e-12 to 1e12), and it takes the values a sensor
-    /// logs (Ryū is left for the rare undecided case).
+    /// The bit patterns [`shortest_exact`] takes: 2⁻¹⁹ ≤ |x| < 2²⁵, positive.
+    const EXACT: std::ops::Range<u32> = 0x3600_0000..0x4C00_0000;
+
+    /// The integer search gives Ryū's decimal on every 97th bit pattern of the magnitudes it
+    /// takes, both signs, and decides every one of them; outside them it declines.
     #[test]
-    fn scaled_search_gives_ryus_decimal() {
-        let (mut n, mut undecided) = (0u64, 0u64);
-        for bits in (0x2B8C_BCCC_u32..0x5368_D4A5).step_by(97) {
+    fn exact_search_gives_ryus_decimal() {
+        let mut n = 0u64;
+        for bits in EXACT.step_by(97).chain([EXACT.end - 1]) {
             for x in [f32::from_bits(bits), -f32::from_bits(bits)] {
                 n += 1;
-                match shortest_scaled(x) {
-                    Some(d) => assert_eq!(d.to_bits(), via_ryu(x).to_bits(), "{x:e}"),
-                    None => undecided += 1,
-                }
+                let d = shortest_exact(x).unwrap_or_else(|| panic!("{x:e} undecided"));
+                assert_eq!(d.to_bits(), via_ryu(x).to_bits(), "{x:e}");
             }
         }
-        assert!(
-            n > 13_000_000 && undecided < n / 100_000,
-            "{n} values, {undecided} left to Ryū"
-        );
+        assert!(n > 3_900_000, "{n} values");
         for x in [
             1002.97_f32,
             0.1,
@@ -205,32 +259,33 @@ mod tests {
             1.0,
             0.25,
             5000.0,
-            1.5e-12,
-            9.9e11,
+            3.0e7,
+            1.0e-5,
         ] {
-            assert_eq!(shortest_scaled(x), Some(via_ryu(x)), "{x:e}");
+            assert_eq!(shortest_exact(x), Some(via_ryu(x)), "{x:e}");
         }
-        assert_eq!(shortest_scaled(1e-13), None);
-        assert_eq!(shortest_scaled(1e13), None);
+        // Exact ties of two shortest decimals go to the even one, as Ryū breaks them:
+        // 5.97265625 lies halfway between 5.9726562 and 5.9726563.
+        assert_eq!(
+            shortest_exact(f32::from_bits(0x40BF_2000)),
+            Some(5.972_656_2)
+        );
+        let below = f32::from_bits(EXACT.start - 1);
+        let above = f32::from_bits(EXACT.end);
+        assert_eq!((shortest_exact(below), shortest_exact(above)), (None, None));
     }
 
-    /// [`scaled_search_gives_ryus_decimal`] on every f32 (run by hand, with `--release`: the
-    /// test profile leaves Ryū unoptimised).
+    /// [`exact_search_gives_ryus_decimal`] on every f32 it takes, both signs (run by hand, with
+    /// `--release`: the test profile leaves Ryū unoptimised).
     #[test]
     #[ignore]
-    fn scaled_search_gives_ryus_decimal_everywhere() {
-        let mut undecided = 0u64;
-        for bits in 0..=u32::MAX {
-            let x = f32::from_bits(bits);
-            if !x.is_finite() || x == 0.0 {
-                continue;
-            }
-            match shortest_scaled(x) {
-                Some(d) => assert_eq!(d.to_bits(), via_ryu(x).to_bits(), "{x:e}"),
-                None => undecided += 1,
+    fn exact_search_gives_ryus_decimal_everywhere() {
+        for bits in EXACT {
+            for x in [f32::from_bits(bits), -f32::from_bits(bits)] {
+                let d = shortest_exact(x).unwrap_or_else(|| panic!("{x:e} undecided"));
+                assert_eq!(d.to_bits(), via_ryu(x).to_bits(), "{x:e}");
             }
         }
-        println!("{undecided} values left to Ryū");
     }
 
     #[test]
