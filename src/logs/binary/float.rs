@@ -66,17 +66,17 @@ const POW5: [u64; 14] = [
 ///
 /// With x = m·2ᵉ (m the 24-bit significand), x's rounding interval is (4m − 2, 4m + 2)·2ᵉ⁻²
 /// (4m − 1 below a power of two, where the f32 below is nearer), its ends included when m is
-/// even (they round to it). Scaled by 10ᵏ and brought over a common denominator, the interval
-/// and x are integers over an integer M: a power of two for k ≥ 0, 10⁻ᵏ·2²⁻ᵉ for k < 0. The
-/// grid 10⁻ᵏ has a decimal in the interval when an integer c lies between its ends; each grid
-/// holds the coarser ones, so the shortest decimal is on the coarsest grid that has one, and is
-/// the one of ⌊y⌋, ⌊y⌋ + 1 (y = |x|·10ᵏ) nearer to y inside the interval, the even one at an
-/// exact tie (as Ryū and numpy break it). The search starts at a grid finer than the interval
-/// is long (a sure hit), then coarsens while a grid still has a decimal.
+/// even (they round to it). On a grid 10⁻ᵏ finer than the interval is long, the integers
+/// a..=b whose decimals c·10⁻ᵏ lie in it are found with one multiplication by 5ᵏ and a shift.
+/// Each coarser grid 10ʲ⁻ᵏ holds the decimals ⌈a/10ʲ⌉..=⌊b/10ʲ⌋, so the coarsest grid with
+/// one is found by dividing by ten. The shortest decimal is on it: of ⌊y⌋ and ⌊y⌋ + 1 there
+/// (y = |x|·10ʲ⁻ᵏ), the nearer to y inside the interval, the even one at an exact tie (as Ryū
+/// and numpy break it).
 fn shortest_exact(x: f32) -> Option<f64> {
     let bits = x.to_bits() & 0x7FFF_FFFF;
     let biased = (bits >> 23) as i32;
-    // x ≥ 2²⁵ (e ≥ 2) is left out: its interval is no longer a fraction over a power of two.
+    // Below 2⁻¹⁹, 5ᵏ no longer fits beside the numerators in u64; from 2²⁵ (e ≥ 2) the
+    // interval is no longer a fraction over a power of two.
     if !(108..=151).contains(&biased) {
         return None;
     }
@@ -85,108 +85,64 @@ fn shortest_exact(x: f32) -> Option<f64> {
     let e = biased - 150;
     let inclusive = m % 2 == 0;
     let low = 4 * m - if fraction == 0 { 1 } else { 2 };
-    let (mid, high) = (4 * m, 4 * m + 2);
-    // The interval and x are these numerators over 2^u.
-    let u = (2 - e) as u32;
-    // `Some(Some(c))`: the decimal c·10⁻ᵏ nearest x in the interval; `Some(None)`: none on this
-    // grid; `None`: a grid outside the exact arithmetic.
-    let hit = |k: i32| -> Option<Option<u64>> {
-        // Numerators times `p`, over `den`: k ≥ 0 multiplies them by 5ᵏ and divides `2^u` by
-        // 2ᵏ; k < 0 multiplies the denominator by 10⁻ᵏ.
-        let (p, den) = if k >= 0 {
-            let p = *POW5.get(k as usize)?;
-            let shift = u.checked_sub(k as u32).filter(|&s| s > 0)?;
-            (p, Den::Shift(shift))
-        } else {
-            let ten = *POW10_INT.get(k.unsigned_abs() as usize)?;
-            // A denominator beyond 2⁶⁴ is beyond every numerator (< 2²⁷): no multiple fits.
-            match ten.checked_mul(1 << u) {
-                Some(d) => (1, Den::Div(d)),
-                None => return Some(None),
-            }
-        };
-        let (lo, hi, y) = (low * p, high * p, mid * p);
-        let first = if inclusive {
-            den.quot(lo) + u64::from(den.rem(lo) != 0)
-        } else {
-            den.quot(lo) + 1
-        };
-        let last = if inclusive {
-            den.quot(hi)
-        } else {
-            den.quot(hi - 1)
-        };
-        if first > last {
-            return Some(None);
-        }
-        let (f, r) = (den.quot(y), den.rem(y));
-        // One of ⌊y⌋, ⌊y⌋ + 1 is inside: the interval holds y and an integer.
-        let inside = |c: u64| (first..=last).contains(&c);
-        let (near, far) = match r.cmp(&(den.value() - r)) {
-            std::cmp::Ordering::Less => (f, f + 1),
-            std::cmp::Ordering::Greater => (f + 1, f),
-            std::cmp::Ordering::Equal if f % 2 == 0 => (f, f + 1),
-            std::cmp::Ordering::Equal => (f + 1, f),
-        };
-        Some(Some(if inside(near) { near } else { far }))
-    };
     // x's ulp is 2ᵉ; its rounding interval is at least ¾ of it long, so a grid 10⁻ᵏ with
-    // 10⁻ᵏ ≤ ¾·2ᵉ has a decimal in it: k ≥ 0.125 − e·log10(2).
-    let mut k = (0.125 - f64::from(e) * std::f64::consts::LOG10_2).ceil() as i32;
-    let mut best = loop {
-        match hit(k)? {
-            Some(c) => break c,
-            None => k += 1,
-        }
+    // 10⁻ᵏ ≤ ¾·2ᵉ has a decimal in it: k ≥ 0.125 − e·log10(2). Here 0 ≤ k ≤ 13.
+    let k = (0.125 - f64::from(e) * std::f64::consts::LOG10_2).ceil() as i32;
+    let p = *POW5.get(usize::try_from(k).ok()?)?;
+    // The interval times 10ᵏ is (numerator · 5ᵏ) / 2^shift, x·10ᵏ = y / 2^shift.
+    let shift = u32::try_from(2 - e - k).ok().filter(|&s| s > 0)?;
+    let (lo, hi, y) = (low * p, (4 * m + 2) * p, 4 * m * p);
+    let below = |n: u64| n >> shift;
+    let (a, b) = if inclusive {
+        (
+            below(lo) + u64::from(lo & ((1 << shift) - 1) != 0),
+            below(hi),
+        )
+    } else {
+        (below(lo) + 1, below(hi - 1))
     };
-    while let Some(c) = hit(k - 1)? {
-        best = c;
-        k -= 1;
+    // a..=b hold x·10ᵏ's neighbours, below 2²⁸: u32 (a 64-bit division is several times as
+    // slow in wasm).
+    let (mut a, mut b) = (u32::try_from(a).ok()?, u32::try_from(b).ok()?);
+    if a > b {
+        return None;
     }
-    // c < 2²⁸ here, so c·10⁻ᵏ is one correctly rounded operation on exact operands.
-    let v = scaled(best as f64, k);
+    let mut j = 0;
+    while a.div_ceil(10) <= b / 10 {
+        (a, b) = (a.div_ceil(10), b / 10);
+        j += 1;
+    }
+    let ten = POW10_INT[j];
+    let f = u32::try_from(below(y)).ok()? / ten;
+    // y's remainder against f on the grid, against half the grid's step (2^shift·10ʲ, beyond
+    // u64 only when far above any remainder).
+    let r = y - (u64::from(f * ten) << shift);
+    let step = u64::from(ten).checked_mul(1 << shift).unwrap_or(u64::MAX);
+    let (near, far) = match r.cmp(&(step - r)) {
+        std::cmp::Ordering::Less => (f, f + 1),
+        std::cmp::Ordering::Greater => (f + 1, f),
+        std::cmp::Ordering::Equal if f % 2 == 0 => (f, f + 1),
+        std::cmp::Ordering::Equal => (f + 1, f),
+    };
+    // One of the two is inside: the interval holds y and an integer.
+    let c = if (a..=b).contains(&near) { near } else { far };
+    // c < 2²⁸, so c·10ʲ⁻ᵏ is one correctly rounded operation on exact operands.
+    let v = scaled(f64::from(c), k - j as i32);
     Some(if x < 0.0 { -v } else { v })
 }
 
-/// 10ʲ as integers, for the coarse grids (10ʲ apart) of [`shortest_exact`].
-const POW10_INT: [u64; 20] = {
-    let mut t = [1u64; 20];
-    let mut j = 1;
-    while j < 20 {
-        t[j] = t[j - 1] * 10;
-        j += 1;
-    }
-    t
-};
-
-/// The common denominator of [`shortest_exact`]'s numerators: a power of two (a shift) or any
-/// integer.
-#[derive(Clone, Copy)]
-enum Den {
-    Shift(u32),
-    Div(u64),
-}
-
-impl Den {
-    fn quot(self, n: u64) -> u64 {
-        match self {
-            Den::Shift(s) => n >> s,
-            Den::Div(d) => n / d,
-        }
-    }
-    fn rem(self, n: u64) -> u64 {
-        match self {
-            Den::Shift(s) => n & ((1 << s) - 1),
-            Den::Div(d) => n % d,
-        }
-    }
-    fn value(self) -> u64 {
-        match self {
-            Den::Shift(s) => 1 << s,
-            Den::Div(d) => d,
-        }
-    }
-}
+/// 10ʲ as integers, for the coarse grids of [`shortest_exact`] (10ʲ ≤ b < 2²⁸).
+const POW10_INT: [u32; 9] = [
+    1,
+    10,
+    100,
+    1_000,
+    10_000,
+    100_000,
+    1_000_000,
+    10_000_000,
+    100_000_000,
+];
 
 /// `[-]digits[.digits][e[-]digits]` as the nearest f64, when Clinger's fast path is exact
 /// (fewer than 16 digits, a decimal exponent within ±22); `None` otherwise.
