@@ -117,7 +117,7 @@ fn shortest_exact(x: f32) -> Option<f64> {
     // y's remainder against f on the grid, against half the grid's step (2^shift·10ʲ, beyond
     // u64 only when far above any remainder).
     let r = y - (u64::from(f * ten) << shift);
-    let step = u64::from(ten).checked_mul(1 << shift).unwrap_or(u64::MAX);
+    let step = u64::from(ten).saturating_mul(1 << shift);
     let (near, far) = match r.cmp(&(step - r)) {
         std::cmp::Ordering::Less => (f, f + 1),
         std::cmp::Ordering::Greater => (f + 1, f),
