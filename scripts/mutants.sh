@@ -45,8 +45,11 @@ case " $* " in
       "$(cat .lib-bin)" -q $SKIP || exit $?
       mapfile -t full < .full-args
       flock /tmp/cargo.lock "$REAL" "${full[@]}" 2>.build.err || { cat .build.err >&2; exit 101; }
+      # Every --test binary, or the run stops (a missing one would count mutants as missed).
+      want=$(grep -c -e '^--test=' .full-args); got=$(bins .build.err | grep -vc '/deps/altfuse-')
+      if [ "$want" != "$got" ]; then echo "wrapper: $got test binaries, not $want" >&2; pkill -f 'cargo-mutants mutants'; exit 2; fi
       # The smaller binaries first, the noise fit's last.
-      for b in $(bins .build.err | grep -v -e '/altfuse-' -e '/fit-') $(bins .build.err | grep '/fit-'); do
+      for b in $(bins .build.err | grep -v -e '/deps/altfuse-' -e '/deps/fit-') $(bins .build.err | grep '/deps/fit-'); do
         "$b" -q || exit $?
       done
       exit 0
