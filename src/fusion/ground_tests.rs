@@ -189,6 +189,61 @@ fn a_relative_autopilot_height_without_an_origin_tells_a_hover_from_standing() {
     assert!(standing.on_ground, "{standing:?}");
 }
 
+/// An autopilot's altitude in MSL with its origin's altitude logged is its height above that
+/// origin: 0.2 m above a 300 m origin is standing, 30 m above it is in the air.
+#[test]
+fn an_autopilot_altitude_with_a_logged_origin_is_measured_from_the_origin() {
+    let with_reference = |h: f64| {
+        let mut log = take_off(60.0, |_| 0.0);
+        let samples = (0..100)
+            .map(|k| crate::logs::ReferenceSample {
+                t: f64::from(k) * 0.1,
+                alt: GROUND + h,
+            })
+            .collect();
+        let mut r = synth::reference("POS", AltFrame::Msl, samples);
+        r.meta.origin_msl = Some(GROUND);
+        log.reference.push(r);
+        log
+    };
+    let p = params(0.0);
+    let standing = super::ground::detect(&with_reference(0.2), &p, 0.0, 10.0);
+    assert!(
+        standing.on_ground && standing.evidence.contains("height above its origin +0.2 m"),
+        "{standing:?}"
+    );
+    let hover = super::ground::detect(&with_reference(30.0), &p, 0.0, 10.0);
+    assert!(
+        !hover.on_ground
+            && hover
+                .evidence
+                .contains("height above its origin is +30.0 m"),
+        "{hover:?}"
+    );
+}
+
+/// Without a baro, the vertical speed comes from the GPS: a climb at 3 m/s over the window
+/// (beyond its 1 m/s) says the air, though the level accelerometer says nothing moves.
+#[test]
+fn without_a_baro_the_gps_climb_says_the_air() {
+    let mut log = take_off(60.0, |_| 0.0);
+    log.baro.clear();
+    for s in &mut log.gps[0].samples {
+        s.alt = GROUND + 3.0 * s.t + 0.3 * (s.t * 7.0).sin();
+    }
+    let start = super::ground::detect(&log, &params(0.0), 0.0, 10.0);
+    assert!(
+        !start.on_ground && start.evidence.contains("m/s (GPS,"),
+        "{start:?}"
+    );
+    // With the GPS standing, the same log says the ground.
+    for s in &mut log.gps[0].samples {
+        s.alt = GROUND + 0.3 * (s.t * 7.0).sin();
+    }
+    let start = super::ground::detect(&log, &params(0.0), 0.0, 10.0);
+    assert!(start.on_ground, "{start:?}");
+}
+
 /// A log that starts in the air has no take-off window for the accelerometer's offset: the
 /// whole log's mean vertical acceleration stands in for it (the vehicle hovers at the start and
 /// at the end, so its mean acceleration is nil), with the attitude to take it from and within
