@@ -207,6 +207,14 @@ fn the_fit_recovers_known_noise_and_the_held_out_half_improves() {
         (whole - sum).abs() <= 1e-9 * whole.abs(),
         "{whole} vs {sum}"
     );
+    // The two halves of this steady flight score alike per measurement after the fit: the
+    // held-out score is the whole run's minus the first half's (not plus).
+    let first_half = fit.log_likelihood_after / n_fit;
+    assert!(
+        (h.per_measurement_after - first_half).abs() < 0.2 * first_half.abs(),
+        "{first_half} vs {}\n{fit}",
+        h.per_measurement_after
+    );
 }
 
 #[test]
