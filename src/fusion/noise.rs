@@ -500,6 +500,16 @@ mod tests {
         move || d.sample(&mut rng)
     }
 
+    /// 1.4826·MAD from [`MIN_SAMPLES`] values on, none below: 1..=10 has median 5.5 and
+    /// absolute deviations 0.5, 0.5, 1.5, 1.5, …, 4.5, 4.5, whose median is 2.5.
+    #[test]
+    fn the_robust_sigma_takes_ten_values_and_no_fewer() {
+        let v: Vec<f64> = (1..=10).map(f64::from).collect();
+        assert_eq!(MIN_SAMPLES, v.len());
+        assert_eq!(robust_sigma(&v), Some(1.482_6 * 2.5));
+        assert_eq!(robust_sigma(&v[1..]), None);
+    }
+
     /// The second differences see the white part only: σ 0.3 m on a ramp with an offset gives
     /// 0.3 m (4 000 samples: the MAD's spread is about 2 %).
     #[test]
@@ -592,6 +602,55 @@ mod tests {
         );
         assert!(
             out.iter().any(|o| o.parameter == "filter.baroVar"),
+            "{out:?}"
+        );
+    }
+
+    /// The same baro standing for its 10 s take-off window, then climbing 50 m at 1 m/s: the
+    /// window alone gives its σ, 0.4 m (the climb's spread of altitudes is not noise), and the
+    /// variance is 0.16 m² (the white part over the flight agrees).
+    #[test]
+    fn the_take_off_window_alone_gives_the_baro_noise_before_a_climb() {
+        let mut e = normal(11, 0.4);
+        let samples: Vec<crate::logs::BaroSample> = (0..1200)
+            .map(|k| {
+                let t = k as f64 * 0.05;
+                crate::logs::BaroSample {
+                    t,
+                    pressure_pa: None,
+                    alt_m: Some((t - 10.0).clamp(0.0, 50.0) + e()),
+                    temp_c: None,
+                }
+            })
+            .collect();
+        let mut log = synth::flight();
+        log.baro
+            .push(synth::baro(crate::logs::AltFrame::Unknown, samples));
+        let tk = TakeoffPlane {
+            t_start: 0.0,
+            t_end: 10.0,
+            plane: crate::atmosphere::ReferencePlane {
+                temperature: 288.15,
+                pressure: 101_325.0,
+                altitude: 0.0,
+            },
+            gps_samples: 0,
+            baro_samples: 200,
+            baro_alt_offset: Some(0.0),
+            on_ground: true,
+            h_zero: 0.0,
+            zero: crate::fusion::Zero::Takeoff,
+        };
+        let (p, out) = from_log(&log, &Params::default(), Some(&tk));
+        assert!(
+            (p.filter.baro_var - 0.16).abs() < 0.04,
+            "baro variance {} m² for σ 0.4 m",
+            p.filter.baro_var
+        );
+        assert!(
+            out.iter()
+                .any(|o| o.parameter == "filter.baroVar"
+                    && o.source.contains("take-off window 0.40")),
             "{out:?}"
         );
     }
