@@ -579,16 +579,20 @@ fn the_autopilots_estimate_is_interpolated_onto_the_epochs_within_its_span() {
 }
 
 /// A reference in a relative frame is shifted to equal H_b over the take-off window: a stream
-/// that reads 0.5 m up to just after the window's end (standing: within the start detection's
-/// ±5 m) and 50.5 m from then on lies at H_b there and H_b + 50 m after (from the window's values alone, not
-/// the flight's).
+/// that reads 0.5 m from just after the window's start to just after its end (standing: within
+/// the start detection's ±5 m) and 50.5 m from then on lies at H_b there and H_b + 50 m after
+/// (from the window's values alone, not the flight's, nor the epochs before the window).
 #[test]
 fn a_relative_reference_is_shifted_by_its_values_in_the_takeoff_window() {
     let mut log = synthetic(30.0, |_| 0.0, true);
     let p = log_params();
     let tk = fuse(&log, &p).unwrap().summary.takeoff.unwrap();
-    assert!(tk.on_ground && tk.t_end < 25.0, "{tk:?}");
-    let samples = (0..300)
+    assert!(
+        tk.on_ground && tk.t_start > 0.0 && tk.t_end < 25.0,
+        "{tk:?}"
+    );
+    // From 0.3 s on: no reference value before the window's start (0.01 s).
+    let samples = (3..300)
         .map(|k| {
             let t = f64::from(k) * 0.1;
             crate::logs::ReferenceSample {
@@ -605,7 +609,7 @@ fn a_relative_reference_is_shifted_by_its_values_in_the_takeoff_window() {
     let (mut window, mut after) = (0, 0);
     for (e, r) in track.epochs.iter().zip(&track.h_ref) {
         let Some(r) = r else { continue };
-        if e.t >= tk.t_start && e.t + 0.1 <= tk.t_end {
+        if e.t >= 0.3 && e.t + 0.1 <= tk.t_end {
             assert!((r - hb).abs() < 1e-6, "at {}: {r} vs H_b {hb}", e.t);
             window += 1;
         } else if e.t >= tk.t_end + 0.4 {
