@@ -178,7 +178,25 @@ fn glitch_and_impact_spike_do_not_capture_the_estimate() {
         .sensors
         .iter()
         .find(|s| s.kind == SensorKind::Accel);
-    assert!(acc.unwrap().dropped >= 5);
+    let dropped = acc.unwrap().dropped;
+    assert!(dropped >= 5);
+    // The user is told, with the count; a log without a spike says nothing of it.
+    let said = |t: &FusedTrack| {
+        t.warnings
+            .iter()
+            .any(|w| w.contains("samples with |a_up| >"))
+    };
+    assert!(
+        track
+            .warnings
+            .iter()
+            .any(|w| w.contains(&format!("{dropped} samples with |a_up| >"))),
+        "{:?}",
+        track.warnings
+    );
+    assert!(!said(
+        &fuse(&synthetic(120.0, glitch, true), &log_params()).unwrap()
+    ));
     // Ungated, the glitch drags the estimate by tens of metres.
     let mut p = log_params();
     p.fusion.gate_sigma = None;
