@@ -371,6 +371,33 @@ pub(in crate::fusion) fn attitude_at(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The attitude is held at its ends, not extrapolated: before its first sample and after
+    /// its last, an IMU sample takes that sample's roll and pitch; between them, the linear
+    /// interpolation (a quarter of the way: roll 0.15, pitch 0.25).
+    #[test]
+    fn the_attitude_is_held_before_its_first_sample_and_after_its_last() {
+        let s = [
+            crate::logs::AttitudeSample {
+                t: 1.0,
+                roll: 0.1,
+                pitch: 0.2,
+            },
+            crate::logs::AttitudeSample {
+                t: 2.0,
+                roll: 0.3,
+                pitch: 0.4,
+            },
+        ];
+        let mut j = 0;
+        assert_eq!(attitude_at(&s, &mut j, 0.5), (0.1, 0.2));
+        let (r, p) = attitude_at(&s, &mut j, 1.25);
+        assert!(
+            (r - 0.15).abs() < 1e-12 && (p - 0.25).abs() < 1e-12,
+            "{r} {p}"
+        );
+        assert_eq!(attitude_at(&s, &mut j, 3.0), (0.3, 0.4));
+    }
     use crate::fusion::fuse;
     use crate::fusion::sensors::prepare;
     use crate::logs::{synth, AccelSample, AttitudeSample, AttitudeStream, GpsSample};
