@@ -159,23 +159,28 @@ fn the_dead_zone_holds_the_height_through_propwash_at_take_off() {
     );
 }
 
+/// [`take_off`] standing 60 s, with an autopilot reference `POS` in `frame` (origin altitude
+/// `origin`) reading `alt` over its first 10 s.
+fn with_standing_reference(frame: AltFrame, origin: Option<f64>, alt: f64) -> FlightLog {
+    let mut log = take_off(60.0, |_| 0.0);
+    let samples = (0..100)
+        .map(|k| crate::logs::ReferenceSample {
+            t: f64::from(k) * 0.1,
+            alt,
+        })
+        .collect();
+    let mut r = synth::reference("POS", frame, samples);
+    r.meta.origin_msl = origin;
+    log.reference.push(r);
+    log
+}
+
 /// The autopilot's height in a relative frame with no origin logged is its height above its
 /// origin as it stands: 30 m over a still window says the log starts in the air (a steady
 /// hover, which the speeds and the acceleration cannot tell from standing); 0.2 m says ground.
 #[test]
 fn a_relative_autopilot_height_without_an_origin_tells_a_hover_from_standing() {
-    let with_reference = |h: f64| {
-        let mut log = take_off(60.0, |_| 0.0);
-        let samples = (0..100)
-            .map(|k| crate::logs::ReferenceSample {
-                t: f64::from(k) * 0.1,
-                alt: h,
-            })
-            .collect();
-        log.reference
-            .push(synth::reference("POS", AltFrame::Relative, samples));
-        log
-    };
+    let with_reference = |h: f64| with_standing_reference(AltFrame::Relative, None, h);
     let p = params(0.0);
     let hover = super::ground::detect(&with_reference(30.0), &p, 0.0, 10.0);
     assert!(
@@ -193,19 +198,7 @@ fn a_relative_autopilot_height_without_an_origin_tells_a_hover_from_standing() {
 /// origin: 0.2 m above a 300 m origin is standing, 30 m above it is in the air.
 #[test]
 fn an_autopilot_altitude_with_a_logged_origin_is_measured_from_the_origin() {
-    let with_reference = |h: f64| {
-        let mut log = take_off(60.0, |_| 0.0);
-        let samples = (0..100)
-            .map(|k| crate::logs::ReferenceSample {
-                t: f64::from(k) * 0.1,
-                alt: GROUND + h,
-            })
-            .collect();
-        let mut r = synth::reference("POS", AltFrame::Msl, samples);
-        r.meta.origin_msl = Some(GROUND);
-        log.reference.push(r);
-        log
-    };
+    let with_reference = |h: f64| with_standing_reference(AltFrame::Msl, Some(GROUND), GROUND + h);
     let p = params(0.0);
     let standing = super::ground::detect(&with_reference(0.2), &p, 0.0, 10.0);
     assert!(

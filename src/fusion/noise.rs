@@ -559,58 +559,9 @@ mod tests {
         assert_eq!(jerk_density(&short), None, "4 s: 7 pairs");
     }
 
-    /// A receiver that reports its vertical accuracy keeps the autopilots' rule, R =
-    /// (1.5·max(vAcc, 0.5 m))² (PX4 EKF2 EKF2_GPS_P_NOISE 0.5 m, its 1.5 gate scale): the scale
-    /// 1.5² and the floor, no white-part variance; one that does not gets the white part.
-    /// A standing baro with white noise of σ 0.4 m (logged as altitude, 60 s at 20 Hz, the
-    /// first 10 s its take-off window): its variance from the log is σ², 0.16 m², within the
-    /// spread of the two estimators on 200 and 1 200 samples (not 2σ = 0.8, nor σ).
-    #[test]
-    fn a_standing_baro_of_known_sigma_gives_its_variance() {
-        let mut e = normal(11, 0.4);
-        let samples: Vec<crate::logs::BaroSample> = (0..1200)
-            .map(|k| crate::logs::BaroSample {
-                t: k as f64 * 0.05,
-                pressure_pa: None,
-                alt_m: Some(e()),
-                temp_c: None,
-            })
-            .collect();
-        let mut log = synth::flight();
-        log.baro
-            .push(synth::baro(crate::logs::AltFrame::Unknown, samples));
-        let tk = TakeoffPlane {
-            t_start: 0.0,
-            t_end: 10.0,
-            plane: crate::atmosphere::ReferencePlane {
-                temperature: 288.15,
-                pressure: 101_325.0,
-                altitude: 0.0,
-            },
-            gps_samples: 0,
-            baro_samples: 200,
-            baro_alt_offset: Some(0.0),
-            on_ground: true,
-            h_zero: 0.0,
-            zero: crate::fusion::Zero::Takeoff,
-        };
-        let (p, out) = from_log(&log, &Params::default(), Some(&tk));
-        assert!(
-            (p.filter.baro_var - 0.16).abs() < 0.03,
-            "baro variance {} m² for σ 0.4 m",
-            p.filter.baro_var
-        );
-        assert!(
-            out.iter().any(|o| o.parameter == "filter.baroVar"),
-            "{out:?}"
-        );
-    }
-
-    /// The same baro standing for its 10 s take-off window, then climbing 50 m at 1 m/s: the
-    /// window alone gives its σ, 0.4 m (the climb's spread of altitudes is not noise), and the
-    /// variance is 0.16 m² (the white part over the flight agrees).
-    #[test]
-    fn the_take_off_window_alone_gives_the_baro_noise_before_a_climb() {
+    /// The noise from a baro logged as altitude `alt(t)` plus white noise of σ 0.4 m, 60 s at
+    /// 20 Hz, the first 10 s its take-off window.
+    fn baro_noise(alt: impl Fn(f64) -> f64) -> (Params, Vec<NoiseValue>) {
         let mut e = normal(11, 0.4);
         let samples: Vec<crate::logs::BaroSample> = (0..1200)
             .map(|k| {
@@ -618,7 +569,7 @@ mod tests {
                 crate::logs::BaroSample {
                     t,
                     pressure_pa: None,
-                    alt_m: Some((t - 10.0).clamp(0.0, 50.0) + e()),
+                    alt_m: Some(alt(t) + e()),
                     temp_c: None,
                 }
             })
@@ -641,7 +592,32 @@ mod tests {
             h_zero: 0.0,
             zero: crate::fusion::Zero::Takeoff,
         };
-        let (p, out) = from_log(&log, &Params::default(), Some(&tk));
+        from_log(&log, &Params::default(), Some(&tk))
+    }
+
+    /// A standing baro with white noise of σ 0.4 m ([`baro_noise`]): its variance from the log
+    /// is σ², 0.16 m², within the spread of the two estimators on 200 and 1 200 samples (not
+    /// 2σ = 0.8, nor σ).
+    #[test]
+    fn a_standing_baro_of_known_sigma_gives_its_variance() {
+        let (p, out) = baro_noise(|_| 0.0);
+        assert!(
+            (p.filter.baro_var - 0.16).abs() < 0.03,
+            "baro variance {} m² for σ 0.4 m",
+            p.filter.baro_var
+        );
+        assert!(
+            out.iter().any(|o| o.parameter == "filter.baroVar"),
+            "{out:?}"
+        );
+    }
+
+    /// The same baro standing for its 10 s take-off window, then climbing 50 m at 1 m/s: the
+    /// window alone gives its σ, 0.4 m (the climb's spread of altitudes is not noise), and the
+    /// variance is 0.16 m² (the white part over the flight agrees).
+    #[test]
+    fn the_take_off_window_alone_gives_the_baro_noise_before_a_climb() {
+        let (p, out) = baro_noise(|t| (t - 10.0).clamp(0.0, 50.0));
         assert!(
             (p.filter.baro_var - 0.16).abs() < 0.04,
             "baro variance {} m² for σ 0.4 m",
@@ -655,6 +631,9 @@ mod tests {
         );
     }
 
+    /// A receiver that reports its vertical accuracy keeps the autopilots' rule, R =
+    /// (1.5·max(vAcc, 0.5 m))² (PX4 EKF2 EKF2_GPS_P_NOISE 0.5 m, its 1.5 gate scale): the scale
+    /// 1.5² and the floor, no white-part variance; one that does not gets the white part.
     #[test]
     fn a_gps_with_reported_accuracy_keeps_the_autopilots_rule() {
         let fixes = |vacc: Option<f64>| {
