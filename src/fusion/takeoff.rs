@@ -358,6 +358,9 @@ pub(super) fn find(log: &FlightLog, params: &Params) -> Option<Found> {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+    use crate::logs::{synth, AltFrame, GpsSample};
+    use approx::assert_relative_eq;
 
     /// Home from ArduPilot-style estimates: the median of MSL − relative at the same times
     /// (within 0.2 s) over the window only; a relative origin reset after the window does not
@@ -395,9 +398,29 @@ mod tests {
         assert!(pair(0.1).is_some());
         assert_eq!(pair(0.5), None, "0.5 s apart at best");
     }
-    use super::*;
-    use crate::logs::{synth, AltFrame, GpsSample};
-    use approx::assert_relative_eq;
+
+    /// Of the two relative samples around an MSL one, the nearer is paired. Both climb at
+    /// 10 m/s, the relative one sampled 0.05 s after each MSL sample (and so 0.15 s after the
+    /// one before): the nearer pairing is off by the 0.5 m climbed in 0.05 s, the farther by
+    /// 1.5 m.
+    #[test]
+    fn the_nearer_relative_sample_is_paired() {
+        let stream = |frame: AltFrame, dt: f64| {
+            let samples = (0..100)
+                .map(|k| {
+                    let t = 1.0 + k as f64 * 0.2 + dt;
+                    crate::logs::ReferenceSample { t, alt: 10.0 * t }
+                })
+                .collect();
+            synth::reference("EST", frame, samples)
+        };
+        let mut log = synth::flight();
+        log.reference.push(stream(AltFrame::Msl, 0.0));
+        log.reference.push(stream(AltFrame::Relative, 0.05));
+        let (o, _) = autopilot_origin(&log, 0.0, 30.0).unwrap();
+        // msl(t) − rel(t + 0.05) = −0.5 m: home is at 0 m MSL.
+        assert!((o + 0.5).abs() < 1e-9, "origin {o}, not −0.5");
+    }
 
     /// A log with GPS at `h` m and a pressure but no temperature.
     fn log_at(h: f64) -> FlightLog {

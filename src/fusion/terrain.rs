@@ -398,6 +398,7 @@ pub(super) fn terrain(epochs: &[FusedEpoch], set: &RangeSet) -> Result<Terrain> 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fusion::Vertical;
 
     fn epoch(t: f64, h: f64) -> FusedEpoch {
         FusedEpoch {
@@ -410,6 +411,145 @@ mod tests {
             h_best: h,
             p_hh_best: 1.0,
             h_rel: h,
+        }
+    }
+
+    /// The smoother is the batch solution. With the q it reports, the RTS estimate at every
+    /// epoch equals the minimiser of `Σ (z_i − g_i)²/R_i + Σ (g_{k+1} − g_k)²/(qΔt_k)` over
+    /// every node from the first sample on, and its variance the diagonal of that problem's
+    /// inverse information matrix: a dense solve (nalgebra), not a recursion.
+    #[test]
+    fn the_smoothed_ground_is_the_batch_least_squares_solution() {
+        use rand::SeedableRng;
+        use rand_distr::{Distribution, Normal};
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(21);
+        let noise = Normal::new(0.0, 0.05).unwrap();
+        let height = |t: f64| 30.0 + 2.0 * (0.3 * t).sin();
+        let ground = |t: f64| 0.5 * (0.2 * t).sin() + 0.02 * t;
+        // Epochs at 10 Hz, range samples at 5 Hz between them, from 1 s on.
+        let epochs: Vec<FusedEpoch> = (0..=200)
+            .map(|k| epoch(k as f64 / 10.0, height(k as f64 / 10.0)))
+            .collect();
+        let samples: Vec<Vertical> = (0..90)
+            .map(|k| {
+                let t = 1.05 + k as f64 / 5.0;
+                Vertical {
+                    t,
+                    z: height(t) - ground(t) + noise.sample(&mut rng),
+                    var: 0.05 * 0.05,
+                }
+            })
+            .collect();
+        let set = RangeSet {
+            name: "distance_sensor".into(),
+            samples: samples.clone(),
+            rejected: Default::default(),
+            sigma: None,
+            noise_source: String::new(),
+            warnings: Vec::new(),
+        };
+        let out = terrain(&epochs, &set).unwrap();
+        assert_eq!(out.summary.accepted, 90);
+        assert_eq!(out.summary.resets, 0);
+        let q = out.summary.terrain_psd.unwrap();
+        assert!(
+            q > TERRAIN_PSD_BOUNDS.0 && q < TERRAIN_PSD_BOUNDS.1,
+            "q {q}"
+        );
+
+        // The nodes in time order from the first sample on: (t, measurement, epoch index).
+        let mut nodes: Vec<(f64, Option<&Vertical>, Option<usize>)> = samples
+            .iter()
+            .map(|v| (v.t, Some(v), None))
+            .chain(
+                epochs
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, e)| e.t > samples[0].t)
+                    .map(|(k, e)| (e.t, None, Some(k))),
+            )
+            .collect();
+        nodes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let n = nodes.len();
+        let mut info = nalgebra::DMatrix::<f64>::zeros(n, n);
+        let mut rhs = nalgebra::DVector::<f64>::zeros(n);
+        for (k, (_, v, _)) in nodes.iter().enumerate() {
+            if let Some(v) = v {
+                info[(k, k)] += 1.0 / v.var;
+                // ĥ at a sample midway between two epochs: their mean (linear interpolation).
+                let h = 0.5 * (height(v.t - 0.05) + height(v.t + 0.05));
+                rhs[k] += (h - v.z) / v.var;
+            }
+            if k + 1 < n {
+                let w = 1.0 / (q * (nodes[k + 1].0 - nodes[k].0));
+                info[(k, k)] += w;
+                info[(k + 1, k + 1)] += w;
+                info[(k, k + 1)] -= w;
+                info[(k + 1, k)] -= w;
+            }
+        }
+        let cov = info.try_inverse().unwrap();
+        let g = &cov * &rhs;
+        let mut checked = 0;
+        for (k, (_, _, epoch)) in nodes.iter().enumerate() {
+            let Some(i) = epoch else { continue };
+            let agl = out.agl[*i].unwrap();
+            let g_rts = epochs[*i].h_best - agl.h;
+            assert!(
+                (g_rts - g[k]).abs() < 1e-6,
+                "t {}: g {g_rts} against {}",
+                epochs[*i].t,
+                g[k]
+            );
+            assert!(
+                (agl.sigma - cov[(k, k)].sqrt()).abs() < 1e-6,
+                "t {}: σ {} against {}",
+                epochs[*i].t,
+                agl.sigma,
+                cov[(k, k)].sqrt()
+            );
+            checked += 1;
+        }
+        assert_eq!(checked, 190);
+        // Before the first sample there is no estimate.
+        assert!(out.agl[..=10].iter().all(Option::is_none));
+    }
+
+    /// A range sample that is not a number, or whose variance is not a positive finite
+    /// number, stops the terrain filter with an error naming it, before it reaches the state.
+    #[test]
+    fn a_non_finite_range_sample_is_named() {
+        let epochs: Vec<FusedEpoch> = (0..=20).map(|k| epoch(k as f64 / 10.0, 30.0)).collect();
+        let set = |z: f64, var: f64| RangeSet {
+            name: "RFND".into(),
+            samples: vec![
+                Vertical {
+                    t: 0.5,
+                    z: 30.0,
+                    var: 0.01,
+                },
+                Vertical { t: 1.05, z, var },
+            ],
+            rejected: Default::default(),
+            sigma: None,
+            noise_source: String::new(),
+            warnings: Vec::new(),
+        };
+        assert!(terrain(&epochs, &set(29.0, 0.01)).is_ok());
+        for (z, var) in [
+            (f64::NAN, 0.01),
+            (29.0, 0.0),
+            (29.0, f64::INFINITY),
+            (f64::INFINITY, 0.01),
+        ] {
+            match terrain(&epochs, &set(z, var)) {
+                Err(e) => assert!(
+                    e.to_string()
+                        .contains("a terrain measurement (RFND at 1.050 s)"),
+                    "z {z}, R {var}: {e}"
+                ),
+                Ok(_) => panic!("z {z}, R {var} accepted"),
+            }
         }
     }
 

@@ -372,6 +372,28 @@ pub(in crate::fusion) fn attitude_at(
 mod tests {
     use super::*;
 
+    /// [`vertical_series_within`] gives the samples inside its window, ends included, and no
+    /// other: 1 g at rest along z, 10 Hz for 10 s, over [2, 4] s is 21 samples of 0 m/s².
+    #[test]
+    fn the_vertical_series_within_a_window_is_that_window() {
+        let mut log = crate::logs::synth::flight();
+        log.accel.push(crate::logs::synth::imu(
+            (0..=100)
+                .map(|k| crate::logs::AccelSample {
+                    t: k as f64 / 10.0,
+                    body: [0.0, 0.0, -crate::atmosphere::G_N],
+                })
+                .collect(),
+        ));
+        let p = Params::default();
+        let (_, within) = vertical_series_within(&log, &p, 2.0, 4.0).unwrap();
+        let times: Vec<f64> = within.iter().map(|s| s.0).collect();
+        assert_eq!(times.len(), 21, "{times:?}");
+        assert!(times.iter().all(|t| (2.0..=4.0).contains(t)), "{times:?}");
+        let (_, whole) = vertical_series(&log, &p).unwrap();
+        assert_eq!(whole.len(), 101);
+    }
+
     /// The attitude is held at its ends, not extrapolated: before its first sample and after
     /// its last, an IMU sample takes that sample's roll and pitch; between them, the linear
     /// interpolation (a quarter of the way: roll 0.15, pitch 0.25).

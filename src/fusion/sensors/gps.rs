@@ -87,6 +87,7 @@ impl Sensor for Gps {
 mod tests {
     use crate::fusion::fuse;
     use crate::logs::{synth, GpsSample};
+    use crate::model::SensorKind;
     use crate::params::Params;
     use rand::SeedableRng;
     use rand_distr::{Distribution, Normal};
@@ -139,5 +140,50 @@ mod tests {
         assert!(checked > 500, "{checked} fixes checked");
         let mean = nis / n;
         assert!((0.75..=1.25).contains(&mean), "mean GPS NIS {mean}");
+    }
+
+    /// Fixes without a 3D fix are not fused, and the report says how many: 3 of 50 here; a log
+    /// whose every fix is good has no such warning.
+    #[test]
+    fn fixes_without_a_3d_fix_are_counted_in_a_warning() {
+        let log = |bad: &[usize]| {
+            let mut log = synth::flight();
+            log.gps.push(synth::gps(
+                (0..50)
+                    .map(|k| GpsSample {
+                        t: k as f64 * 0.2,
+                        alt: 100.0,
+                        vacc: Some(1.0),
+                        fix_ok: !bad.contains(&k),
+                    })
+                    .collect(),
+            ));
+            log
+        };
+        let p = Params::default();
+        let track = fuse(&log(&[3, 17, 40]), &p).unwrap();
+        let said: Vec<&String> = track
+            .warnings
+            .iter()
+            .filter(|w| w.contains("without a 3D fix"))
+            .collect();
+        assert_eq!(said.len(), 1, "{:?}", track.warnings);
+        assert!(
+            said[0].contains(": 3 samples without a 3D fix not used"),
+            "{}",
+            said[0]
+        );
+        let gps = track
+            .sensors
+            .iter()
+            .find(|s| s.kind == SensorKind::Gps)
+            .unwrap();
+        assert_eq!((gps.measurements, gps.dropped), (47, 3));
+        let good = fuse(&log(&[]), &p).unwrap();
+        assert!(
+            !good.warnings.iter().any(|w| w.contains("3D fix")),
+            "{:?}",
+            good.warnings
+        );
     }
 }

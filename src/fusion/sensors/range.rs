@@ -369,3 +369,51 @@ impl Sensor for Range {
         Some(z)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(distance: f64, min: Option<f64>, max: Option<f64>) -> RangeSample {
+        RangeSample {
+            t: 1.0,
+            distance,
+            min,
+            max,
+            quality: None,
+            orientation: None,
+            status: None,
+        }
+    }
+
+    /// The reason `screen` gives, as the counter it bumps.
+    fn reason(s: &RangeSample, limits: (Option<f64>, Option<f64>)) -> Option<RangeRejections> {
+        screen(s, limits).map(|count| {
+            let mut r = RangeRejections::default();
+            count(&mut r);
+            r
+        })
+    }
+
+    /// A distance of 0 is no return, not a range of 0 m (many sensors log 0 for "nothing
+    /// seen"): it is left out as no value even where no minimum is known.
+    #[test]
+    fn a_zero_distance_is_no_value() {
+        let r = reason(&sample(0.0, None, None), (None, None)).unwrap();
+        assert_eq!(r.no_value, 1, "{r:?}");
+        assert_eq!(reason(&sample(0.01, None, None), (None, None)), None);
+    }
+
+    /// A maximum of 0 (or below) is "not set", not a limit every range exceeds: the sample's
+    /// own, else the parameters'. A positive one is a limit.
+    #[test]
+    fn a_maximum_of_zero_is_no_maximum() {
+        assert_eq!(reason(&sample(5.0, None, Some(0.0)), (None, None)), None);
+        assert_eq!(reason(&sample(5.0, None, None), (None, Some(0.0))), None);
+        assert_eq!(reason(&sample(5.0, None, Some(-1.0)), (None, None)), None);
+        let r = reason(&sample(5.0, None, Some(4.0)), (None, None)).unwrap();
+        assert_eq!(r.out_of_limits, 1, "{r:?}");
+        let r = reason(&sample(0.1, None, None), (Some(0.2), Some(0.0))).unwrap();
+        assert_eq!(r.out_of_limits, 1, "{r:?}");
+    }
+}
