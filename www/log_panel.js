@@ -99,7 +99,7 @@ export function createLogPanel(spec, { wasmModule, controls, hooks }) {
       const r = await fuseLog(t1);
       const t2 = performance.now();
       firstProgressAt ??= t1;
-      hooks.record({ lastLoad: { bytes: res.bytes, handOffMs: firstProgressAt - t0, readParseFuseDrawMs: t2 - firstProgressAt, fuseMs: r ? r.fuseMs : null, drawMs: r ? r.drawMs : null, wasmMemoryBytes: memoryBytes } });
+      hooks.record({ lastLoad: { bytes: res.bytes, handOffMs: firstProgressAt - t0, readParseFuseDrawMs: t2 - firstProgressAt, readMs: t1 - firstProgressAt, blockReadMs: res.blockReadMs, workerReadMs: res.readMs, fuseRoundTripMs: t2 - t1, fuseMs: r ? r.fuseMs : null, drawMs: r ? r.drawMs : null, wasmMemoryBytes: memoryBytes } });
     } catch (e) {
       // A newer read that replaced this one speaks for itself.
       const superseded = loading !== null && loading !== me;

@@ -22,14 +22,20 @@ let sessionFiles = []; // the File objects of the loaded log (read again for ano
 // the reader's small chunks are served from the current block.
 const BLOCK = 8 * 1024 * 1024;
 const reader = new FileReaderSync();
+// The time (ms) the last load spent waiting for FileReaderSync (reported with its result, for
+// the page benchmark's breakdown).
+let blockReadMs = 0;
 const chunks = (files) => {
   let block = { index: -1, start: 0, bytes: new Uint8Array(0) };
+  blockReadMs = 0;
   return (i, offset, length) => {
     const end = block.start + block.bytes.length;
     // Outside the block, unless the block already reaches the end of the file: read the next one.
     if (block.index !== i || offset < block.start || (offset + length > end && end < files[i].size)) {
       const stop = Math.min(files[i].size, offset + Math.max(BLOCK, length));
+      const t = performance.now();
       block = { index: i, start: offset, bytes: new Uint8Array(reader.readAsArrayBuffer(files[i].slice(offset, stop))) };
+      blockReadMs += performance.now() - t;
     }
     const from = offset - block.start;
     return block.bytes.subarray(from, from + length);
@@ -62,11 +68,13 @@ const ops = {
       postMessage({ id, progress: { done, total, file: files[i].name, size: files[i].size, index: i, count: files.length } });
     };
     progress(0);
+    const t = performance.now();
     const report = fresh.read(files.map((f) => f.name), files.map((f) => f.size), chunks(files), map, progress);
+    const readMs = performance.now() - t;
     if (session) session.free();
     session = fresh;
     sessionFiles = files;
-    return { report, bytes: total };
+    return { report, bytes: total, readMs, blockReadMs };
   },
   read(id, { map }) { return { report: need().read(sessionFiles.map((f) => f.name), sessionFiles.map((f) => f.size), chunks(sessionFiles), map, null) }; },
   fuse(id, { params, widths }) { return need().fuse(params, widths); },
