@@ -515,6 +515,42 @@ mod tests {
         assert!(out.agl[..=10].iter().all(Option::is_none));
     }
 
+    /// One wild range sample (a bird, a spike) is rejected by the gate and changes nothing:
+    /// the state restarts only after [`TERRAIN_RESET_S`] of nothing but rejections, not at
+    /// the first one.
+    #[test]
+    fn a_single_outlier_is_rejected_without_a_restart() {
+        let epochs: Vec<FusedEpoch> = (0..=100).map(|k| epoch(k as f64 / 10.0, 30.0)).collect();
+        let samples: Vec<Vertical> = (0..50)
+            .map(|k| Vertical {
+                t: 0.05 + k as f64 / 5.0,
+                z: if k == 25 {
+                    20.0
+                } else {
+                    30.0 + if k % 2 == 0 { 0.05 } else { -0.05 }
+                },
+                var: 0.05 * 0.05,
+            })
+            .collect();
+        let set = RangeSet {
+            name: "RFND".into(),
+            samples,
+            rejected: Default::default(),
+            sigma: None,
+            noise_source: String::new(),
+            warnings: Vec::new(),
+        };
+        let out = terrain(&epochs, &set).unwrap();
+        let s = &out.summary;
+        assert_eq!((s.accepted, s.rejected, s.resets), (49, 1, 0), "{s:?}");
+        assert!(s.restarts.is_empty(), "{:?}", s.restarts);
+        // Around the spike at 5.05 s the height above ground stays the flat 30 m.
+        for k in 45..=56 {
+            let a = out.agl[k].unwrap();
+            assert!((a.h - 30.0).abs() < 0.05, "t {}: {}", epochs[k].t, a.h);
+        }
+    }
+
     /// A range sample that is not a number, or whose variance is not a positive finite
     /// number, stops the terrain filter with an error naming it, before it reaches the state.
     #[test]

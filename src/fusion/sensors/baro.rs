@@ -209,4 +209,52 @@ mod tests {
             );
         }
     }
+
+    /// Baro samples without a usable pressure (none logged, or not positive) are not fused,
+    /// counted as dropped, and the report says how many: 3 of 100 here.
+    #[test]
+    fn samples_without_a_usable_pressure_are_counted() {
+        use crate::logs::{synth, AltFrame, BaroSample, GpsSample};
+        let mut log = synth::flight();
+        log.gps.push(synth::gps(
+            (0..50)
+                .map(|k| GpsSample {
+                    t: k as f64 * 0.2,
+                    alt: 100.0,
+                    vacc: Some(1.0),
+                    fix_ok: true,
+                })
+                .collect(),
+        ));
+        log.baro.push(synth::baro(
+            AltFrame::Unknown,
+            (0..100)
+                .map(|k| BaroSample {
+                    t: k as f64 * 0.1,
+                    pressure_pa: match k {
+                        40 | 41 => None,
+                        70 => Some(-5.0),
+                        _ => Some(100_000.0),
+                    },
+                    alt_m: None,
+                    temp_c: None,
+                })
+                .collect(),
+        ));
+        let track = crate::fusion::fuse(&log, &Params::default()).unwrap();
+        let baro = track
+            .sensors
+            .iter()
+            .find(|s| s.kind == SensorKind::Baro)
+            .unwrap();
+        assert_eq!((baro.measurements, baro.dropped), (97, 3), "{baro:?}");
+        assert!(
+            track
+                .warnings
+                .iter()
+                .any(|w| w.ends_with(": 3 samples without a usable pressure/altitude not used")),
+            "{:?}",
+            track.warnings
+        );
+    }
 }
