@@ -546,9 +546,11 @@ mod tests {
             assert!(((c - a) / 2e-4 - 1.0).abs() < 1e-6);
             assert!((s.value(0.0) / mid - 1.0).abs() < 1e-12);
             assert_eq!(s.side(mid), None);
-            // A start inside round-trips; one on or beyond an end starts inside.
-            let v = mid * 3.0;
-            assert!((s.value(s.theta(v)) / v - 1.0).abs() < 1e-9);
+            // A start inside round-trips, above the middle and below it; one on or beyond an
+            // end starts inside.
+            for v in [mid * 3.0, mid / 3.0] {
+                assert!((s.value(s.theta(v)) / v - 1.0).abs() < 1e-9, "{v}");
+            }
             for v in [b.lo, b.lo / 1e3, b.hi, b.hi * 1e3] {
                 assert_eq!(s.side(s.value(s.theta(v))), None, "{v}");
             }

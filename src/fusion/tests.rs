@@ -493,6 +493,38 @@ fn a_height_sensor_with_correlated_innovations_is_a_warning_and_only_then() {
     assert!(warned(vec![s]).is_empty());
 }
 
+/// The mean height NIS is over the height sensors' used innovations alone (GPS 1 and 3, baro
+/// 2: mean 2; the accelerometer's 10 left out), and 0, not 0/0, where none was used.
+#[test]
+fn the_mean_height_nis_is_over_the_height_sensors_and_finite_without_them() {
+    let record = |sensor: usize, y: f64| InnovationRecord {
+        t: 0.0,
+        sensor,
+        y,
+        s: 1.0,
+        accepted: true,
+        reset: false,
+    };
+    let sensors = || {
+        vec![
+            SensorSummary::new("GPS", SensorKind::Gps),
+            SensorSummary::new("BARO", SensorKind::Baro),
+            SensorSummary::new("IMU", SensorKind::Accel),
+        ]
+    };
+    let inn = [
+        record(0, 1.0),
+        record(0, 3f64.sqrt()),
+        record(1, 2f64.sqrt()),
+        record(2, 10f64.sqrt()),
+    ];
+    let (resets, mean) = nis_report(&mut sensors(), &inn);
+    assert_eq!(resets, 0);
+    assert!((mean - 2.0).abs() < 1e-12, "{mean}");
+    let (_, none) = nis_report(&mut sensors(), &inn[3..]);
+    assert_eq!(none, 0.0);
+}
+
 #[test]
 fn the_summary_reports_each_sensors_lag_one_autocorrelation() {
     // The records of one sensor alternating ±1 (r₁ = −(n−1)/n), and another's all alike.
