@@ -526,6 +526,30 @@ pub fn fit_noise(log: &FlightLog, params: &Params) -> Result<FitResult> {
 mod tests {
     use super::*;
 
+    /// A flight whose second half holds no accepted measurement has nothing to score the fit
+    /// on: it is refused with a message, not scored over nothing. GPS at 100 m once a second
+    /// for 10 s, then one fix 1 km off at 20 s, which the gate rejects: the split at 10 s
+    /// leaves that fix alone in the second half.
+    #[test]
+    fn a_flight_with_nothing_accepted_in_one_half_is_not_fitted() {
+        use crate::logs::{synth, GpsSample};
+        let fix = |t: f64, alt: f64| GpsSample {
+            t,
+            alt,
+            vacc: Some(1.0),
+            fix_ok: true,
+        };
+        let mut log = synth::flight();
+        let mut fixes: Vec<GpsSample> = (0..10).map(|k| fix(k as f64, 100.0)).collect();
+        fixes.push(fix(20.0, 1100.0));
+        log.gps.push(synth::gps(fixes));
+        let e = fit_noise(&log, &Params::default()).unwrap_err().to_string();
+        assert!(
+            e.contains("does not split into two halves") && e.contains("(10 and 0)"),
+            "{e}"
+        );
+    }
+
     #[test]
     fn the_map_never_leaves_the_range_and_is_the_log_search_near_the_middle() {
         for b in [
