@@ -109,6 +109,34 @@ pub fn nelder_mead(
 mod tests {
     use super::*;
 
+    /// Minima far from the start need the simplex to travel (reflections and expansions about
+    /// the centroid of the better points): a quadratic centred at (30, −20) from the origin,
+    /// and Rosenbrock's valley from (−1.2, 1), whose minimum is (1, 1). The counts it reports
+    /// agree with the method: n + 1 evaluations for the first simplex, then 1 (a reflection),
+    /// 2 (an expansion or a contraction) or 2 + n (a shrink) an iteration.
+    #[test]
+    fn travels_to_minima_far_from_the_start() {
+        let far = |x: &[f64]| (x[0] - 30.0).powi(2) + 4.0 * (x[1] + 20.0).powi(2);
+        let counts = |m: &Minimum| {
+            m.iterations > 0
+                && m.evaluations >= 3 + m.iterations
+                && m.evaluations <= 3 + 4 * m.iterations
+        };
+        let m = nelder_mead(&far, &[0.0, 0.0], 1.0, 2000, 1e-14);
+        assert!(m.converged && counts(&m), "{m:?}");
+        assert!(
+            (m.x[0] - 30.0).abs() < 1e-3 && (m.x[1] + 20.0).abs() < 1e-3,
+            "{m:?}"
+        );
+        let rosenbrock = |x: &[f64]| 100.0 * (x[1] - x[0] * x[0]).powi(2) + (1.0 - x[0]).powi(2);
+        let m = nelder_mead(&rosenbrock, &[-1.2, 1.0], 0.5, 2000, 1e-14);
+        assert!(m.converged && counts(&m), "{m:?}");
+        assert!(
+            (m.x[0] - 1.0).abs() < 1e-3 && (m.x[1] - 1.0).abs() < 1e-3,
+            "{m:?}"
+        );
+    }
+
     #[test]
     fn finds_a_quadratic_minimum_and_says_it_converged() {
         let f = |x: &[f64]| (x[0] - 1.0).powi(2) + 10.0 * (x[1] + 2.0).powi(2);
