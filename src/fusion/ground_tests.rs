@@ -215,6 +215,26 @@ fn an_autopilot_altitude_with_a_logged_origin_is_measured_from_the_origin() {
     );
 }
 
+/// A log that starts in the air is measured from the autopilot's MSL origin only when its
+/// GPS altitude is MSL too: with a GPS in another frame (relative, unknown) the origin and
+/// H_b are in different frames, and the log's first position is the zero instead.
+#[test]
+fn the_autopilots_origin_is_the_zero_only_beside_an_msl_gps() {
+    let mut log = with_standing_reference(AltFrame::Msl, Some(GROUND), GROUND + 30.0);
+    let p = params(0.0);
+    let found = super::takeoff::find(&log, &p).unwrap();
+    assert!(!found.plane.on_ground);
+    assert_eq!(found.plane.zero, Zero::AutopilotOrigin);
+    assert_eq!(found.plane.h_zero, GROUND);
+    for frame in [AltFrame::Relative, AltFrame::Unknown] {
+        log.gps[0].meta = frame;
+        let found = super::takeoff::find(&log, &p).unwrap();
+        assert!(!found.plane.on_ground);
+        assert_eq!(found.plane.zero, Zero::LogStart, "GPS in {frame:?}");
+        assert_eq!(found.plane.h_zero, found.plane.plane.altitude);
+    }
+}
+
 /// Without a baro, the vertical speed comes from the GPS: a climb at 3 m/s over the window
 /// (beyond its 1 m/s) says the air, though the level accelerometer says nothing moves.
 #[test]

@@ -568,5 +568,21 @@ mod tests {
         // The same sampling with the lift-off later does end the window there.
         let f = find(&lifting_off(3.0, 0.02, 0.1), &p).unwrap();
         assert_relative_eq!(f.plane.t_end, 3.0, epsilon = 1e-9);
+        // The 0.8 s is counted from the window's start, not from the log's clock: the same
+        // log 30 s later still keeps its full window.
+        let mut late = lifting_off(0.8, 0.02, 0.1);
+        late.gps[0].samples.iter_mut().for_each(|s| s.t += 30.0);
+        late.baro[0].samples.iter_mut().for_each(|s| s.t += 30.0);
+        late.states.iter_mut().for_each(|s| s.t += 30.0);
+        let f = find(&late, &p).unwrap();
+        assert_relative_eq!(f.plane.t_start, 30.0, epsilon = 1e-9);
+        assert_relative_eq!(f.plane.t_end, 35.0, epsilon = 1e-9);
+        assert!(
+            f.warnings
+                .iter()
+                .any(|w| w.contains("keeps its 30.0–35.0 s")),
+            "{:?}",
+            f.warnings
+        );
     }
 }
