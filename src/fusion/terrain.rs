@@ -414,6 +414,18 @@ mod tests {
         }
     }
 
+    /// A rangefinder stream `name` of the vertical ranges `samples`, nothing left out.
+    fn ranges(name: &str, samples: Vec<Vertical>) -> RangeSet {
+        RangeSet {
+            name: name.into(),
+            samples,
+            rejected: Default::default(),
+            sigma: None,
+            noise_source: String::new(),
+            warnings: Vec::new(),
+        }
+    }
+
     /// The smoother is the batch solution. With the q it reports, the RTS estimate at every
     /// epoch equals the minimiser of `Σ (z_i − g_i)²/R_i + Σ (g_{k+1} − g_k)²/(qΔt_k)` over
     /// every node from the first sample on, and its variance the diagonal of that problem's
@@ -440,15 +452,7 @@ mod tests {
                 }
             })
             .collect();
-        let set = RangeSet {
-            name: "distance_sensor".into(),
-            samples: samples.clone(),
-            rejected: Default::default(),
-            sigma: None,
-            noise_source: String::new(),
-            warnings: Vec::new(),
-        };
-        let out = terrain(&epochs, &set).unwrap();
+        let out = terrain(&epochs, &ranges("distance_sensor", samples.clone())).unwrap();
         assert_eq!(out.summary.accepted, 90);
         assert_eq!(out.summary.resets, 0);
         let q = out.summary.terrain_psd.unwrap();
@@ -532,15 +536,7 @@ mod tests {
                 var: 0.05 * 0.05,
             })
             .collect();
-        let set = RangeSet {
-            name: "RFND".into(),
-            samples,
-            rejected: Default::default(),
-            sigma: None,
-            noise_source: String::new(),
-            warnings: Vec::new(),
-        };
-        let out = terrain(&epochs, &set).unwrap();
+        let out = terrain(&epochs, &ranges("RFND", samples)).unwrap();
         let s = &out.summary;
         assert_eq!((s.accepted, s.rejected, s.resets), (49, 1, 0), "{s:?}");
         assert!(s.restarts.is_empty(), "{:?}", s.restarts);
@@ -556,20 +552,13 @@ mod tests {
     #[test]
     fn a_non_finite_range_sample_is_named() {
         let epochs: Vec<FusedEpoch> = (0..=20).map(|k| epoch(k as f64 / 10.0, 30.0)).collect();
-        let set = |z: f64, var: f64| RangeSet {
-            name: "RFND".into(),
-            samples: vec![
-                Vertical {
-                    t: 0.5,
-                    z: 30.0,
-                    var: 0.01,
-                },
-                Vertical { t: 1.05, z, var },
-            ],
-            rejected: Default::default(),
-            sigma: None,
-            noise_source: String::new(),
-            warnings: Vec::new(),
+        let set = |z: f64, var: f64| {
+            let first = Vertical {
+                t: 0.5,
+                z: 30.0,
+                var: 0.01,
+            };
+            ranges("RFND", vec![first, Vertical { t: 1.05, z, var }])
         };
         assert!(terrain(&epochs, &set(29.0, 0.01)).is_ok());
         for (z, var) in [

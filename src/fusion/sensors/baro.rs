@@ -211,21 +211,11 @@ mod tests {
     }
 
     /// Baro samples without a usable pressure (none logged, or not positive) are not fused,
-    /// counted as dropped, and the report says how many: 3 of 100 here.
+    /// counted as dropped, and the report says how many: 3 of 100 here (a baro-only log).
     #[test]
     fn samples_without_a_usable_pressure_are_counted() {
-        use crate::logs::{synth, AltFrame, BaroSample, GpsSample};
+        use crate::logs::{synth, AltFrame, BaroSample};
         let mut log = synth::flight();
-        log.gps.push(synth::gps(
-            (0..50)
-                .map(|k| GpsSample {
-                    t: k as f64 * 0.2,
-                    alt: 100.0,
-                    vacc: Some(1.0),
-                    fix_ok: true,
-                })
-                .collect(),
-        ));
         log.baro.push(synth::baro(
             AltFrame::Unknown,
             (0..100)
