@@ -2,6 +2,7 @@
 # cargo-mutants on a clean snapshot of HEAD, every cargo call under the machine-wide build lock.
 #   scripts/mutants.sh OUT_DIR [cargo-mutants options: -f FILE, -F REGEX, ...]
 # e.g. scripts/mutants.sh /tmp/m -f src/fusion/sensors/accel.rs
+# MUTANTS_TIMEOUT=S sets the test timeout (900 s; the slowest mutant here needs 160 s).
 # (--shuffle runs them in a random order: what a run cut short has done is then a uniform sample)
 # - Its own target dir: cargo names a path package's artifacts by its path relative to the
 #   workspace, so cargo-mutants' scratch copy and a worktree sharing one target dir overwrite
@@ -63,6 +64,6 @@ cd "$work/src"
 # No debug info: the links of the seven test binaries are most of a mutant's build.
 export CARGO_PROFILE_DEV_DEBUG=0 CARGO_PROFILE_TEST_DEBUG=0
 CARGO="$work/cargo" CARGO_TARGET_DIR="$work/target" cargo-mutants mutants -j 1 \
-  --timeout 900 --build-timeout 1800 \
+  --timeout "${MUTANTS_TIMEOUT:-900}" --build-timeout 1800 \
   -C --lib -C --test=noise_from_log -C --test=fusion_logs -C --test=sensor_edges -C --test=rangefinder -C --test=ground_start -C --test=fit -C --test=photos \
   -o "$out" "$@"
