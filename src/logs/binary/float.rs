@@ -66,18 +66,23 @@ const POW5: [u64; 14] = [
 ///
 /// With x = m·2ᵉ (m the 24-bit significand), x's rounding interval is (4m − 2, 4m + 2)·2ᵉ⁻²
 /// (4m − 1 below a power of two, where the f32 below is nearer), its ends included when m is
-/// even (they round to it). On a grid 10⁻ᵏ finer than the interval is long, the integers
-/// a..=b whose decimals c·10⁻ᵏ lie in it are found with one multiplication by 5ᵏ and a shift.
-/// Each coarser grid 10ʲ⁻ᵏ holds the decimals ⌈a/10ʲ⌉..=⌊b/10ʲ⌋, so the coarsest grid with
-/// one is found by dividing by ten. The shortest decimal is on it: of ⌊y⌋ and ⌊y⌋ + 1 there
-/// (y = |x|·10ʲ⁻ᵏ), the nearer to y inside the interval, the even one at an exact tie (as Ryū
-/// and numpy break it).
+/// even (they round to it). On the coarsest grid 10⁻ᵏ at least as fine as ¾ of x's ulp
+/// ([`GRID`]), the integers a..=b whose decimals c·10⁻ᵏ lie in the interval are found with one
+/// multiplication by 5ᵏ and a shift. The interval is then 1⅓ to 13⅓ grid steps long, so it
+/// holds at most one multiple of 100 and at most two of 10, and the shortest decimal is:
+/// - the multiple of 100, when there is one (every coarser decimal in the interval is it);
+/// - else the multiple of 10, or of the two the nearer to y = |x|·10ᵏ;
+/// - else the integer nearer to y, ⌊y⌋ or ⌊y⌋ + 1, of those inside the interval
+///
+/// (the candidates of one length have the same leading digit: a power of ten in the interval
+/// is a multiple of 100 there), the even one at an exact tie, as Ryū and numpy break it. Only
+/// divisions by the constants 10 and 100: no loop, no division by a variable.
 fn shortest_exact(x: f32) -> Option<f64> {
     let bits = x.to_bits() & 0x7FFF_FFFF;
     let biased = (bits >> 23) as i32;
     // Below 2⁻¹⁹, 5ᵏ no longer fits beside the numerators in u64; from 2²⁵ (e ≥ 2) the
     // interval is no longer a fraction over a power of two.
-    if !(108..=151).contains(&biased) {
+    if !(GRID_FROM..GRID_FROM + GRID.len() as i32).contains(&biased) {
         return None;
     }
     let fraction = bits & 0x7F_FFFF;
@@ -85,12 +90,10 @@ fn shortest_exact(x: f32) -> Option<f64> {
     let e = biased - 150;
     let inclusive = m % 2 == 0;
     let low = 4 * m - if fraction == 0 { 1 } else { 2 };
-    // x's ulp is 2ᵉ; its rounding interval is at least ¾ of it long, so a grid 10⁻ᵏ with
-    // 10⁻ᵏ ≤ ¾·2ᵉ has a decimal in it: k ≥ 0.125 − e·log10(2). Here 0 ≤ k ≤ 13.
-    let k = (0.125 - f64::from(e) * std::f64::consts::LOG10_2).ceil() as i32;
+    let k = i32::from(GRID[(biased - GRID_FROM) as usize]);
     let p = *POW5.get(usize::try_from(k).ok()?)?;
     // The interval times 10ᵏ is (numerator · 5ᵏ) / 2^shift, x·10ᵏ = y / 2^shift.
-    let shift = u32::try_from(2 - e - k).ok().filter(|&s| s > 0)?;
+    let shift = u32::try_from(2 - e - k).ok().filter(|&s| s > 0 && s < 40)?;
     let (lo, hi, y) = (low * p, (4 * m + 2) * p, 4 * m * p);
     let below = |n: u64| n >> shift;
     let (a, b) = if inclusive {
@@ -103,46 +106,73 @@ fn shortest_exact(x: f32) -> Option<f64> {
     };
     // a..=b hold x·10ᵏ's neighbours, below 2²⁸: u32 (a 64-bit division is several times as
     // slow in wasm).
-    let (mut a, mut b) = (u32::try_from(a).ok()?, u32::try_from(b).ok()?);
+    let (a, b) = (u32::try_from(a).ok()?, u32::try_from(b).ok()?);
     if a > b {
         return None;
     }
-    let mut j = 0;
-    while a.div_ceil(10) <= b / 10 {
-        (a, b) = (a.div_ceil(10), b / 10);
-        j += 1;
-    }
-    let ten = POW10_INT[j];
-    let f = u32::try_from(below(y)).ok()? / ten;
-    // y's remainder against f on the grid, against half the grid's step (2^shift·10ʲ, beyond
-    // u64 only when far above any remainder).
-    let r = y - (u64::from(f * ten) << shift);
-    let step = u64::from(ten).saturating_mul(1 << shift);
-    let (near, far) = match r.cmp(&(step - r)) {
-        std::cmp::Ordering::Less => (f, f + 1),
-        std::cmp::Ordering::Greater => (f + 1, f),
-        std::cmp::Ordering::Equal if f % 2 == 0 => (f, f + 1),
-        std::cmp::Ordering::Equal => (f + 1, f),
+    // Of the grid points n and n + 1 (in steps of `unit` = 1 or 10 grid steps), the nearer to
+    // y, the even one at an exact tie: y against their midpoint (n + ½)·unit·2^shift.
+    let nearer = |n: u32, unit: u32| {
+        let mid = u64::from(2 * n * unit + unit) << (shift - 1);
+        match y.cmp(&mid) {
+            std::cmp::Ordering::Less => n,
+            std::cmp::Ordering::Greater => n + 1,
+            std::cmp::Ordering::Equal => n + n % 2,
+        }
     };
-    // One of the two is inside: the interval holds y and an integer.
-    let c = if (a..=b).contains(&near) { near } else { far };
-    // c < 2²⁸, so c·10ʲ⁻ᵏ is one correctly rounded operation on exact operands.
-    let v = scaled(f64::from(c), k - j as i32);
+    let (c, k) = if (b / 100) * 100 >= a {
+        (b / 100, k - 2)
+    } else if a.div_ceil(10) <= b / 10 {
+        let (first, last) = (a.div_ceil(10), b / 10);
+        (
+            if first == last {
+                first
+            } else {
+                nearer(first, 10)
+            },
+            k - 1,
+        )
+    } else {
+        let f = u32::try_from(below(y)).ok()?;
+        let c = nearer(f, 1);
+        // One of ⌊y⌋ and ⌊y⌋ + 1 is inside: the interval holds y and an integer.
+        let c = if (a..=b).contains(&c) {
+            c
+        } else if c == f {
+            f + 1
+        } else {
+            f
+        };
+        (c, k)
+    };
+    // c < 2²⁸, so c·10⁻ᵏ is one correctly rounded operation on exact operands.
+    let v = scaled(f64::from(c), k);
     Some(if x < 0.0 { -v } else { v })
 }
 
-/// 10ʲ as integers, for the coarse grids of [`shortest_exact`] (10ʲ ≤ b < 2²⁸).
-const POW10_INT: [u32; 9] = [
-    1,
-    10,
-    100,
-    1_000,
-    10_000,
-    100_000,
-    1_000_000,
-    10_000_000,
-    100_000_000,
-];
+/// The biased f32 exponent of [`GRID`]'s first entry (2⁻¹⁹).
+const GRID_FROM: i32 = 108;
+
+/// For each biased exponent from [`GRID_FROM`] (e = biased − 150, from −42 to 1), the grid
+/// [`shortest_exact`] starts on: the smallest k with 10⁻ᵏ ≤ ¾·2ᵉ, that is 3·10ᵏ ≥ 2²⁻ᵉ.
+const GRID: [u8; 44] = grid();
+
+const fn grid() -> [u8; 44] {
+    let mut t = [0u8; 44];
+    let mut i = 0;
+    while i < t.len() {
+        let e = i as i32 + GRID_FROM - 150;
+        let need = 1u64 << (2 - e);
+        let (mut k, mut p) = (0u8, 3u64);
+        while p < need {
+            p *= 10;
+            k += 1;
+        }
+        t[i] = k;
+        i += 1;
+    }
+    t
+}
 
 /// `[-]digits[.digits][e[-]digits]` as the nearest f64, when Clinger's fast path is exact
 /// (fewer than 16 digits, a decimal exponent within ±22); `None` otherwise.
