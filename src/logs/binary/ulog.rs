@@ -62,8 +62,13 @@ thread_local! {
     static KEEP_ALL: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
 }
 
-/// The ULog record types.
-const TYPES: &[u8] = b"BFIMPQARDLCSO";
+/// Whether `ty` is a ULog record type (`BFIMPQARDLCSO`).
+fn is_record_type(ty: u8) -> bool {
+    matches!(
+        ty,
+        b'B' | b'F' | b'I' | b'M' | b'P' | b'Q' | b'A' | b'R' | b'D' | b'L' | b'C' | b'S' | b'O'
+    )
+}
 
 /// The payload of a sync record.
 const SYNC: [u8; 8] = [0x2F, 0x73, 0x13, 0x20, 0x25, 0x0C, 0xBB, 0x12];
@@ -103,8 +108,6 @@ struct State {
     bare: Vec<Vec<String>>,
     /// By message id (a record's id indexes it: no hashing per record).
     subs: Vec<Option<Sub>>,
-    /// Topic, instance and count of subscriptions whose id was later given to another topic.
-    retired: Vec<(String, u8, usize)>,
     parameters: BTreeMap<String, f64>,
     info: BTreeMap<String, String>,
     /// The logged strings (`L` records) as a table `logged_messages_0`: `timestamp`,
@@ -137,11 +140,10 @@ impl State {
         if self.subs.len() <= id {
             self.subs.resize_with(id + 1, || None);
         }
-        // Once per message id (again if the id is subscribed anew to another topic): its
-        // table and the plan of its fields, so that each record costs one look-up.
-        let fresh = self.subs[id]
-            .as_ref()
-            .is_none_or(|s| s.topic != topic || s.multi != multi);
+        // Once per message id: its table and the plan of its fields, so that each record costs
+        // one look-up. An id keeps its topic: a second subscription of it never reaches the
+        // parser (`read`).
+        let fresh = self.subs[id].is_none();
         if fresh {
             let table = tabled(topic).then(|| {
                 let (tables, bare, file_len) = (&mut self.tables, &mut self.bare, self.file_len);
@@ -181,18 +183,13 @@ impl State {
                 }
                 (ti, plan)
             });
-            // The counts are by topic instance: an id given anew to another topic leaves its
-            // earlier records counted under their own.
-            let old = self.subs[id].replace(Sub {
+            self.subs[id] = Some(Sub {
                 topic: topic.to_owned(),
                 multi,
                 count: 0,
                 size: 0,
                 table,
             });
-            if let Some(old) = old {
-                self.retired.push((old.topic, old.multi, old.count));
-            }
         }
         let Some(sub) = self.subs[id].as_mut() else {
             return;
@@ -222,8 +219,7 @@ impl State {
             .iter()
             .flatten()
             .map(|s| (&s.topic, s.multi, s.count));
-        let retired = self.retired.iter().map(|(t, m, c)| (t, *m, *c));
-        for (topic, multi, count) in subs.chain(retired) {
+        for (topic, multi, count) in subs {
             *counts.entry(format!("{topic}_{multi}")).or_default() += count;
         }
         counts
@@ -334,6 +330,8 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
         }
         src.skip(16);
         let mut resync = false;
+        // The message ids subscribed so far (`A` records the parser took), by id.
+        let mut registered: Vec<bool> = Vec::new();
         let mut first_error: Option<String> = None;
         loop {
             if !src.have(3) {
@@ -344,7 +342,7 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
             let h = src.peek();
             let size = usize::from(u16::from_le_bytes([h[0], h[1]]));
             let ty = h[2];
-            let plausible = TYPES.contains(&ty)
+            let plausible = is_record_type(ty)
                 && (!resync || {
                     let subs = &state.borrow().subs;
                     match ty {
@@ -368,6 +366,26 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
                 break;
             }
             let record = &src.peek()[..3 + size];
+            // An `A` record's payload: multi_id (1 byte), msg_id (2), the format's name.
+            let subscribed = (ty == b'A' && size >= 3)
+                .then(|| usize::from(u16::from_le_bytes([record[4], record[5]])));
+            if let Some(id) = subscribed {
+                if registered.len() <= id {
+                    registered.resize(id + 1, false);
+                }
+                if registered[id] {
+                    // px4-ulog drops an id's first subscription when it meets a second (and
+                    // refuses that), which would lose the rest of the id's records: the second
+                    // is left out, and the id's records stay its first topic's.
+                    skips.skip(
+                        at,
+                        (3 + size) as u64,
+                        "a second subscription of a message id",
+                    );
+                    src.skip(3 + size);
+                    continue;
+                }
+            }
             let ok = safe_for_parser(ty, &record[3..]) && {
                 state.borrow_mut().at = at;
                 match parser.consume_bytes(record) {
@@ -376,7 +394,8 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
                         if first_error.is_none() {
                             first_error = Some(format!(
                                 "the first record refused, at byte offset {at}: {}",
-                                e.description
+                                // The crate's first line (some go on with its formats' dumps).
+                                e.description.lines().next().unwrap_or_default()
                             ));
                         }
                         false
@@ -384,6 +403,9 @@ pub(super) fn read(src: &mut Source) -> Result<BinLog> {
                 }
             };
             if ok {
+                if let Some(id) = subscribed {
+                    registered[id] = true;
+                }
                 skips.end(Some(at));
                 resync = false;
                 src.skip(3 + size);
@@ -498,5 +520,85 @@ mod tests {
             );
             assert_eq!(some, all, "{path}");
         }
+    }
+
+    /// A message id subscribed a second time (an `A` record), to another topic or to the same:
+    /// the second subscription is left out with a warning at its byte offset, and the id's
+    /// records stay in its first topic's table. (px4-ulog drops the first subscription when it
+    /// meets a second, and refuses the second, so that every later record of the id was lost.)
+    #[test]
+    fn a_second_subscription_of_an_id_is_left_out_and_its_records_kept() {
+        use crate::logs::synthetic::ulog_writer::{Bytes, UlogWriter};
+        let mut w = UlogWriter::new(Vec::new(), 0).expect("header");
+        let fields = [("uint64_t", "timestamp"), ("float", "baro_alt_meter")];
+        w.format("vehicle_air_data", &fields).expect("format");
+        let fields = [("uint64_t", "timestamp"), ("float", "alt")];
+        w.format("vehicle_global_position", &fields)
+            .expect("format");
+        w.add_logged(0, 0, "vehicle_air_data").expect("A");
+        let mut b = Bytes::default();
+        let mut t = 1_000_000;
+        for h in [10.0, 11.0, 12.0] {
+            w.data(0, &b.clear().u64(t).f32(h).0).expect("D");
+            t += 20_000;
+        }
+        let mut bytes = w.finish().expect("finish");
+        // The writer gives ids once, in order: the later records are written here.
+        fn record(bytes: &mut Vec<u8>, ty: u8, payload: &[u8]) {
+            bytes.extend_from_slice(&(payload.len() as u16).to_le_bytes());
+            bytes.push(ty);
+            bytes.extend_from_slice(payload);
+        }
+        // The byte offsets of the second subscriptions.
+        let mut seconds = Vec::new();
+        for (topic, values) in [
+            ("vehicle_global_position", [480.5, 481.5]),
+            ("vehicle_global_position", [482.5, 483.5]),
+            ("vehicle_air_data", [13.0, 14.0]),
+        ] {
+            let mut a = vec![0, 0, 0];
+            a.extend_from_slice(topic.as_bytes());
+            seconds.push(bytes.len());
+            record(&mut bytes, b'A', &a);
+            for v in values {
+                let mut d = vec![0, 0];
+                d.extend_from_slice(&b.clear().u64(t).f32(v).0);
+                record(&mut bytes, b'D', &d);
+                t += 20_000;
+            }
+        }
+        let len = bytes.len() as u64;
+        let log = crate::logs::binary::read(
+            "log.ulg",
+            crate::logs::BinaryKind::ULog,
+            &mut bytes.as_slice(),
+            len,
+            &|_| {},
+        )
+        .expect("read");
+        assert_eq!(log.warnings.len(), 3, "{:?}", log.warnings);
+        for (w, at) in log.warnings.iter().zip(&seconds) {
+            assert!(
+                w.contains(&format!("at byte offset {at} (a second subscription"))
+                    && w.contains("reading resumed"),
+                "{w}"
+            );
+        }
+        let counts: Vec<(&str, usize)> = log.counts.iter().map(|(k, v)| (k.as_str(), *v)).collect();
+        assert_eq!(counts, [("vehicle_air_data_0", 9)]);
+        let t = log
+            .tables
+            .iter()
+            .find(|t| t.ty == "vehicle_air_data_0")
+            .expect("table");
+        let c = t
+            .headers
+            .iter()
+            .position(|h| h == "baro_alt_meter")
+            .expect("column");
+        assert_eq!(
+            t.values[c],
+            [10.0, 11.0, 12.0, 480.5, 481.5, 482.5, 483.5, 13.0, 14.0]
+        );
     }
 }
