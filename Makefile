@@ -22,9 +22,18 @@ WASM_OPT := tools/node_modules/.bin/wasm-opt
 WASM_FEATURES := --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext \
 	--enable-mutable-globals --enable-multivalue --enable-reference-types
 
+# -imcbs caps the size of a function that inlining makes (default 400 KB): -O3 otherwise inlines
+# every function with one caller into it, and the log reader became one 253 KB function. A browser
+# compiles a wasm function with its optimising compiler only after it has run a while, and uses
+# that code from its next call on, so a real log read right after the page's warm-up ran largely
+# in baseline code: its read took 1.7x as long as the next one (Node). With the cap the largest
+# function is LLVM's own (50 KB), and the page's file -> drawn plots took 0.75x the time
+# (BENCHMARKS.md, section 8).
+WASM_INLINE_CAP := -imcbs=20000
+
 $(WASM_PKG)/altfuse_bg.wasm: $(shell find src -name '*.rs') Cargo.toml Cargo.lock
 	wasm-pack --log-level warn build --release --target web --out-dir $(WASM_PKG) --no-pack -- --no-default-features
-	$(WASM_OPT) -O3 $(WASM_FEATURES) $@ -o $@
+	$(WASM_OPT) -O3 $(WASM_INLINE_CAP) $(WASM_FEATURES) $@ -o $@
 
 site: $(WASM_PKG)/altfuse_bg.wasm
 	rm -rf dist && mkdir -p dist/pkg
