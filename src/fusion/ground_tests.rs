@@ -368,6 +368,68 @@ fn a_flight_segment_above_the_zone_is_bit_identical_with_and_without_the_dead_zo
     );
 }
 
+/// The dead zone is for the seconds around a lift-off or touch-down only: a baro that reads
+/// 2 m low for 3 s while the vehicle stands, 11 s before its lift-off (outside the window of
+/// [`ground::GROUND_EFFECT_S`] = 5 s around it), pulls the height down as it does without the
+/// dead zone. The filter is causal, so up to the window every filtered height and innovation is
+/// the same with the dead zone as without it, and inside the window the dead zone acts.
+#[test]
+fn the_dead_zone_leaves_a_standing_baro_dip_before_the_take_off_window_alone() {
+    let dip = |t: f64| {
+        if (6.0..9.0).contains(&t) {
+            2.0
+        } else {
+            0.0
+        }
+    };
+    let log = take_off(60.0, |t| dip(t) + propwash(t));
+    let on = fuse(&log, &params(4.0)).unwrap();
+    let off = fuse(&log, &params(0.0)).unwrap();
+    let before = LIFT_OFF - ground::GROUND_EFFECT_S - 1.0;
+    let early = |track: &FusedTrack| -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+        (
+            track
+                .epochs
+                .iter()
+                .filter(|e| e.t < before)
+                .map(|e| (e.t, e.h))
+                .collect(),
+            track
+                .innovations
+                .iter()
+                .filter(|r| r.t < before)
+                .map(|r| (r.t, r.y))
+                .collect(),
+        )
+    };
+    let (on_early, off_early) = (early(&on), early(&off));
+    assert!(
+        on_early.0.len() > 600 && on_early.1.len() > 600,
+        "{} epochs, {} innovations",
+        on_early.0.len(),
+        on_early.1.len()
+    );
+    assert_eq!(on_early, off_early);
+    // The dip is followed: the filtered height goes more than 1 m below the standing height.
+    let h0 = on.summary.takeoff.unwrap().h_zero;
+    let lowest = on
+        .epochs
+        .iter()
+        .filter(|e| (6.0..9.0).contains(&e.t))
+        .map(|e| e.h - h0)
+        .fold(f64::INFINITY, f64::min);
+    assert!(lowest < -1.0, "lowest height in the dip {lowest} m");
+    // The propwash after lift-off is still held off.
+    let (e_on, e_off) = (
+        worst_error(&on, LIFT_OFF, LIFT_OFF + 3.0),
+        worst_error(&off, LIFT_OFF, LIFT_OFF + 3.0),
+    );
+    assert!(
+        e_on < 0.6 && e_off > 1.0,
+        "{e_on} m with, {e_off} m without"
+    );
+}
+
 /// The climb cut to start at 24 s (in the middle of it, 8 m up and climbing at 3.5 m/s): in the
 /// air, from the vertical speed; the same log from its start: on the ground.
 #[test]
