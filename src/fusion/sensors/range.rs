@@ -416,4 +416,25 @@ mod tests {
         let r = reason(&sample(0.1, None, None), (Some(0.2), Some(0.0))).unwrap();
         assert_eq!(r.out_of_limits, 1, "{r:?}");
     }
+
+    /// The noise is measured from [`MIN_NOISE_SAMPLES`] (20) second differences and no fewer.
+    /// A range alternating 0, c, 0, c, … at 10 Hz has second differences −2c, 2c, …: median 0,
+    /// MAD 2c, so σ = 1.4826·2c/√6 (white noise of σ has var(Δ²) = 6σ²).
+    #[test]
+    fn the_range_noise_takes_twenty_second_differences_and_no_fewer() {
+        let c = 0.05;
+        let series = |n: usize| -> Vec<(f64, f64)> {
+            (0..n)
+                .map(|k| (k as f64 * 0.1, if k % 2 == 1 { c } else { 0.0 }))
+                .collect()
+        };
+        assert_eq!(noise_sigma(&series(MIN_NOISE_SAMPLES + 1)), None);
+        let (sigma, n) = noise_sigma(&series(MIN_NOISE_SAMPLES + 2)).unwrap();
+        assert_eq!(n, MIN_NOISE_SAMPLES);
+        let expected = 1.4826 * 2.0 * c / 6f64.sqrt();
+        assert!(
+            (sigma - expected).abs() < 1e-12,
+            "{sigma} against {expected}"
+        );
+    }
 }
