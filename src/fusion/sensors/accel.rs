@@ -357,7 +357,15 @@ pub(in crate::fusion) fn attitude_at(
         Some(b) if t > a.t => {
             let w = (t - a.t) / (b.t - a.t);
             let wrap = |d: f64| {
-                (d + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+                use std::f64::consts::{PI, TAU};
+                // rem_euclid leaves [0, 2π) as it is: only a roll difference beyond ±π pays
+                // for its fmod (a libm call in wasm, once per IMU sample otherwise).
+                let x = d + PI;
+                if (0.0..TAU).contains(&x) {
+                    x - PI
+                } else {
+                    x.rem_euclid(TAU) - PI
+                }
             };
             (
                 a.roll + w * wrap(b.roll - a.roll),
