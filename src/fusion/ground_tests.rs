@@ -386,7 +386,9 @@ fn the_dead_zone_leaves_a_standing_baro_dip_before_the_take_off_window_alone() {
     let on = fuse(&log, &params(4.0)).unwrap();
     let off = fuse(&log, &params(0.0)).unwrap();
     let before = LIFT_OFF - ground::GROUND_EFFECT_S - 1.0;
-    let early = |track: &FusedTrack| -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+    // (t, filtered h) of the epochs and (t, y) of the innovations before the window.
+    type Early = (Vec<(f64, f64)>, Vec<(f64, f64)>);
+    let early = |track: &FusedTrack| -> Early {
         (
             track
                 .epochs
