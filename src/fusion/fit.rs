@@ -526,6 +526,38 @@ pub fn fit_noise(log: &FlightLog, params: &Params) -> Result<FitResult> {
 mod tests {
     use super::*;
 
+    /// Each knob's name is the JSON path of the parameter it sets (the names the report and
+    /// the fitted parameter file use), for either bias model: set through the knob, the value
+    /// is found at that path of the serialised parameters.
+    #[test]
+    fn each_knob_is_named_by_the_parameter_it_sets() {
+        let knobs = [
+            Knob::GpsScale,
+            Knob::GpsVar,
+            Knob::BaroVar,
+            Knob::AccelVar,
+            Knob::JerkPsd,
+            Knob::BiasVar,
+        ];
+        for tau in [None, Some(60.0)] {
+            for k in knobs {
+                let mut p = Params::default();
+                p.filter.bias_tau = tau;
+                k.set(&mut p, 0.123_456);
+                let json = serde_json::to_value(&p).expect("serialise");
+                let name = k.name(&p);
+                let at = name
+                    .split('.')
+                    .fold(Some(&json), |v, key| v.and_then(|v| v.get(key)))
+                    .unwrap_or_else(|| panic!("{name}: no such parameter"));
+                // gpsVar is one variance per receiver, both set.
+                let value = at.get(0).unwrap_or(at).as_f64();
+                assert_eq!(value, Some(0.123_456), "{name} (bias τ {tau:?}): {at}");
+                assert_eq!(k.get(&p), 0.123_456, "{name}");
+            }
+        }
+    }
+
     /// A flight whose second half holds no accepted measurement has nothing to score the fit
     /// on: it is refused with a message, not scored over nothing. GPS at 100 m once a second
     /// for 10 s, then one fix 1 km off at 20 s, which the gate rejects: the split at 10 s
