@@ -548,7 +548,7 @@ mod tests {
                 let name = k.name(&p);
                 let at = name
                     .split('.')
-                    .fold(Some(&json), |v, key| v.and_then(|v| v.get(key)))
+                    .try_fold(&json, |v, key| v.get(key))
                     .unwrap_or_else(|| panic!("{name}: no such parameter"));
                 // gpsVar is one variance per receiver, both set.
                 let value = at.get(0).unwrap_or(at).as_f64();
