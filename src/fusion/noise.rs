@@ -311,7 +311,7 @@ fn jerk_density(series: &[(f64, f64)]) -> Option<(f64, usize)> {
 }
 
 /// Passes of covariance matching after the first estimates.
-const MATCHING_PASSES: usize = 5;
+pub(super) const MATCHING_PASSES: usize = 5;
 /// Fewest accepted innovations of a sensor its variance is matched on.
 const MIN_INNOVATIONS: usize = 30;
 /// Largest change of a variance in one matching pass (factor either way).

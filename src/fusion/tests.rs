@@ -699,3 +699,53 @@ fn the_log_likelihood_sums_the_accepted_measurements_only() {
     let got = track.summary.log_likelihood;
     assert!((got - ll).abs() < 1e-6 * ll.abs(), "{got} vs {ll}");
 }
+
+#[test]
+fn a_gps_with_fewer_innovations_than_the_matching_needs_keeps_its_white_scatter() {
+    // 20 fixes without reported accuracy (4 s at 5 Hz): enough for the white scatter's σ̂,
+    // too few (< 30 accepted innovations) for covariance matching, which leaves its R at σ̂².
+    let mut log = synthetic(120.0, |_| 0.0, true);
+    log.gps[0].samples.truncate(20);
+    for s in &mut log.gps[0].samples {
+        s.vacc = None;
+    }
+    let mut p = Params::default();
+    p.fusion.height_ref = crate::params::HeightRef::Gnss;
+    let track = fuse(&log, &p).unwrap();
+    let gps = track
+        .summary
+        .noise
+        .iter()
+        .find(|n| n.parameter == "filter.gpsVar[0]")
+        .expect("the GPS variance from the log");
+    assert!(gps.source.contains("σ "), "{}", gps.source);
+    assert!(
+        !gps.source.contains("covariance matching"),
+        "{}",
+        gps.source
+    );
+    let accepted = track
+        .summary
+        .sensors
+        .iter()
+        .find(|s| s.kind == SensorKind::Gps);
+    assert!(accepted.is_some_and(|s| s.accepted > 0 && s.accepted < 30));
+}
+
+#[test]
+fn the_noise_matching_stops_once_every_value_has_settled() {
+    // Matched values that change by less than 1 % end the matching before its cap of
+    // passes: on a log whose noise is as generated, it settles within the cap.
+    let log = synthetic(120.0, |_| 0.0, true);
+    let mut passes = 0;
+    fuse_marked(&log, &Params::default(), &mut |phase| {
+        if phase == "noise matching pass" {
+            passes += 1;
+        }
+    })
+    .unwrap();
+    assert!(
+        (1..super::noise::MATCHING_PASSES).contains(&passes),
+        "{passes} passes"
+    );
+}
