@@ -549,24 +549,37 @@ fn the_summary_reports_each_sensors_lag_one_autocorrelation() {
     assert_eq!(sensors[0].mean_nis, 1.0);
 }
 
-#[test]
-fn a_gps_without_reported_accuracy_is_matched_on_its_innovations_beside_a_baro() {
-    // Its R starts from its white scatter and covariance matching scales it; a GPS that
-    // reports vAcc keeps the autopilots' rule instead. The baro's and the IMU's events carry
-    // their own `aux` (0 and the block size): only this GPS's events say whether it reports.
-    let mut log = synthetic(120.0, |_| 0.0, true);
+/// GNSS as the height reference, the rest the defaults: the GPS variance is then fused and
+/// taken from the log.
+fn gnss_params() -> Params {
+    let mut p = Params::default();
+    p.fusion.height_ref = crate::params::HeightRef::Gnss;
+    p
+}
+
+/// `log` with its GPS's reported accuracy removed, fused with [`gnss_params`], and the noise
+/// report's GPS variance (a GPS without vAcc has its R from the log).
+fn fused_without_vacc(mut log: FlightLog) -> (FusedTrack, NoiseValue) {
     for s in &mut log.gps[0].samples {
         s.vacc = None;
     }
-    let mut p = Params::default();
-    p.fusion.height_ref = crate::params::HeightRef::Gnss;
-    let track = fuse(&log, &p).unwrap();
+    let track = fuse(&log, &gnss_params()).unwrap();
     let gps = track
         .summary
         .noise
         .iter()
         .find(|n| n.parameter == "filter.gpsVar[0]")
-        .expect("the GPS variance from the log");
+        .expect("the GPS variance from the log")
+        .clone();
+    (track, gps)
+}
+
+#[test]
+fn a_gps_without_reported_accuracy_is_matched_on_its_innovations_beside_a_baro() {
+    // Its R starts from its white scatter and covariance matching scales it; a GPS that
+    // reports vAcc keeps the autopilots' rule instead. The baro's and the IMU's events carry
+    // their own `aux` (0 and the block size): only this GPS's events say whether it reports.
+    let (_, gps) = fused_without_vacc(synthetic(120.0, |_| 0.0, true));
     assert!(gps.source.contains("covariance matching"), "{}", gps.source);
     // The report's factor is the value over the start, the white scatter σ̂² (σ 1 m here,
     // above the floor): both numbers are in the text.
@@ -585,7 +598,7 @@ fn a_gps_without_reported_accuracy_is_matched_on_its_innovations_beside_a_baro()
         gps.source
     );
     let log = synthetic(120.0, |_| 0.0, true);
-    let track = fuse(&log, &p).unwrap();
+    let track = fuse(&log, &gnss_params()).unwrap();
     assert!(track
         .summary
         .noise
@@ -706,18 +719,7 @@ fn a_gps_with_fewer_innovations_than_the_matching_needs_keeps_its_white_scatter(
     // too few (< 30 accepted innovations) for covariance matching, which leaves its R at σ̂².
     let mut log = synthetic(120.0, |_| 0.0, true);
     log.gps[0].samples.truncate(20);
-    for s in &mut log.gps[0].samples {
-        s.vacc = None;
-    }
-    let mut p = Params::default();
-    p.fusion.height_ref = crate::params::HeightRef::Gnss;
-    let track = fuse(&log, &p).unwrap();
-    let gps = track
-        .summary
-        .noise
-        .iter()
-        .find(|n| n.parameter == "filter.gpsVar[0]")
-        .expect("the GPS variance from the log");
+    let (track, gps) = fused_without_vacc(log);
     assert!(gps.source.contains("σ "), "{}", gps.source);
     assert!(
         !gps.source.contains("covariance matching"),
