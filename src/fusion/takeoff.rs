@@ -386,6 +386,9 @@ mod tests {
         let (o, from) = autopilot_origin(&log, 0.0, 10.0).unwrap();
         assert!((o - 150.0).abs() < 1e-9, "{o} from {from}");
         assert!(from.starts_with("POS − CTUN"), "{from}");
+        // A window late in the log, after the reset, pairs the samples there: 150 − (−20).
+        let (late, _) = autopilot_origin(&log, 20.0, 29.0).expect("pairs in a late window");
+        assert!((late - 170.0).abs() < 1e-9, "{late}");
         // Once a second each: the relative estimate 0.1 s late is paired, 0.5 s late is not.
         let pair = |late: f64| {
             let mut log = synth::flight();
