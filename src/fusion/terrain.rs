@@ -547,6 +547,66 @@ mod tests {
         }
     }
 
+    /// A step in the ground (onto a 10 m roof at 5 s, the range 30 → 20 m): the gate rejects
+    /// the roof's samples for [`TERRAIN_RESET_S`], then the state restarts at the first of them
+    /// (5.05 s, not a second later) and fuses the run again from there. Every sample is
+    /// counted once (50), the first roof sample as the one rejection; the height above ground
+    /// is 30 m before the step and 20 m after it.
+    #[test]
+    fn a_step_in_the_ground_restarts_the_state_at_its_first_sample() {
+        let epochs: Vec<FusedEpoch> = (0..=100).map(|k| epoch(k as f64 / 10.0, 30.0)).collect();
+        let samples: Vec<Vertical> = (0..50)
+            .map(|k| {
+                let t = 0.05 + k as f64 / 5.0;
+                Vertical {
+                    t,
+                    z: if k < 25 { 30.0 } else { 20.0 } + if k % 2 == 0 { 0.05 } else { -0.05 },
+                    var: 0.05 * 0.05,
+                }
+            })
+            .collect();
+        let out = terrain(&epochs, &ranges("RFND", samples)).unwrap();
+        let s = &out.summary;
+        assert_eq!(
+            (s.measurements, s.accepted, s.rejected, s.resets),
+            (50, 49, 1, 1),
+            "{s:?}"
+        );
+        assert_eq!(s.restarts.len(), 1, "{:?}", s.restarts);
+        assert!((s.restarts[0] - 5.05).abs() < 1e-9, "{:?}", s.restarts);
+        // From the first sample to the last (none before the first: no estimate yet).
+        let within = |e: &FusedEpoch| e.t >= 0.05 && e.t <= 9.85;
+        for (k, e) in epochs.iter().enumerate().filter(|(_, e)| within(e)) {
+            let want = if e.t < 5.05 { 30.0 } else { 20.0 };
+            let a = out.agl[k].unwrap();
+            assert!((a.h - want).abs() < 0.05, "t {}: {} not {want}", e.t, a.h);
+        }
+    }
+
+    /// The fused altitude at `t` is interpolated between epochs, is an epoch's own at its time
+    /// (the last one's included) and is none outside their span.
+    #[test]
+    fn the_height_between_epochs_is_interpolated_and_none_outside() {
+        let epochs: Vec<FusedEpoch> = (0..=2).map(|k| epoch(k as f64, 10.0 * k as f64)).collect();
+        let mut k = 0;
+        let at: Vec<Option<f64>> = [-0.1, 0.0, 0.25, 1.0, 1.5, 2.0, 2.1]
+            .iter()
+            .map(|&t| height_at(&epochs, &mut k, t))
+            .collect();
+        assert_eq!(
+            at,
+            [
+                None,
+                Some(0.0),
+                Some(2.5),
+                Some(10.0),
+                Some(15.0),
+                Some(20.0),
+                None
+            ]
+        );
+    }
+
     /// A range sample that is not a number, or whose variance is not a positive finite
     /// number, stops the terrain filter with an error naming it, before it reaches the state.
     #[test]
