@@ -380,6 +380,24 @@ pub(in crate::fusion) fn attitude_at(
 mod tests {
     use super::*;
 
+    /// Blocks start at the first sample: at twice the block rate every block holds two
+    /// samples, the first block too, and sits at the mean of their times (dyadic times, so
+    /// every bin is exact).
+    #[test]
+    fn blocks_start_at_the_first_sample() {
+        let t0 = 0.125;
+        let mut blocks = Blocks::new(2.0, t0);
+        let mut done: Vec<Block> = (0..10)
+            .filter_map(|k| blocks.push(t0 + 0.25 * f64::from(k), 1.0))
+            .collect();
+        done.extend(blocks.finish());
+        let got: Vec<(usize, f64)> = done.iter().map(|b| (b.n, b.sum_t / b.n as f64)).collect();
+        let want: Vec<(usize, f64)> = (0..5)
+            .map(|j| (2, t0 + 0.5 * f64::from(j) + 0.125))
+            .collect();
+        assert_eq!(got, want);
+    }
+
     /// [`vertical_series_within`] gives the samples inside its window, ends included, and no
     /// other: 1 g at rest along z, 10 Hz for 10 s, over [2, 4] s is 21 samples of 0 m/s².
     #[test]
