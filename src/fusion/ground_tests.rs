@@ -257,6 +257,32 @@ fn without_a_baro_the_gps_climb_says_the_air() {
     assert!(start.on_ground, "{start:?}");
 }
 
+/// With neither baro nor GPS the accelerometer alone tells: standing, its mean vertical
+/// acceleration over the window is the ground's evidence; at a steady 2 m/s² up (beyond
+/// ArduCopter's 1 m/s²) the same log says the air.
+#[test]
+fn without_baro_and_gps_the_accelerometer_tells_the_air() {
+    let mut log = take_off(60.0, |_| 0.0);
+    log.baro.clear();
+    log.gps.clear();
+    let start = super::ground::detect(&log, &params(0.0), 0.0, 10.0);
+    assert!(
+        start.on_ground && start.evidence.contains("mean vertical acceleration"),
+        "{start:?}"
+    );
+    for s in &mut log.accel[0].samples {
+        s.body[2] = -(2.0 + G_N);
+    }
+    let start = super::ground::detect(&log, &params(0.0), 0.0, 10.0);
+    assert!(
+        !start.on_ground
+            && start
+                .evidence
+                .contains("mean vertical acceleration +2.00 m/s²"),
+        "{start:?}"
+    );
+}
+
 /// A log that starts in the air has no take-off window for the accelerometer's offset: the
 /// whole log's mean vertical acceleration stands in for it (the vehicle hovers at the start and
 /// at the end, so its mean acceleration is nil), with the attitude to take it from and within

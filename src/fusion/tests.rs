@@ -547,6 +547,22 @@ fn the_summary_reports_each_sensors_lag_one_autocorrelation() {
     assert_eq!(sensors[0].innovation_lag1, Some(-0.75));
     assert_eq!(sensors[1].innovation_lag1, Some(-0.75));
     assert_eq!(sensors[0].mean_nis, 1.0);
+    // Each innovation is normalised by its own σ: y = ±1, ∓2, ±3, ∓4 with S = 1, 4, 9, 16
+    // is 1, −1, 1, −1 again (y·√S would be 1, −4, 9, −16: r₁ ≈ −0.54).
+    let mut range = vec![SensorSummary::new("RNG", SensorKind::Range)];
+    let inn: Vec<InnovationRecord> = (1..=4)
+        .map(|k| InnovationRecord {
+            t: f64::from(k),
+            sensor: 0,
+            y: f64::from(k) * if k % 2 == 1 { 1.0 } else { -1.0 },
+            s: f64::from(k * k),
+            accepted: true,
+            reset: false,
+        })
+        .collect();
+    nis_report(&mut range, &inn);
+    assert_eq!(range[0].innovation_lag1, Some(-0.75));
+    assert_eq!(range[0].mean_nis, 1.0);
 }
 
 /// GNSS as the height reference, the rest the defaults: the GPS variance is then fused and
