@@ -519,6 +519,13 @@ mod tests {
         assert!(ground_effect_windows(&step, &gps_step(-3.0)).is_empty());
         assert!(ground_effect_windows(&step, &gps_step(0.3)).is_empty());
         assert_eq!(ground_effect_windows(&step, &gps_step(0.7)).len(), 1);
+        // Only the GROUND_EFFECT_S on either side count: a GPS that climbed its 3 m at 140 s
+        // and held them did not climb through the baro's step at 150 s.
+        let earlier: Vec<(f64, f64)> = (0..1500)
+            .map(|k| k as f64 * 0.2)
+            .map(|t| (t, 3.0 * ((t - 140.0).clamp(0.0, 1.0))))
+            .collect();
+        assert!(ground_effect_windows(&step, &earlier).is_empty());
     }
 
     /// The autopilot's windows are in the air only: 5 s after a lift-off, 5 s before a
