@@ -557,12 +557,35 @@ mod tests {
         assert!(pairs > 1900 && pairs < 2000, "{pairs} pairs");
         let short: Vec<(f64, f64)> = s.iter().take(200).copied().collect();
         assert_eq!(jerk_density(&short), None, "4 s: 7 pairs");
+        // At 10 Hz a window holds n = 5 samples, each weighing a fifth of its mean: q again,
+        // to within the estimator's bias at that n (its ½(Δa)² also holds the walk's q·dt/2, so
+        // it gives q(1 − 1/n²), 4 % low) and 3 standard errors of 4 000 pairs (2.3 % each).
+        let (q, dt) = (0.05_f64, 0.1_f64);
+        let mut walk = normal(5, (q * dt).sqrt());
+        let mut white = normal(6, 0.05);
+        let mut a = 0.0;
+        let coarse: Vec<(f64, f64)> = (0..20_000)
+            .map(|k| {
+                a += walk();
+                (k as f64 * dt, a + white())
+            })
+            .collect();
+        let (got, pairs) = jerk_density(&coarse).unwrap();
+        assert!(
+            (got / (q * (1.0 - 1.0 / 25.0)) - 1.0).abs() < 0.07,
+            "q {got} from {pairs} pairs at 10 Hz"
+        );
     }
 
     /// The noise from a baro logged as altitude `alt(t)` plus white noise of σ 0.4 m, 60 s at
     /// 20 Hz, the first 10 s its take-off window.
     fn baro_noise(alt: impl Fn(f64) -> f64) -> (Params, Vec<NoiseValue>) {
-        let mut e = normal(11, 0.4);
+        baro_noise_of(alt, 0.4)
+    }
+
+    /// [`baro_noise`] with white noise of σ `sigma` m.
+    fn baro_noise_of(alt: impl Fn(f64) -> f64, sigma: f64) -> (Params, Vec<NoiseValue>) {
+        let mut e = normal(11, sigma);
         let samples: Vec<crate::logs::BaroSample> = (0..1200)
             .map(|k| {
                 let t = k as f64 * 0.05;
@@ -609,6 +632,28 @@ mod tests {
         assert!(
             out.iter().any(|o| o.parameter == "filter.baroVar"),
             "{out:?}"
+        );
+    }
+
+    /// A baro quieter than the 0.1 m floor (σ 0.02 m) gets the floor's variance, 0.01 m², and
+    /// its source says so; the σ 0.4 m baro's names where its σ came from instead.
+    #[test]
+    fn a_baro_below_the_floor_is_floored_and_the_source_says_so() {
+        let baro = |out: &[NoiseValue]| {
+            out.iter()
+                .find(|o| o.parameter == "filter.baroVar")
+                .map(|o| o.source.clone())
+                .unwrap_or_default()
+        };
+        let (p, out) = baro_noise_of(|_| 0.0, 0.02);
+        assert_eq!(p.filter.baro_var, BARO_SIGMA_FLOOR_M * BARO_SIGMA_FLOOR_M);
+        assert!(baro(&out).contains("(the floor 0.1 m;"), "{out:?}");
+        let (_, out) = baro_noise(|_| 0.0);
+        let source = baro(&out);
+        assert!(
+            source.contains("(take-off window, 200 samples;")
+                || source.contains("(white part over the flight, 1200 samples;"),
+            "{source}"
         );
     }
 
