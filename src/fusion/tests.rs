@@ -433,6 +433,43 @@ fn a_fused_row_is_nine_numbers_and_the_optional_columns_are_the_tracks() {
         .any(|(s, f)| (s.h_best - f.h).abs() > 1e-6));
 }
 
+/// A replayed rejection is undone (the noise fit replays one pass's decisions with other
+/// parameters): the pass that replays "reject" for every accelerometer measurement, which its
+/// own gate accepts, scores as the pass over the log without them.
+#[test]
+fn a_replayed_rejection_undoes_the_update() {
+    use super::pass::Decision;
+    let log = synthetic(20.0, |t| 3.0 * t, true);
+    let p = log_params();
+    let prep = prepare(&log, &p).unwrap();
+    let is_accel = |prep: &super::sensors::Prepared, e: &super::sensors::Event| {
+        prep.channels[usize::from(e.channel)].sensor.kind() == SensorKind::Accel
+    };
+    let own = filter_pass(&prep, &p, None, false).unwrap();
+    let replay: Vec<Decision> = own
+        .decisions
+        .iter()
+        .zip(&prep.events)
+        .map(|(&d, e)| match d {
+            Decision::Accept if is_accel(&prep, e) => Decision::Reject,
+            d => d,
+        })
+        .collect();
+    assert!(replay.iter().zip(&own.decisions).any(|(a, b)| a != b));
+    let replayed = filter_pass(&prep, &p, Some(&replay), false).unwrap();
+    let mut without = prepare(&log, &p).unwrap();
+    let kept: Vec<_> = without
+        .events
+        .iter()
+        .filter(|e| !is_accel(&without, e))
+        .copied()
+        .collect();
+    without.events = kept;
+    let alone = filter_pass(&without, &p, None, false).unwrap();
+    let (a, b) = (replayed.log_likelihood, alone.log_likelihood);
+    assert!((a - b).abs() <= 1e-9 * b.abs(), "{a} against {b}");
+}
+
 #[test]
 fn the_fusions_pass_writes_the_innovations_where_the_measurements_were() {
     // The memory of a one-hour log: the records take the measurements' allocation instead of
@@ -638,6 +675,16 @@ fn the_autopilots_estimate_is_interpolated_onto_the_epochs_within_its_span() {
         .collect();
     log.reference
         .push(synth::reference("POS", AltFrame::Msl, samples));
+    // A relative estimate logged before it is passed over: beside an MSL GPS the MSL one is
+    // the reference.
+    let relative = (0..=30)
+        .map(|k| crate::logs::ReferenceSample {
+            t: f64::from(k),
+            alt: 7.0,
+        })
+        .collect();
+    log.reference
+        .insert(0, synth::reference("CTUN", AltFrame::Relative, relative));
     let mut p = log_params();
     p.fusion.reference_max_gap = 2.0;
     let track = fuse(&log, &p).unwrap();
@@ -655,6 +702,34 @@ fn the_autopilots_estimate_is_interpolated_onto_the_epochs_within_its_span() {
         }
     }
     assert!(inside > 500, "{inside} epochs with the reference");
+}
+
+/// A relative reference with no sample in the take-off window (its first at 15 s) is shifted
+/// to the fused altitude's mean over the overlap instead: there it is the fused altitude on
+/// average.
+#[test]
+fn a_relative_reference_without_take_off_samples_is_shifted_to_the_overlap() {
+    let mut log = synthetic(30.0, |_| 0.0, true);
+    let samples = (15..=30)
+        .map(|k| crate::logs::ReferenceSample {
+            t: f64::from(k),
+            alt: 5.0 + 0.01 * f64::from(k),
+        })
+        .collect();
+    log.reference
+        .push(synth::reference("CTUN", AltFrame::Relative, samples));
+    let track = fuse(&log, &log_params()).unwrap();
+    let how = track.summary.reference.clone().unwrap_or_default();
+    assert!(how.contains("over the overlap"), "{how}");
+    let d: Vec<f64> = track
+        .epochs
+        .iter()
+        .zip(&track.h_ref)
+        .filter_map(|(e, r)| r.map(|r| r - e.h_best))
+        .collect();
+    assert!(d.len() > 500, "{} epochs", d.len());
+    let mean = d.iter().sum::<f64>() / d.len() as f64;
+    assert!(mean.abs() < 1e-6, "mean h_ref − h_best {mean} m ({how})");
 }
 
 /// A reference in a relative frame is shifted to equal H_b over the take-off window: a stream
