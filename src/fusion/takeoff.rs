@@ -552,13 +552,15 @@ mod tests {
 
     /// Each rule of a window too short to end at the lift-off, alone: 0.8 s with samples
     /// enough (50 Hz baro, 10 Hz GPS: 41 and 9 before the lift-off); 3 s with 7 baro samples
-    /// (2 Hz), fewer than 10, however many come after the lift-off. Both keep the full window.
+    /// (2 Hz), fewer than 10, however many come after the lift-off; 3 s with 2 GPS fixes (one
+    /// every 2 s), fewer than 3, however many the log has. All keep the full window.
     #[test]
     fn a_lift_off_too_soon_or_with_too_few_samples_keeps_the_full_window() {
         let p = Params::default();
         for (log, why) in [
             (lifting_off(0.8, 0.02, 0.1), "0.8 s"),
             (lifting_off(3.0, 0.5, 0.2), "7 baro samples"),
+            (lifting_off(3.0, 0.02, 2.0), "2 GPS fixes"),
         ] {
             let f = find(&log, &p).unwrap();
             assert_relative_eq!(f.plane.t_end, 5.0, epsilon = 1e-9);
