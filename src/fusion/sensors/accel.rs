@@ -510,7 +510,9 @@ mod tests {
     /// m/s² in between. Linear interpolation of a linear ramp is exact, so each sample's vertical
     /// acceleration is the closed form a_up = 15·cos φ(t)·cos θ(t) − g_n. One sample per bin
     /// (accelRate 250 Hz), no offset removed: each measurement is one sample's a_up. A reversed
-    /// interpolation weight puts θ up to 0.06 rad off, about 0.8 m/s² in a_up.
+    /// interpolation weight puts θ up to 0.06 rad off, about 0.8 m/s² in a_up. A second
+    /// accelerometer is named and left out; with only the z axis logged the attitude is not
+    /// used (the level approximation).
     #[test]
     fn attitude_between_its_samples_is_interpolated_to_the_closed_form() {
         let pitch = |t: f64| 0.1 + 0.6 * t;
@@ -561,5 +563,34 @@ mod tests {
             off_sample > 180,
             "{off_sample} samples between attitude samples"
         );
+        assert!(!prep.warnings.iter().any(|w| w.contains("accelerometers")));
+        // A second accelerometer is named and left out: the primary one's values stay.
+        let mut two = log.clone();
+        two.accel.push(synth::imu(vec![AccelSample {
+            t: 0.0,
+            body: [0.0, 0.0, 0.0],
+        }]));
+        let prep2 = prepare(&two, &p).unwrap();
+        assert!(
+            prep2
+                .warnings
+                .iter()
+                .any(|w| w
+                    .contains("2 accelerometers in the log; only the primary one (IMU) is fused")),
+            "{:?}",
+            prep2.warnings
+        );
+        let values =
+            |p: &Prepared| -> Vec<(f64, f64)> { p.events.iter().map(|e| (e.t, e.z)).collect() };
+        assert_eq!(values(&prep2), values(&prep));
+        // With only its z axis logged, the attitude cannot turn the specific force: the series
+        // and the measurements both take the level approximation, a_up = −(f_z + g) = 15 − g.
+        log.accel[0].meta = AccelAxes::ZOnly;
+        let level = 15.0 - G_N;
+        let (_, series) = vertical_series(&log, &p).unwrap();
+        assert_eq!(series.len(), 240);
+        assert!(series.iter().all(|s| s.1 == level), "{:?}", &series[..3]);
+        let prep = prepare(&log, &p).unwrap();
+        assert!(prep.events.iter().all(|e| e.z == level));
     }
 }
