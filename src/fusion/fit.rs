@@ -556,6 +556,15 @@ mod tests {
                 assert_eq!(k.get(&p), 0.123_456, "{name}");
             }
         }
+        // The bias knob is bounded as the parameter it sets: the random walk's density in
+        // m²/s, the Gauss–Markov variance in m².
+        let mut p = Params::default();
+        p.filter.bias_tau = None;
+        assert_eq!(Knob::BiasVar.bound(&p), bounds::FIT_BIAS_WALK_PSD);
+        assert_eq!(Knob::BiasVar.bound(&p).unit, "m²/s");
+        p.filter.bias_tau = Some(60.0);
+        assert_eq!(Knob::BiasVar.bound(&p), bounds::FIT_BIAS_VAR);
+        assert_eq!(Knob::BiasVar.bound(&p).unit, "m²");
     }
 
     /// A flight whose second half holds no accepted measurement has nothing to score the fit
